@@ -38,7 +38,8 @@ class RiggedMesh:
         w = np.array(self.weights, dtype=np.float64)
         n = len(self.skeleton)
         if v.ndim != 2 or v.shape[1] != 3 or not np.all(np.isfinite(v)):
-            raise InputError(f"expected finite (V, 3) positions, got {v.shape}", argument="vertices")
+            raise InputError(f"expected finite (V, 3) positions, got {v.shape}",
+                             argument="vertices")
         if f.ndim != 2 or f.shape[1] != 3 or (f.size and (f.min() < 0 or f.max() >= len(v))):
             raise InputError(f"expected (T, 3) indices into {len(v)} vertices", argument="faces")
         if w.shape != (len(v), n) or not np.all(np.isfinite(w)) or np.any(w < 0):

@@ -51,7 +51,9 @@ _CANONICAL: tuple[tuple[str, str | None, tuple[float, float, float]], ...] = (
 CANONICAL_JOINTS: tuple[str, ...] = tuple(name for name, _, _ in _CANONICAL)
 
 #: Joints that only mark the end of a chain; they carry no skin and no bone of their own.
-END_JOINTS: frozenset[str] = frozenset({"head_top", "left_hand", "right_hand", "left_toe", "right_toe"})
+END_JOINTS: frozenset[str] = frozenset(
+    {"head_top", "left_hand", "right_hand", "left_toe", "right_toe"}
+)
 
 # Ranges of motion of the local rotation as intrinsic 'XYZ' Euler angles in degrees,
 # (lower xyz, upper xyz). X flexes forward/back, Y twists or (for arms) swings forward,
@@ -167,7 +169,7 @@ class Skeleton:
 
     @cached_property
     def offsets(self) -> np.ndarray:
-        """(J, 3) float64: rest offset of each joint from its parent (the root's from the origin)."""
+        """(J, 3) float64: rest offset of each joint from its parent (root: from origin)."""
         parent_pos = np.where(self.parents[:, None] >= 0, self.rest_positions[self.parents], 0.0)
         return self.rest_positions - parent_pos
 
