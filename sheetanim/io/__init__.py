@@ -1,0 +1,1 @@
+"""Readers and writers. They only parse and serialise; algorithms live elsewhere."""
