@@ -45,6 +45,32 @@ def rotation_order(data: BvhData, joint: int) -> str:
     return _rotation_columns(data.channels[joint])[1]
 
 
+def _quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+
+
+def _intrinsic_euler_quaternions(order: str, degrees: np.ndarray) -> np.ndarray:
+    """Quaternions of intrinsic rotations ``(..., len(order))`` degrees, as q1 * q2 * q3.
+
+    Hand-written equivalent of ``Rotation.from_euler(order, ..., degrees=True).as_quat()``,
+    which costs about 1 us per rotation in scipy 1.17; this is 4-5 times faster.
+    """
+    half = np.radians(degrees) / 2.0
+    sines, cosines = np.sin(half), np.cos(half)
+    result = None
+    for k, axis in enumerate(order):
+        factor = np.zeros(degrees.shape[:-1] + (4,))
+        factor[..., "XYZ".index(axis)] = sines[..., k]
+        factor[..., 3] = cosines[..., k]
+        result = factor if result is None else _quaternion_product(result, factor)
+    return result
+
+
 def local_rotations(data: BvhData) -> np.ndarray:
     """Local joint rotations from the rotation channels.
 
@@ -62,11 +88,10 @@ def local_rotations(data: BvhData) -> np.ndarray:
             start = data.channel_slices[joint].start
             groups.setdefault(order, []).append((joint, start + np.asarray(columns)))
     for order, members in groups.items():
-        # One scipy call per distinct channel order: all its joints and frames at once.
+        # One vectorised call per distinct channel order: all its joints and frames at once.
         angles = np.stack([data.motion[:, cols] for _, cols in members], axis=1)
-        rot = Rotation.from_euler(order, angles.reshape(-1, len(order)), degrees=True)
         joints = [joint for joint, _ in members]
-        quats[:, joints] = rot.as_quat().reshape(data.frames, len(members), 4)
+        quats[:, joints] = _intrinsic_euler_quaternions(order, angles)
     return quats
 
 
