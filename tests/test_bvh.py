@@ -273,3 +273,17 @@ def test_shared_file_round_trip(path: Path, tmp_path: Path) -> None:
     before = world_positions(data, end_sites=True)
     after = world_positions(again, end_sites=True)
     assert np.abs(after - before).max() < 1e-6 * units_per_metre
+
+
+def test_channels_line_always_follows_offset() -> None:
+    # Blender's importer reads the line after OFFSET as CHANNELS, so joints without channels
+    # must still get a 'CHANNELS 0' line.
+    text = "\n".join(["HIERARCHY", "ROOT A", "{", "OFFSET 0 0 0", "CHANNELS 1 Xrotation",
+                      "JOINT B", "{", "OFFSET 1 0 0", "}", "}", "MOTION", "Frames: 1",
+                      "Frame Time: 1", "5"])
+    lines = [line.strip() for line in format_bvh(_parse(text))]
+    for index, line in enumerate(lines):
+        if line.startswith(("ROOT", "JOINT")):
+            assert lines[index + 1] == "{" and lines[index + 2].startswith("OFFSET")
+            assert lines[index + 3].startswith("CHANNELS")
+    assert "CHANNELS 0" in lines
