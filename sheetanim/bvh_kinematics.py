@@ -233,8 +233,9 @@ def euler_from_quaternions(quaternions: np.ndarray, order: str) -> np.ndarray:
     frame independently): the map between the two solutions is an isometry of the angle torus
     and its own inverse, so whether to switch solution at frame t does not depend on the
     solution chosen at t-1; the choice is a cumulative parity, then :func:`numpy.unwrap`
-    removes 360-degree jumps. Near gimbal lock (middle angle near +-90) the first and third
-    angles are individually ill-defined and may still jump.
+    removes 360-degree jumps. Near gimbal lock (middle angle near +-90) both exact solutions
+    trade the first and third angles quickly, so a jump remains there (CMU 01_01's Hips: 44
+    degrees in one frame for a 1.6 degree rotation, as in the file itself).
 
     Parameters
     ----------
