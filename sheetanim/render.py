@@ -1,0 +1,329 @@
+"""Offscreen rendering of a posed mesh into a view-depth buffer and a bone-id buffer.
+
+This is the only module that touches OpenGL. GL is loaded lazily, inside
+:class:`FrameRenderer`, so ``import sheetanim`` never needs a display or EGL.
+
+Why not pyrender's scene renderer: pyrender 0.1.45 always draws into a 4x multisampled
+framebuffer and resolves colour with linear filtering, so ids encoded as flat colours blend
+along every edge between bones; it also rebuilds vertex arrays when a mesh changes and
+linearises depth with the perspective formula even for orthographic cameras. Instead this
+module borrows pyrender's EGL platform for the headless context and draws with one tiny
+shader program into a single-sample framebuffer with two colour targets: exact view depth
+(``R32F``) and the bone of the face under each pixel (``R16I``, looked up in a buffer texture
+by ``gl_PrimitiveID``, so vertices stay shared and only positions are uploaded per frame).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from sheetanim.camera import Camera
+from sheetanim.errors import InputError, SheetanimError
+
+BACKGROUND_BONE = -1
+"""Bone id of pixels that no face covers."""
+
+_VERTEX_SHADER = """
+#version 410 core
+layout(location = 0) in vec3 position;
+uniform mat4 world_to_camera;
+uniform mat4 projection;
+out float view_depth;
+void main() {
+    vec4 cam = world_to_camera * vec4(position, 1.0);
+    view_depth = -cam.z;
+    gl_Position = projection * cam;
+}
+"""
+
+_FRAGMENT_SHADER = """
+#version 410 core
+uniform isamplerBuffer face_bones;
+in float view_depth;
+layout(location = 0) out float depth_out;
+layout(location = 1) out int bone_out;
+void main() {
+    depth_out = view_depth;
+    bone_out = texelFetch(face_bones, gl_PrimitiveID).r;
+}
+"""
+
+
+class RenderUnavailableError(SheetanimError):
+    """No offscreen OpenGL context could be created."""
+
+
+@dataclass(frozen=True, eq=False)
+class FrameBuffers:
+    """What one render pass saw at every pixel.
+
+    Rows run top to bottom and columns left to right, matching
+    :meth:`sheetanim.camera.Camera.project`.
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        View-space depth of the nearest surface (distance in front of the camera along its
+        view axis, metres); ``inf`` where no surface was drawn.
+    bone_ids : (H, W) int16
+        Bone (joint index) of the face seen at each pixel, ``-1`` for background.
+    """
+
+    depth: np.ndarray
+    bone_ids: np.ndarray
+
+    def __post_init__(self) -> None:
+        depth = np.asarray(self.depth, dtype=np.float32)
+        ids = np.asarray(self.bone_ids, dtype=np.int16)
+        if depth.ndim != 2 or ids.shape != depth.shape:
+            raise InputError(f"expected equal (H, W) buffers, got {depth.shape} and {ids.shape}",
+                             argument="depth/bone_ids")
+        for name, value in (("depth", depth), ("bone_ids", ids)):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    @property
+    def height(self) -> int:
+        return self.depth.shape[0]
+
+    @property
+    def width(self) -> int:
+        return self.depth.shape[1]
+
+    @cached_property
+    def mask(self) -> np.ndarray:
+        """(H, W) bool: pixels covered by the mesh."""
+        return self.bone_ids >= 0
+
+
+def _check_mesh(vertices: np.ndarray, faces: np.ndarray, face_bones: np.ndarray):
+    v = np.asarray(vertices)
+    f = np.asarray(faces)
+    b = np.asarray(face_bones)
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise InputError(f"expected (V, 3) positions, got {v.shape}", argument="vertices")
+    if f.ndim != 2 or f.shape[1] != 3 or (f.size and (f.min() < 0 or f.max() >= len(v))):
+        raise InputError(f"expected (T, 3) indices into {len(v)} vertices", argument="faces")
+    if b.shape != (len(f),) or (b.size and (b.min() < 0 or b.max() > np.iinfo(np.int16).max)):
+        raise InputError(f"expected ({len(f)},) non-negative bone indices", argument="face_bones")
+    return v, f, b
+
+
+class FrameRenderer:
+    """Reusable offscreen renderer of depth + bone-id buffers.
+
+    Holds one headless EGL context, one framebuffer per image size and one set of GPU
+    buffers per mesh topology; consecutive frames of the same mesh only re-upload vertex
+    positions. Use as a context manager or call :meth:`close`.
+
+    Notes
+    -----
+    Set ``PYOPENGL_PLATFORM`` before anything imports OpenGL; this class sets it to ``egl``
+    when unset. Software rendering (Mesa llvmpipe) works; on Debian it needs the system
+    packages ``libegl1`` and ``libgl1-mesa-dri``.
+    """
+
+    def __init__(self) -> None:
+        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+        try:
+            from OpenGL import GL
+            from pyrender.platforms.egl import EGLPlatform
+
+            self._platform = EGLPlatform(1, 1)
+            self._platform.init_context()
+            self._platform.make_current()
+        except Exception as exc:  # any failure here means "no usable GL", whatever its type
+            raise RenderUnavailableError(
+                "could not create a headless OpenGL context "
+                f"(PYOPENGL_PLATFORM={os.environ.get('PYOPENGL_PLATFORM')!r}): {exc}. "
+                "Offscreen rendering needs EGL with PYOPENGL_PLATFORM=egl set before OpenGL "
+                "is imported, and on Debian/Ubuntu the packages libegl1 and libgl1-mesa-dri."
+            ) from exc
+        self._gl = GL
+        self._closed = False
+        self._framebuffers: dict[tuple[int, int], tuple[int, int, int, int]] = {}
+        self._mesh_key: tuple[int, int, int] | None = None
+        self._face_bones_host: np.ndarray | None = None
+        self._faces_host: np.ndarray | None = None
+        self._program = self._build_program()
+        self._vao = GL.glGenVertexArrays(1)
+        self._vbo, self._ebo, self._tbo = GL.glGenBuffers(3)
+        self._bone_texture = GL.glGenTextures(1)
+        self._vbo_bytes = 0
+        self._index_count = 0
+
+    # ----------------------------------------------------------------- lifetime
+
+    def __enter__(self) -> FrameRenderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Free every GL object and the context. Safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        gl = self._gl
+        self._platform.make_current()
+        for fbo, colour_depth, colour_bone, depth_rb in self._framebuffers.values():
+            gl.glDeleteFramebuffers(1, [fbo])
+            gl.glDeleteRenderbuffers(3, [colour_depth, colour_bone, depth_rb])
+        self._framebuffers.clear()
+        gl.glDeleteTextures([self._bone_texture])
+        gl.glDeleteBuffers(3, [self._vbo, self._ebo, self._tbo])
+        gl.glDeleteVertexArrays(1, [self._vao])
+        gl.glDeleteProgram(self._program)
+        # Destroy only this context: pyrender's delete_context() also calls eglTerminate on
+        # the display, which every renderer in the process shares, killing their contexts.
+        from OpenGL import EGL
+
+        display, context = self._platform._egl_display, self._platform._egl_context
+        EGL.eglMakeCurrent(display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, EGL.EGL_NO_CONTEXT)
+        EGL.eglDestroyContext(display, context)
+
+    # ----------------------------------------------------------------- GL setup
+
+    def _build_program(self) -> int:
+        gl = self._gl
+        shaders = []
+        for kind, source in ((gl.GL_VERTEX_SHADER, _VERTEX_SHADER),
+                             (gl.GL_FRAGMENT_SHADER, _FRAGMENT_SHADER)):
+            shader = gl.glCreateShader(kind)
+            gl.glShaderSource(shader, source)
+            gl.glCompileShader(shader)
+            if not gl.glGetShaderiv(shader, gl.GL_COMPILE_STATUS):
+                log = gl.glGetShaderInfoLog(shader)
+                raise RenderUnavailableError(f"GL shader did not compile: {log!r}")
+            shaders.append(shader)
+        program = gl.glCreateProgram()
+        for shader in shaders:
+            gl.glAttachShader(program, shader)
+        gl.glLinkProgram(program)
+        if not gl.glGetProgramiv(program, gl.GL_LINK_STATUS):
+            raise RenderUnavailableError(
+                f"GL program did not link: {gl.glGetProgramInfoLog(program)!r}")
+        for shader in shaders:
+            gl.glDeleteShader(shader)
+        self._loc_view = gl.glGetUniformLocation(program, "world_to_camera")
+        self._loc_proj = gl.glGetUniformLocation(program, "projection")
+        self._loc_bones = gl.glGetUniformLocation(program, "face_bones")
+        return program
+
+    def _framebuffer(self, width: int, height: int) -> int:
+        key = (width, height)
+        if key not in self._framebuffers:
+            gl = self._gl
+            fbo = gl.glGenFramebuffers(1)
+            colour_depth, colour_bone, depth_rb = gl.glGenRenderbuffers(3)
+            gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, fbo)
+            for rb, fmt, attach in ((colour_depth, gl.GL_R32F, gl.GL_COLOR_ATTACHMENT0),
+                                    (colour_bone, gl.GL_R16I, gl.GL_COLOR_ATTACHMENT1),
+                                    (depth_rb, gl.GL_DEPTH_COMPONENT32F, gl.GL_DEPTH_ATTACHMENT)):
+                gl.glBindRenderbuffer(gl.GL_RENDERBUFFER, rb)
+                gl.glRenderbufferStorage(gl.GL_RENDERBUFFER, fmt, width, height)
+                gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, attach, gl.GL_RENDERBUFFER, rb)
+            gl.glDrawBuffers(2, [gl.GL_COLOR_ATTACHMENT0, gl.GL_COLOR_ATTACHMENT1])
+            status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
+            if status != gl.GL_FRAMEBUFFER_COMPLETE:
+                raise RenderUnavailableError(f"GL framebuffer incomplete (status {status})")
+            self._framebuffers[key] = (fbo, colour_depth, colour_bone, depth_rb)
+        return self._framebuffers[key][0]
+
+    def _upload_topology(self, faces: np.ndarray, face_bones: np.ndarray, n_vertices: int):
+        """Upload indices and per-face bones once per mesh; reused while they do not change."""
+        key = (n_vertices, len(faces), hash(faces.tobytes()) ^ hash(face_bones.tobytes()))
+        if key == self._mesh_key:
+            return
+        gl = self._gl
+        gl.glBindVertexArray(self._vao)
+        indices = np.ascontiguousarray(faces, dtype=np.uint32)
+        gl.glBindBuffer(gl.GL_ELEMENT_ARRAY_BUFFER, self._ebo)
+        gl.glBufferData(gl.GL_ELEMENT_ARRAY_BUFFER, indices.nbytes, indices, gl.GL_STATIC_DRAW)
+        bones = np.ascontiguousarray(face_bones, dtype=np.int16)
+        if bones.size == 0:
+            bones = np.zeros(1, dtype=np.int16)  # GL refuses an empty buffer texture
+        gl.glBindBuffer(gl.GL_TEXTURE_BUFFER, self._tbo)
+        gl.glBufferData(gl.GL_TEXTURE_BUFFER, bones.nbytes, bones, gl.GL_STATIC_DRAW)
+        gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self._bone_texture)
+        gl.glTexBuffer(gl.GL_TEXTURE_BUFFER, gl.GL_R16I, self._tbo)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._vbo)
+        self._vbo_bytes = n_vertices * 12
+        gl.glBufferData(gl.GL_ARRAY_BUFFER, max(self._vbo_bytes, 12), None, gl.GL_DYNAMIC_DRAW)
+        gl.glEnableVertexAttribArray(0)
+        gl.glVertexAttribPointer(0, 3, gl.GL_FLOAT, gl.GL_FALSE, 12, ctypes.c_void_p(0))
+        self._index_count = indices.size
+        self._mesh_key = key
+
+    # ----------------------------------------------------------------- rendering
+
+    def render(self, vertices: np.ndarray, faces: np.ndarray, face_bones: np.ndarray,
+               camera: Camera) -> FrameBuffers:
+        """Draw one posed mesh.
+
+        Parameters
+        ----------
+        vertices : (V, 3) float64 or float32
+            Posed vertex positions, world coordinates.
+        faces : (T, 3) int
+            Triangles as vertex indices; both sides are drawn.
+        face_bones : (T,) int
+            Bone (joint index) of each face, 0..32767.
+        camera : Camera
+            Viewpoint and image size.
+
+        Returns
+        -------
+        FrameBuffers
+        """
+        if self._closed:
+            raise SheetanimError("FrameRenderer is closed")
+        v, f, b = _check_mesh(vertices, faces, face_bones)
+        if not isinstance(camera, Camera):
+            raise InputError(f"expected a Camera, got {type(camera).__name__}",
+                             argument="camera")
+        gl = self._gl
+        self._platform.make_current()
+        width, height = camera.width, camera.height
+        self._upload_topology(f, b, len(v))
+        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, self._framebuffer(width, height))
+        gl.glViewport(0, 0, width, height)
+        gl.glDisable(gl.GL_CULL_FACE)
+        gl.glDisable(gl.GL_BLEND)
+        gl.glDisable(gl.GL_MULTISAMPLE)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        gl.glDepthFunc(gl.GL_LESS)
+        gl.glClearBufferfv(gl.GL_COLOR, 0, np.array([np.inf, 0, 0, 0], dtype=np.float32))
+        gl.glClearBufferiv(gl.GL_COLOR, 1, np.array([BACKGROUND_BONE, 0, 0, 0], dtype=np.int32))
+        gl.glClearBufferfv(gl.GL_DEPTH, 0, np.array([1.0], dtype=np.float32))
+        gl.glUseProgram(self._program)
+        # Flip clip-space y so GL's bottom-up rows read back top-down, matching image rows.
+        projection = np.diag([1.0, -1.0, 1.0, 1.0]) @ camera.projection
+        gl.glUniformMatrix4fv(self._loc_view, 1, gl.GL_TRUE,
+                              camera.world_to_camera.astype(np.float32))
+        gl.glUniformMatrix4fv(self._loc_proj, 1, gl.GL_TRUE, projection.astype(np.float32))
+        gl.glActiveTexture(gl.GL_TEXTURE0)
+        gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self._bone_texture)
+        gl.glUniform1i(self._loc_bones, 0)
+        gl.glBindVertexArray(self._vao)
+        if self._index_count:
+            positions = np.ascontiguousarray(v, dtype=np.float32)
+            gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._vbo)
+            gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
+            gl.glDrawElements(gl.GL_TRIANGLES, self._index_count, gl.GL_UNSIGNED_INT,
+                              ctypes.c_void_p(0))
+        depth = np.empty((height, width), dtype=np.float32)
+        bone_ids = np.empty((height, width), dtype=np.int16)
+        gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
+        gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT0)
+        gl.glReadPixels(0, 0, width, height, gl.GL_RED, gl.GL_FLOAT, depth.ctypes.data)
+        gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT1)
+        gl.glReadPixels(0, 0, width, height, gl.GL_RED_INTEGER, gl.GL_SHORT,
+                        bone_ids.ctypes.data)
+        return FrameBuffers(depth, bone_ids)

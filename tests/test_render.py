@@ -1,0 +1,152 @@
+"""Offscreen depth + bone-id rendering, checked against the camera's own projection."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+from scipy import ndimage
+
+from sheetanim.camera import Camera
+from sheetanim.errors import InputError, SheetanimError
+from sheetanim.render import FrameBuffers, FrameRenderer, RenderUnavailableError
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    try:
+        r = FrameRenderer()
+    except RenderUnavailableError as exc:
+        pytest.skip(str(exc))
+    yield r
+    r.close()
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    s = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
+    bones = np.where(s.triangles_center[:, 0] > 0, 3, 1)
+    return s.vertices, s.faces, bones
+
+
+def test_sphere_mask_depth_and_ids(renderer, sphere):
+    v, f, bones = sphere
+    cam = Camera.orthographic_view(np.zeros(3), 1.25, 0, 0, 400, 400)
+    buf = renderer.render(v, f, bones, cam)
+    assert buf.depth.dtype == np.float32 and buf.bone_ids.dtype == np.int16
+    assert buf.depth.shape == (400, 400)
+    radius_px = 400 / 2.5
+    assert abs(buf.mask.sum() / (np.pi * radius_px ** 2) - 1) < 0.01
+    np.testing.assert_allclose(buf.depth[200, 200], 4.0, atol=1e-3)
+    assert np.all(np.isinf(buf.depth[~buf.mask])) and np.all(buf.bone_ids[~buf.mask] == -1)
+    assert np.all(np.isfinite(buf.depth[buf.mask]))
+    # Ids are exactly the face bones (never blended), +X half on the image right.
+    assert set(np.unique(buf.bone_ids)) == {-1, 1, 3}
+    assert buf.bone_ids[200, 100] == 1 and buf.bone_ids[200, 300] == 3
+
+
+@pytest.mark.parametrize("camera", [
+    Camera.orthographic_view(np.zeros(3), 1.3, 30, 20, 320, 240),
+    Camera.perspective_view(np.zeros(3), 4.0, -60, 35, 256, 300, yfov_deg=45),
+])
+def test_projection_agrees_with_buffers(renderer, sphere, camera):
+    v, f, bones = sphere
+    buf = renderer.render(v, f, bones, camera)
+    px = camera.project(v)
+    cols, rows = np.floor(px).astype(int).T
+    inside = (cols >= 0) & (cols < camera.width) & (rows >= 0) & (rows < camera.height)
+    assert inside.all()
+    # Every vertex lies in (or on the 1-pixel rim of) the rendered mask.
+    near_mask = ndimage.binary_dilation(buf.mask, iterations=1)
+    assert near_mask[rows, cols].all()
+    # Where a vertex faces the camera its pixel's depth is its own view depth.
+    eye = camera.pose[:3, 3]
+    to_eye = eye - v if camera.yfov is not None else camera.pose[:3, 2][None, :]
+    to_eye = to_eye / np.linalg.norm(to_eye, axis=-1, keepdims=True)
+    facing = np.einsum("ij,ij->i", v, np.broadcast_to(to_eye, v.shape)) > 0.7
+    expected = camera.view_depth(v[facing])
+    measured = buf.depth[rows[facing], cols[facing]]
+    np.testing.assert_allclose(measured, expected, atol=0.01)
+
+
+def test_nearest_surface_wins_and_sizes_switch(renderer):
+    near = trimesh.creation.box(extents=(1.0, 1.0, 0.1))
+    near.apply_translation((0.0, 0.0, 0.5))
+    far = trimesh.creation.box(extents=(2.0, 2.0, 0.1))
+    verts = np.vstack([far.vertices, near.vertices])
+    faces = np.vstack([far.faces, near.faces + len(far.vertices)])
+    bones = np.r_[np.zeros(len(far.faces), int), np.full(len(near.faces), 7)]
+    for size in (64, 101, 64):  # odd width checks row packing; repeat reuses a framebuffer
+        cam = Camera.orthographic_view(np.zeros(3), 1.25, 0, 0, size, size)
+        buf = renderer.render(verts, faces, bones, cam)
+        c = size // 2
+        assert buf.bone_ids[c, c] == 7
+        np.testing.assert_allclose(buf.depth[c, c], 5.0 - 0.55, atol=1e-5)
+        corner = int(size * 0.15)
+        assert buf.bone_ids[corner, corner] == 0
+        np.testing.assert_allclose(buf.depth[corner, corner], 5.0 - 0.05, atol=1e-5)
+
+
+def test_moving_vertices_between_frames(renderer, sphere):
+    v, f, bones = sphere
+    cam = Camera.orthographic_view(np.zeros(3), 2.0, 0, 0, 128, 128)
+    a = renderer.render(v, f, bones, cam)
+    b = renderer.render(v + [1.0, 0.0, 0.0], f, bones, cam)
+    shift = ndimage.center_of_mass(b.mask)[1] - ndimage.center_of_mass(a.mask)[1]
+    assert abs(shift - 32.0) < 0.5  # 1 m at 32 px per metre
+    assert not np.shares_memory(a.depth, b.depth)
+
+
+def test_empty_mesh_renders_background(renderer):
+    cam = Camera.orthographic_view(np.zeros(3), 1.0, 0, 0, 16, 16)
+    buf = renderer.render(np.zeros((0, 3)), np.zeros((0, 3), int), np.zeros(0, int), cam)
+    assert not buf.mask.any()
+
+
+def test_bad_input_and_closed_renderer(sphere):
+    v, f, bones = sphere
+    cam = Camera.orthographic_view(np.zeros(3), 1.0, 0, 0, 16, 16)
+    try:
+        r = FrameRenderer()
+    except RenderUnavailableError as exc:
+        pytest.skip(str(exc))
+    with r:
+        with pytest.raises(InputError, match="face_bones"):
+            r.render(v, f, bones[:-1], cam)
+        with pytest.raises(InputError, match="faces"):
+            r.render(v, f + len(v), bones, cam)
+        with pytest.raises(InputError, match="camera"):
+            r.render(v, f, bones, None)
+    with pytest.raises(SheetanimError, match="closed"):
+        r.render(v, f, bones, cam)
+    r.close()
+
+
+def test_frame_buffers_validate_shapes():
+    with pytest.raises(InputError):
+        FrameBuffers(np.zeros((4, 4)), np.zeros((4, 5)))
+
+
+def _run_python(code: str, **env) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, **env}, timeout=120)
+
+
+def test_importing_does_not_load_gl():
+    out = _run_python("import sys, sheetanim, sheetanim.render, sheetanim.bone_curves\n"
+                      "print(any(m.startswith(('OpenGL', 'pyrender')) for m in sys.modules))")
+    assert out.stdout.strip() == "False", out.stderr
+
+
+def test_no_egl_raises_a_helpful_error():
+    # An EGL vendor list that names no driver leaves libglvnd with no EGL implementation.
+    out = _run_python(
+        "from sheetanim.render import FrameRenderer, RenderUnavailableError\n"
+        "try:\n    FrameRenderer()\nexcept RenderUnavailableError as e:\n    print(e)\n",
+        __EGL_VENDOR_LIBRARY_FILENAMES="/nonexistent/egl_vendor.json",
+        PYOPENGL_PLATFORM="egl")
+    assert "PYOPENGL_PLATFORM" in out.stdout and "libegl1" in out.stdout, out.stderr
