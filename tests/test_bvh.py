@@ -203,15 +203,18 @@ def test_read_binary_garbage_and_missing_file(tmp_path: Path) -> None:
         read_bvh(tmp_path / "absent.bvh")
 
 
-def test_write_is_atomic_and_refuses_missing_folder(tmp_path: Path) -> None:
+def test_write_is_atomic_and_creates_missing_folders(tmp_path: Path) -> None:
     data = _parse(_chain())
     target = tmp_path / "out.bvh"
     target.write_text("old")
     write_bvh(target, data)
     assert [p.name for p in tmp_path.iterdir()] == ["out.bvh"]
     assert target.read_text().startswith("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 10 0\n")
+    write_bvh(tmp_path / "absent" / "out.bvh", data)
+    assert (tmp_path / "absent" / "out.bvh").read_text() == target.read_text()
+    (tmp_path / "file").write_text("x")
     with pytest.raises(InputError, match="cannot write"):
-        write_bvh(tmp_path / "absent" / "out.bvh", data)
+        write_bvh(tmp_path / "file" / "out.bvh", data)  # a file where a folder should be
 
 
 def test_written_layout_is_standard() -> None:

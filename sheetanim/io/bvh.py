@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 import warnings
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
@@ -38,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.io.atomic import atomic_path
 
 #: The six BVH channel names, canonical spelling.
 CHANNEL_NAMES: tuple[str, ...] = (
@@ -532,15 +532,9 @@ def write_bvh(path: str | os.PathLike, data: BvhData) -> None:
     if not isinstance(data, BvhData):
         raise InputError(f"expected BvhData, got {type(data).__name__}", argument="data")
     try:
-        descriptor, temporary = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.",
-                                                 suffix=".tmp")
-    except OSError as error:
-        raise InputError(f"cannot write beside {target}: {error.strerror or error}",
-                         argument="path", path=target) from None
-    try:
-        with os.fdopen(descriptor, "w", encoding="utf-8", newline="\n") as file:
+        with atomic_path(target, suffix=".tmp") as temporary, open(
+                temporary, "w", encoding="utf-8", newline="\n") as file:
             file.writelines(format_bvh(data))
-        os.replace(temporary, target)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    except OSError as error:
+        raise InputError(f"cannot write {target}: {error.strerror or error}",
+                         argument="path", path=target) from None

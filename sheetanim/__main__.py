@@ -1,0 +1,5 @@
+import sys
+
+from sheetanim.cli import main
+
+sys.exit(main())
