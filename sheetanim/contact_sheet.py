@@ -82,10 +82,9 @@ def motion_contact_sheet(
             image = np.full((cell, cell, 3), 255, np.uint8)
             ground = np.array([[centre[0] - 5, 0, centre[2]], [centre[0] + 5, 0, centre[2]],
                                [centre[0], 0, centre[2] - 5], [centre[0], 0, centre[2] + 5]])
-            g = cam.project(ground)
+            g = np.round(cam.project(ground)).astype(int)
             for a, b in ((0, 1), (2, 3)):
-                cv2.line(image, tuple(np.round(g[a]).astype(int)), tuple(np.round(g[b]).astype(int)),
-                         (200, 200, 200), 1, cv2.LINE_AA)
+                cv2.line(image, tuple(g[a]), tuple(g[b]), (200, 200, 200), 1, cv2.LINE_AA)
             curves = extract_bone_curves(buffers)
             image = draw_bone_curves(curves, colours=colours, thickness=1, background=image)
             cv2.putText(image, f"{frame}", (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (60, 60, 60),
