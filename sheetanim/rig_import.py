@@ -48,6 +48,9 @@ class SourceRig:
         Parent bone index, ``-1`` for roots.
     heads, tails : (B, 3) float64
         Rest positions of each bone's two ends, metres, Y up, facing +Z.
+    vertices : (V, 3) float64
+        The rigged mesh in the same rest pose and frame.
+    faces : (T, 3) int64
     weights : (V, B) float64
         Non-negative skin weight of each bone at each mesh vertex, not necessarily normalised.
     """
@@ -56,6 +59,8 @@ class SourceRig:
     parents: np.ndarray
     heads: np.ndarray
     tails: np.ndarray
+    vertices: np.ndarray
+    faces: np.ndarray
     weights: np.ndarray
 
     def __post_init__(self) -> None:
@@ -69,9 +74,16 @@ class SourceRig:
             if value.shape != (n, 3) or not np.all(np.isfinite(value)):
                 raise InputError(f"expected finite ({n}, 3) positions", argument=attr)
             object.__setattr__(self, attr, value)
+        v = np.asarray(self.vertices, dtype=np.float64)
+        if v.ndim != 2 or v.shape[1] != 3 or not np.all(np.isfinite(v)):
+            raise InputError(f"expected finite (V, 3) positions, got {v.shape}",
+                             argument="vertices")
         w = np.asarray(self.weights, dtype=np.float64)
-        if w.ndim != 2 or w.shape[1] != n or np.any(w < 0) or not np.all(np.isfinite(w)):
-            raise InputError(f"expected non-negative (V, {n}) weights", argument="weights")
+        if w.shape != (len(v), n) or np.any(w < 0) or not np.all(np.isfinite(w)):
+            raise InputError(f"expected non-negative ({len(v)}, {n}) weights",
+                             argument="weights")
+        object.__setattr__(self, "vertices", v)
+        object.__setattr__(self, "faces", np.asarray(self.faces, dtype=np.int64))
         object.__setattr__(self, "names", tuple(self.names))
         object.__setattr__(self, "parents", parents)
         object.__setattr__(self, "weights", w)
@@ -102,13 +114,14 @@ def _parent_first_order(names: list[str], parent_names: list[str | None]) -> lis
 
 
 def make_source_rig(names: list[str], parent_names: list[str | None], heads: np.ndarray,
-                    tails: np.ndarray, weights: np.ndarray) -> SourceRig:
+                    tails: np.ndarray, vertices: np.ndarray, faces: np.ndarray,
+                    weights: np.ndarray) -> SourceRig:
     """A :class:`SourceRig` from bones in any order (reordered so parents come first)."""
     order = _parent_first_order(list(names), list(parent_names))
     new_index = {names[i]: k for k, i in enumerate(order)}
     parents = [-1 if parent_names[i] is None else new_index[parent_names[i]] for i in order]
     return SourceRig(tuple(names[i] for i in order), np.asarray(parents, dtype=np.int64),
-                     np.asarray(heads)[order], np.asarray(tails)[order],
+                     np.asarray(heads)[order], np.asarray(tails)[order], vertices, faces,
                      np.asarray(weights)[:, order])
 
 
@@ -201,17 +214,14 @@ def _fill_unweighted(vertices: np.ndarray, weights: np.ndarray) -> np.ndarray:
     return out
 
 
-def rig_to_canonical(vertices: np.ndarray, faces: np.ndarray, rig: SourceRig,
-                     user_mapping: Mapping[str, str | None] | None = None) -> RiggedMesh:
-    """Bind a mesh rigged with ``rig`` to the canonical skeleton.
+def rig_to_canonical(rig: SourceRig, user_mapping: Mapping[str, str | None] | None = None
+                     ) -> RiggedMesh:
+    """Bind a mesh rigged with its own bones to the canonical skeleton.
 
     Parameters
     ----------
-    vertices : (V, 3) float64
-        Rest-pose mesh, metres, Y up, facing +Z.
-    faces : (T, 3) int64
     rig : SourceRig
-        The mesh's own rig, weights over the same ``V`` vertices.
+        The mesh with its own rig and weights.
     user_mapping : mapping of str to str or None, optional
         Canonical joint name -> source bone name (``None``: absent), overriding the automatic
         name mapping (:func:`sheetanim.retarget.joint_names.map_joint_names`).
@@ -223,17 +233,14 @@ def rig_to_canonical(vertices: np.ndarray, faces: np.ndarray, rig: SourceRig,
         per-vertex weights summed per canonical bone, rows normalised; vertices without any
         weight take their nearest weighted vertex's weights.
     """
-    vertices = np.asarray(vertices, dtype=np.float64)
-    if rig.weights.shape[0] != len(vertices):
-        raise InputError(f"rig weights cover {rig.weights.shape[0]} vertices, mesh has "
-                         f"{len(vertices)}", argument="rig")
+    vertices = rig.vertices
     mapping = map_source_rig(rig, user_mapping)
     skeleton = canonical_skeleton().with_rest_positions(canonical_rest_positions(rig, mapping))
     assign = canonical_bone_of_source(rig, mapping)
     weights = np.zeros((len(vertices), len(skeleton)))
     for j in np.unique(assign):
         weights[:, j] = rig.weights[:, assign == j].sum(axis=1)
-    return RiggedMesh(vertices, faces, _fill_unweighted(vertices, weights), skeleton)
+    return RiggedMesh(vertices, rig.faces, _fill_unweighted(vertices, weights), skeleton)
 
 
 def _body_mesh(obj: ObjGroups, group: str) -> tuple[np.ndarray, np.ndarray]:
@@ -269,11 +276,10 @@ def _grounded(vertices: np.ndarray, heads: np.ndarray, tails: np.ndarray, ground
     return vertices - shift, heads - shift, tails - shift
 
 
-def load_makehuman(obj_path: str | PathLike, mhskel_path: str | PathLike,
-                   mhw_path: str | PathLike, *,
-                   user_mapping: Mapping[str, str | None] | None = None,
-                   group: str = "body", ground: bool = True) -> RiggedMesh:
-    """Load a MakeHuman mesh (``base.obj``), skeleton (``.mhskel``) and weights (``.mhw``).
+def makehuman_source_rig(obj_path: str | PathLike, mhskel_path: str | PathLike,
+                         mhw_path: str | PathLike, *, group: str = "body",
+                         ground: bool = True) -> SourceRig:
+    """Read a MakeHuman mesh (``base.obj``), skeleton (``.mhskel``) and weights (``.mhw``).
 
     Only the faces of ``group`` (the body; the rest of ``base.obj`` is helper geometry) and the
     vertices they use are kept. Decimetres become metres; with ``ground`` the mesh is lifted so
@@ -299,18 +305,17 @@ def load_makehuman(obj_path: str | PathLike, mhskel_path: str | PathLike,
     weights = _dense_weights(mhw.bone_weights, names, used, n_obj, mhw_path)
     vertices, heads, tails = _grounded(obj.vertices[used] * MAKEHUMAN_METRES_PER_UNIT, heads,
                                        tails, ground)
-    rig = make_source_rig(names, [b.parent for b in mh.bones], heads, tails, weights)
-    return rig_to_canonical(vertices, faces, rig, user_mapping)
+    return make_source_rig(names, [b.parent for b in mh.bones], heads, tails, vertices, faces,
+                           weights)
 
 
-def load_mpfb_rig(obj_path: str | PathLike, rig_path: str | PathLike,
-                  weights_path: str | PathLike, *,
-                  user_mapping: Mapping[str, str | None] | None = None,
-                  group: str = "body", ground: bool = True) -> RiggedMesh:
-    """Load ``base.obj`` rigged with an MPFB2 ``rig.<name>.json`` + ``weights.<name>.json``.
+def mpfb_source_rig(obj_path: str | PathLike, rig_path: str | PathLike,
+                    weights_path: str | PathLike, *, group: str = "body",
+                    ground: bool = True) -> SourceRig:
+    """Read ``base.obj`` rigged with an MPFB2 ``rig.<name>.json`` + ``weights.<name>.json``.
 
     Bone ends are the mean of a ``joint-*`` cube group of ``base.obj`` or of listed vertices;
-    otherwise as :func:`load_makehuman`.
+    otherwise as :func:`makehuman_source_rig`.
     """
     obj = read_obj_groups(obj_path)
     bones = read_mpfb_rig(rig_path)
@@ -337,8 +342,26 @@ def load_mpfb_rig(obj_path: str | PathLike, rig_path: str | PathLike,
     weights = _dense_weights(weights_file.bone_weights, names, used, n_obj, weights_path)
     vertices, heads, tails = _grounded(obj.vertices[used] * MAKEHUMAN_METRES_PER_UNIT, heads,
                                        tails, ground)
-    rig = make_source_rig(names, [b.parent for b in bones], heads, tails, weights)
-    return rig_to_canonical(vertices, faces, rig, user_mapping)
+    return make_source_rig(names, [b.parent for b in bones], heads, tails, vertices, faces,
+                           weights)
+
+
+def load_makehuman(obj_path: str | PathLike, mhskel_path: str | PathLike,
+                   mhw_path: str | PathLike, *,
+                   user_mapping: Mapping[str, str | None] | None = None,
+                   group: str = "body", ground: bool = True) -> RiggedMesh:
+    """A MakeHuman character on the canonical skeleton (see :func:`makehuman_source_rig`)."""
+    return rig_to_canonical(makehuman_source_rig(obj_path, mhskel_path, mhw_path, group=group,
+                                                 ground=ground), user_mapping)
+
+
+def load_mpfb_rig(obj_path: str | PathLike, rig_path: str | PathLike,
+                  weights_path: str | PathLike, *,
+                  user_mapping: Mapping[str, str | None] | None = None,
+                  group: str = "body", ground: bool = True) -> RiggedMesh:
+    """``base.obj`` with an MPFB2 rig on the canonical skeleton (see :func:`mpfb_source_rig`)."""
+    return rig_to_canonical(mpfb_source_rig(obj_path, rig_path, weights_path, group=group,
+                                            ground=ground), user_mapping)
 
 
 def _world_matrices(skin: GltfSkin) -> np.ndarray:
@@ -357,8 +380,8 @@ def _world_matrices(skin: GltfSkin) -> np.ndarray:
     return world
 
 
-def gltf_source_rig(skin: GltfSkin) -> tuple[np.ndarray, SourceRig]:
-    """Bind-pose vertices (V, 3) and the :class:`SourceRig` of a decoded glTF skin.
+def gltf_source_rig(skin: GltfSkin) -> SourceRig:
+    """The :class:`SourceRig` of a decoded glTF skin, in its bind pose.
 
     Joint bind matrices are the inverses of the inverse bind matrices, carried into the scene
     by the root joint's current world transform (so a scaled or rotated armature node, as FBX
@@ -403,7 +426,7 @@ def gltf_source_rig(skin: GltfSkin) -> tuple[np.ndarray, SourceRig]:
     np.add.at(weights, (rows, skin.vertex_joints.reshape(-1)), skin.vertex_weights.reshape(-1))
     names = [skin.node_names[n] for n in skin.joints]
     parent_names = [None if p < 0 else names[p] for p in parents]
-    return vertices, make_source_rig(names, parent_names, heads, tails, weights)
+    return make_source_rig(names, parent_names, heads, tails, vertices, skin.faces, weights)
 
 
 def load_gltf(path: str | PathLike, *, user_mapping: Mapping[str, str | None] | None = None
@@ -411,6 +434,4 @@ def load_gltf(path: str | PathLike, *, user_mapping: Mapping[str, str | None] | 
     """Load a skinned glTF 2.0 mesh (``.glb``/``.gltf``; metres, Y up, facing +Z) onto the
     canonical skeleton. All triangle primitives of the mesh nodes using the first skin are
     merged; bone names are the joint nodes' names."""
-    skin = read_gltf(path)
-    vertices, rig = gltf_source_rig(skin)
-    return rig_to_canonical(vertices, skin.faces, rig, user_mapping)
+    return rig_to_canonical(gltf_source_rig(read_gltf(path)), user_mapping)
