@@ -259,9 +259,9 @@ def test_makehuman_bent_knee_moves_only_the_shin_and_foot(makehuman):
     shin_length = np.linalg.norm(_pos(m, "left_ankle") - _pos(m, "left_knee"))
     assert ankle[2] < _pos(m, "left_knee")[2] - 0.9 * shin_length
     assert np.abs(moved[head]).max() < 1e-9
-    # One right-knee vertex carries a 0.5 % lowerleg01.L weight in default_weights.mhw.
+    # Two right-knee vertices carry tiny left-shin weights in default_weights.mhw (0.5 %).
     assert np.abs(moved[right_leg]).max() < 0.005
-    assert np.count_nonzero(np.abs(moved[right_leg]).max(axis=1) > 1e-9) <= 1
+    assert np.count_nonzero(np.abs(moved[right_leg]).max(axis=1) > 1e-9) <= 2
 
 
 def test_makehuman_bone_assignment(shared_data, makehuman):
