@@ -305,17 +305,20 @@ def test_makehuman_glb_round_trip(makehuman, tmp_path):
     np.testing.assert_allclose(back.weights, expected, atol=1e-6)
 
 
-def test_mpfb_cmu_rig_agrees_with_default(shared_data, makehuman):
+@pytest.mark.parametrize("name, max_gap, min_agree", [
+    ("cmu_mb", 0.03, 0.99), ("mixamo", 0.08, 0.95), ("game_engine", 0.03, 0.99)])
+def test_mpfb_rigs_agree_with_default(shared_data, makehuman, name, max_gap, min_agree):
     mh = shared_data / "meshes" / "makehuman"
     rigs = shared_data / "meshes" / "mpfb2_rigs"
-    cmu = load_mpfb_rig(mh / "base.obj", rigs / "rig.cmu_mb.json", rigs / "weights.cmu_mb.json")
-    assert cmu.vertices.shape == makehuman.vertices.shape
-    np.testing.assert_allclose(cmu.weights.sum(axis=1), 1.0, atol=1e-9)
+    other = load_mpfb_rig(mh / "base.obj", rigs / f"rig.{name}.json",
+                          rigs / f"weights.{name}.json")
+    assert other.vertices.shape == makehuman.vertices.shape
+    np.testing.assert_allclose(other.weights.sum(axis=1), 1.0, atol=1e-9)
     limbs = [j for j, n in enumerate(CANON.names) if n.startswith(("left_", "right_"))
              and not n.endswith(("_hand", "_toe"))]
-    gap = np.linalg.norm(cmu.skeleton.rest_positions[limbs]
+    gap = np.linalg.norm(other.skeleton.rest_positions[limbs]
                          - makehuman.skeleton.rest_positions[limbs], axis=1)
-    assert gap.max() < 0.03
+    assert gap.max() < max_gap  # mixamo places its clavicles 6-7 cm from MakeHuman's
     limb_vertices = np.isin(makehuman.vertex_bones, limbs)
-    agree = cmu.vertex_bones[limb_vertices] == makehuman.vertex_bones[limb_vertices]
-    assert agree.mean() > 0.95
+    agree = other.vertex_bones[limb_vertices] == makehuman.vertex_bones[limb_vertices]
+    assert agree.mean() > min_agree
