@@ -33,7 +33,7 @@ def motion_contact_sheet(
     count: int = 12,
     columns: int = 4,
     cell: int = 256,
-    azimuth_deg: float = 30.0,
+    azimuth_deg: float = 45.0,
     elevation_deg: float = 10.0,
     renderer: FrameRenderer | None = None,
 ) -> np.ndarray:
