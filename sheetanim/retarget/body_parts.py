@@ -109,6 +109,7 @@ _VOCABULARY = frozenset(
 _CAMEL = re.compile(r"[A-Z]+(?=[A-Z][a-z])|[A-Z]?[a-z]+|[A-Z]+|\d+")
 _HELPER_PREFIXES = ("__", "MCH-", "ORG-", "WGT-", "VIS-", "IK-", "ik_")
 _STRIPPED_PREFIXES = ("DEF-",)
+_BIPED_PREFIX = re.compile(r"^bip\d+[\s_]*", re.IGNORECASE)  # 3ds Max: 'Bip01 L Thigh'
 
 
 @lru_cache(maxsize=4096)
@@ -136,9 +137,10 @@ def _split_compound(word: str) -> tuple[str, ...]:
 def name_words(name: str) -> tuple[tuple[str, ...], bool]:
     """Lower-case words of a joint name and whether a prefix marks it a helper bone.
 
-    Namespaces (``mixamorig:``, ``Armature|``) and the Rigify ``DEF-`` prefix are dropped.
+    Namespaces (``mixamorig:``, ``Armature|``), the Biped ``Bip01`` and the Rigify ``DEF-``
+    prefixes are dropped.
     """
-    bare = re.split(r"[:|]", name)[-1]
+    bare = _BIPED_PREFIX.sub("", re.split(r"[:|]", name)[-1])
     helper = bare.startswith(_HELPER_PREFIXES)
     for prefix in _HELPER_PREFIXES + _STRIPPED_PREFIXES:
         if bare.startswith(prefix):

@@ -34,8 +34,6 @@ REQUIRED_JOINTS: tuple[str, ...] = (
     "left_shoulder", "left_elbow", "left_wrist", "right_shoulder", "right_elbow", "right_wrist",
     "left_hip", "left_knee", "left_ankle", "right_hip", "right_knee", "right_ankle",
 )
-# Thigh + shin of an adult (the canonical skeleton's), metres: the basis of the unit guess.
-_ADULT_THIGH_AND_SHIN = 0.83
 # Bend sine below which a limb counts as straight and its bend plane as unreliable, and above
 # which the bend plane is trusted fully; in between the two twists are blended.
 _STRAIGHT, _BENT = 0.05, 0.2
@@ -43,6 +41,9 @@ _STRAIGHT, _BENT = 0.05, 0.2
 _OPPOSED_STRAIGHT, _OPPOSED_BENT = 0.35, 0.5
 # Fraction of frames whose lowest foot point may lie below the ground (tracking noise).
 _GROUND_PERCENTILE = 5.0
+# A rest-pose direction further than this from what the posed frames say (median) is wrong.
+_PLAUSIBLE_DEG = 45.0
+_LEG_JOINTS = ("left_hip", "left_knee", "left_ankle", "right_hip", "right_knee", "right_ankle")
 _AXES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0),
          "+z": (0, 0, 1), "-z": (0, 0, -1)}
 _HINGES = {"left_shoulder": "left_elbow", "right_shoulder": "right_elbow",
@@ -65,6 +66,8 @@ class Retargeted:
         Source file axis found to point up, e.g. ``'+y'`` or ``'+z'``.
     unit_scale_guess : float
         Metres per file unit, guessed by assuming an adult's thigh + shin length.
+    source_names : tuple of str
+        The source joints, ``J_src`` of them, in file order.
     source_positions : (F, J_src, 3) float64
         Source joint positions in canonical axes (Y up, facing +Z), metres by
         ``unit_scale_guess``, frame 0's pelvis over the origin and feet on ``y = 0``.
@@ -76,6 +79,7 @@ class Retargeted:
     mapping: JointMapping
     up_axis: str
     unit_scale_guess: float
+    source_names: tuple[str, ...]
     source_positions: np.ndarray
     file_to_canonical: np.ndarray
 
@@ -184,32 +188,66 @@ def _axes(points: dict[str, np.ndarray]) -> tuple[np.ndarray, str]:
     return np.stack([np.cross(up, forward), up, forward]), up_name
 
 
+def _carried(world_rot: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """(F, 3) world directions of a fixed joint-local vector (3,) under rotations (F, 3, 3)."""
+    return np.einsum("fij,j->fi", world_rot, local)
+
+
+def _joint_direction(world_rot: np.ndarray, local: np.ndarray, reference: np.ndarray
+                     ) -> np.ndarray:
+    """A joint-local direction the posed frames agree with.
+
+    ``local`` comes from the rest pose; rigs whose rest offsets disagree with their own
+    rotations (Rokoko's head End Site lies along the rest +X while its rotations hold the head
+    upright along +Y) give world directions far from the ``reference`` (F, 3) they should
+    follow. Then the median of ``reference`` in the joint's local frame is used instead,
+    taking the joint to follow its reference on average over the clip.
+    """
+    carried = _unit(_carried(world_rot, local))
+    reference = _unit(reference)
+    if np.median(np.sum(carried * reference, -1)) >= np.cos(np.radians(_PLAUSIBLE_DEG)):
+        return local
+    in_joint = np.einsum("fji,fj->fi", world_rot, reference)
+    return _unit(np.median(in_joint, axis=0)) * np.linalg.norm(local)
+
+
 def _source_points(source: BvhData, mapping: JointMapping, world_rot: np.ndarray,
-                   positions: np.ndarray) -> dict[str, np.ndarray]:
+                   positions: np.ndarray, rest: np.ndarray) -> dict[str, np.ndarray]:
     """(F, 3) source point, file axes and units, of each canonical joint the source has.
 
     End joints the source lacks come from the End Site of the joint before them, else (hands,
-    head top) by continuing that joint's incoming rest bone with its own rotation.
+    head top) by continuing that joint's incoming rest bone with its own rotation; either
+    is checked against the incoming bone (:func:`_joint_direction`).
     """
     index = {name: j for j, name in enumerate(source.names)}
     points = {k: positions[:, index[v]] for k, v in mapping.mapping.items()}
-    rest = np.zeros((len(source), 3))
-    for j, p in enumerate(source.parents):
-        rest[j] = source.offsets[j] + (rest[p] if p >= 0 else 0.0)
     for end, before in (("head_top", "head"), ("left_hand", "left_wrist"),
                         ("right_hand", "right_wrist"), ("left_toe", "left_ankle"),
                         ("right_toe", "right_ankle")):
         if end in points or before not in mapping.mapping:
             continue
         j = index[mapping.mapping[before]]
-        if source.has_end_site[j] and np.linalg.norm(source.end_sites[j]) > 0:
+        parent = int(source.parents[j])
+        has_end = bool(source.has_end_site[j]) and np.linalg.norm(source.end_sites[j]) > 0
+        if end.endswith("toe"):
+            if not has_end:
+                continue  # no way to guess which way a foot points
             offset = source.end_sites[j]
-        elif end.endswith("toe") or source.parents[j] < 0:
-            continue  # no way to guess which way a foot points
+        elif parent < 0:
+            continue
         else:
-            offset = rest[j] - rest[source.parents[j]]
-        points[end] = positions[:, j] + np.einsum("fij,j->fi", world_rot[:, j], offset)
+            offset = source.end_sites[j] if has_end else rest[j] - rest[parent]
+            incoming = positions[:, j] - positions[:, parent]
+            offset = _joint_direction(world_rot[:, j], offset, incoming)
+        points[end] = positions[:, j] + _carried(world_rot[:, j], offset)
     return points
+
+
+def _legs(rest: np.ndarray, joints: list[int]) -> float:
+    """Summed thigh and shin lengths of both legs; ``joints`` in :data:`_LEG_JOINTS` order."""
+    hip, knee, ankle = rest[joints[0::3]], rest[joints[1::3]], rest[joints[2::3]]
+    return float(np.linalg.norm(knee - hip, axis=1).sum()
+                 + np.linalg.norm(ankle - knee, axis=1).sum())
 
 
 def _chain_target(skeleton: Skeleton, joint: int, points: dict[str, np.ndarray]) -> int | None:
@@ -264,21 +302,24 @@ def retarget(
         mapping = map_joint_names(source.names, source.parents, offsets=source.offsets)
     _check(source, skeleton, mapping)
     world_rot, positions = forward_kinematics(source)
-    points = _source_points(source, mapping, world_rot, positions)
+    index = {name: j for j, name in enumerate(source.names)}
+    rest_src = np.zeros((len(source), 3))
+    for j, p in enumerate(source.parents):
+        rest_src[j] = source.offsets[j] + (rest_src[p] if p >= 0 else 0.0)
+    points = _source_points(source, mapping, world_rot, positions, rest_src)
     axes, up_name = _axes(points)
     points = {k: v @ axes.T for k, v in points.items()}
     frames = source.frames
 
-    index = {name: j for j, name in enumerate(source.names)}
-    head_src = index[mapping.mapping["head"]]
-    rest_src = np.zeros((len(source), 3))
-    for j, p in enumerate(source.parents):
-        rest_src[j] = source.offsets[j] + (rest_src[p] if p >= 0 else 0.0)
-    rest_left = _unit(rest_src[index[mapping.mapping["left_shoulder"]]]
-                      - rest_src[index[mapping.mapping["right_shoulder"]]])
-    head_left = np.einsum("fij,j->fi", world_rot[:, head_src], rest_left) @ axes.T
     hips_left = _unit(points["left_hip"] - points["right_hip"])
     shoulders_left = _unit(points["left_shoulder"] - points["right_shoulder"])
+    # The head turns by its own rotation; its left in its own frame comes from the rest pose
+    # where that agrees with the posed shoulders.
+    head_rot = world_rot[:, index[mapping.mapping["head"]]]
+    rest_left = _unit(rest_src[index[mapping.mapping["left_shoulder"]]]
+                      - rest_src[index[mapping.mapping["right_shoulder"]]])
+    rest_left = _joint_direction(head_rot, rest_left, shoulders_left @ axes)
+    head_left = _carried(head_rot, rest_left) @ axes.T
     lateral = {"pelvis": hips_left, "spine": _unit(hips_left + shoulders_left),
                "chest": shoulders_left, "neck": _unit(shoulders_left + _unit(head_left)),
                "head": head_left}
@@ -328,12 +369,8 @@ def retarget(
     quats = Rotation.from_matrix(local.reshape(-1, 3, 3)).as_quat().reshape(frames, n, 4)
     quats = quaternions_continuous(quats)
 
-    source_legs = sum(float(np.linalg.norm(rest_src[index[mapping.mapping[f"{s}_{a}"]]]
-                                           - rest_src[index[mapping.mapping[f"{s}_{b}"]]]))
-                      for s in ("left", "right") for a, b in (("hip", "knee"), ("knee", "ankle")))
-    template_legs = sum(float(np.linalg.norm(rest[skeleton.index(f"{s}_{a}")]
-                                             - rest[skeleton.index(f"{s}_{b}")]))
-                        for s in ("left", "right") for a, b in (("hip", "knee"), ("knee", "ankle")))
+    source_legs = _legs(rest_src, [index[mapping.mapping[k]] for k in _LEG_JOINTS])
+    template_legs = _legs(rest, [skeleton.index(k) for k in _LEG_JOINTS])
     if source_legs <= 0:
         raise InputError("the source legs have zero length", argument="source", path=source.path)
     scale = template_legs / source_legs
@@ -345,7 +382,9 @@ def retarget(
     ground = np.percentile(canonical_positions[:, feet, 1].min(axis=1), _GROUND_PERCENTILE)
     root[:, 1] += rest[feet, 1].min() - ground
 
-    unit = 2 * _ADULT_THIGH_AND_SHIN / source_legs
+    # The unit guess takes the source for an adult of the canonical skeleton's build.
+    canonical = canonical_skeleton()
+    unit = _legs(canonical.rest_positions, [canonical.index(k) for k in _LEG_JOINTS]) / source_legs
     src = (positions @ axes.T) * unit
     src_feet = [index[mapping.mapping[k]] for k in ("left_ankle", "right_ankle")]
     src_feet += [index[mapping.mapping[k]] for k in ("left_toe", "right_toe")
@@ -356,5 +395,6 @@ def retarget(
     axes.setflags(write=False)
     motion = Motion(skeleton, quats, root, source.fps)
     return Retargeted(motion=motion, mapping=mapping, up_axis=up_name,
-                      unit_scale_guess=float(unit), source_positions=src,
+                      unit_scale_guess=float(unit), source_names=source.names,
+                      source_positions=src,
                       file_to_canonical=axes)

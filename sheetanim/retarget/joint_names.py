@@ -237,6 +237,31 @@ def _rest_positions(parents: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return rest
 
 
+def _neck_and_head_by_structure(h: _Hierarchy, found: dict[str, int | None]
+                                ) -> tuple[int | None, int | None]:
+    """Neck and head of a rig that does not name them (Rigify's ``spine.004``-``.006``): the
+    longest chain above the joint the two arms branch from, not leading into an arm."""
+    tops = [found.get(f"{s}_clavicle", found.get(f"{s}_shoulder")) for s in ("left", "right")]
+    if tops[0] is None or tops[1] is None:
+        return None, None
+    branch = _lowest_common_ancestor(h, tops[0], tops[1])
+    if branch is None:
+        return None, None
+    arms = set(tops) | {a for t in tops for a in h.ancestors(t)}
+    chain: list[int] = []
+    joint = branch
+    while True:
+        kids = [k for k in range(joint + 1, len(h.names)) if h.parents[k] == joint
+                and k not in arms and h.labels[k].part in (Part.SPINE, Part.NECK)]
+        if not kids:
+            break
+        joint = max(kids, key=lambda k: len(h.descendants(k)))
+        chain.append(joint)
+    if len(chain) < 2:
+        return None, None
+    return chain[0], chain[-1]
+
+
 def _automatic(h: _Hierarchy) -> dict[str, int]:
     found: dict[str, int | None] = {}
     for side, prefix in ((Side.LEFT, "left_"), (Side.RIGHT, "right_")):
@@ -251,6 +276,8 @@ def _automatic(h: _Hierarchy) -> dict[str, int]:
         found["head_top"] = h.topmost(h.of(h.descendants(head), {Part.HEAD_TOP}, None))
     else:
         neck = h.topmost(h.of(every, {Part.NECK}, Side.CENTRE))
+    if head is None and neck is None:
+        neck, head = _neck_and_head_by_structure(h, found)
     found["head"] = head
     found["neck"] = neck
     hips = found.get("left_hip"), found.get("right_hip")
