@@ -220,3 +220,17 @@ def test_cmu_01_01_is_fast(shared_data: Path) -> None:
     start = time.perf_counter()
     retarget(data)
     assert time.perf_counter() - start < 3.0
+
+
+@pytest.mark.parametrize("path", shared_bvh_files(), ids=lambda p: p.name)
+def test_shared_files_head_sits_on_the_neck(shared_data: Path, path: Path,
+                                            shared_results: dict) -> None:
+    # Rokoko's head End Site disagrees with its head rotations (it would point the head 99
+    # degrees off the neck); the retarget must notice and keep the head on the neck.
+    _, result, _ = _shared(path, shared_results)
+    sk = result.motion.skeleton
+    pos = result.motion.positions
+    neck = pos[:, sk.index("head")] - pos[:, sk.index("neck")]
+    head = pos[:, sk.index("head_top")] - pos[:, sk.index("head")]
+    cos = np.sum(neck * head, -1) / (np.linalg.norm(neck, axis=-1) * np.linalg.norm(head, axis=-1))
+    assert np.degrees(np.arccos(np.median(cos))) < 60.0

@@ -21,7 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sheetanim.bvh_kinematics import forward_kinematics, quaternions_continuous
+from sheetanim.bvh_kinematics import (
+    forward_kinematics,
+    quaternions_continuous,
+    rest_world_positions,
+)
 from sheetanim.errors import InputError
 from sheetanim.io.bvh import BvhData
 from sheetanim.motion import Motion
@@ -274,56 +278,13 @@ def _check(source: BvhData, skeleton: Skeleton, mapping: JointMapping) -> None:
                          argument="mapping", path=source.path)
 
 
-def retarget(
-    source: BvhData,
-    skeleton: Skeleton | None = None,
-    mapping: JointMapping | None = None,
-) -> Retargeted:
-    """Carry a BVH motion over to the canonical skeleton.
+def _world_rotations(skeleton: Skeleton, points: dict[str, np.ndarray],
+                     lateral: dict[str, np.ndarray], frames: int) -> np.ndarray:
+    """(F, J, 3, 3) world rotation of each template joint, top-down over the hierarchy.
 
-    Parameters
-    ----------
-    source : BvhData
-        Any humanoid BVH motion, any up axis, units and rest pose.
-    skeleton : Skeleton, optional
-        Template with the canonical joints (default :func:`canonical_skeleton`); its bone
-        lengths are kept.
-    mapping : JointMapping, optional
-        Default: :func:`map_joint_names` on the source hierarchy.
-
-    Returns
-    -------
-    Retargeted
+    ``points`` are the source points (canonical axes) of the canonical joints, ``lateral``
+    the left-pointing twist references of the trunk joints.
     """
-    if not isinstance(source, BvhData):
-        raise InputError(f"expected BvhData, got {type(source).__name__}", argument="source")
-    skeleton = canonical_skeleton() if skeleton is None else skeleton
-    if mapping is None:
-        mapping = map_joint_names(source.names, source.parents, offsets=source.offsets)
-    _check(source, skeleton, mapping)
-    world_rot, positions = forward_kinematics(source)
-    index = {name: j for j, name in enumerate(source.names)}
-    rest_src = np.zeros((len(source), 3))
-    for j, p in enumerate(source.parents):
-        rest_src[j] = source.offsets[j] + (rest_src[p] if p >= 0 else 0.0)
-    points = _source_points(source, mapping, world_rot, positions, rest_src)
-    axes, up_name = _axes(points)
-    points = {k: v @ axes.T for k, v in points.items()}
-    frames = source.frames
-
-    hips_left = _unit(points["left_hip"] - points["right_hip"])
-    shoulders_left = _unit(points["left_shoulder"] - points["right_shoulder"])
-    # The head turns by its own rotation; its left in its own frame comes from the rest pose
-    # where that agrees with the posed shoulders.
-    head_rot = world_rot[:, index[mapping.mapping["head"]]]
-    rest_left = _unit(rest_src[index[mapping.mapping["left_shoulder"]]]
-                      - rest_src[index[mapping.mapping["right_shoulder"]]])
-    rest_left = _joint_direction(head_rot, rest_left, shoulders_left @ axes)
-    head_left = _carried(head_rot, rest_left) @ axes.T
-    lateral = {"pelvis": hips_left, "spine": _unit(hips_left + shoulders_left),
-               "chest": shoulders_left, "neck": _unit(shoulders_left + _unit(head_left)),
-               "head": head_left}
-
     n = len(skeleton)
     world = np.empty((frames, n, 3, 3))
     rest = skeleton.rest_positions
@@ -363,6 +324,63 @@ def retarget(
                              np.linalg.norm(normal, axis=-1))
         world[:, j] = rot
 
+    return world
+
+
+def retarget(
+    source: BvhData,
+    skeleton: Skeleton | None = None,
+    mapping: JointMapping | None = None,
+) -> Retargeted:
+    """Carry a BVH motion over to the canonical skeleton.
+
+    Parameters
+    ----------
+    source : BvhData
+        Any humanoid BVH motion, any up axis, units and rest pose.
+    skeleton : Skeleton, optional
+        Template with the canonical joints (default :func:`canonical_skeleton`); its bone
+        lengths are kept.
+    mapping : JointMapping, optional
+        Default: :func:`map_joint_names` on the source hierarchy.
+
+    Returns
+    -------
+    Retargeted
+    """
+    if not isinstance(source, BvhData):
+        raise InputError(f"expected BvhData, got {type(source).__name__}", argument="source")
+    skeleton = canonical_skeleton() if skeleton is None else skeleton
+    if mapping is None:
+        mapping = map_joint_names(source.names, source.parents, offsets=source.offsets)
+    _check(source, skeleton, mapping)
+    world_rot, positions = forward_kinematics(source)
+    index = {name: j for j, name in enumerate(source.names)}
+    rest_src = rest_world_positions(source)
+    points = _source_points(source, mapping, world_rot, positions, rest_src)
+    axes, up_name = _axes(points)
+    points = {k: v @ axes.T for k, v in points.items()}
+    frames = source.frames
+
+    hips_left = _unit(points["left_hip"] - points["right_hip"])
+    shoulders_left = _unit(points["left_shoulder"] - points["right_shoulder"])
+    # The head turns by its own rotation; its left in its own frame comes from the rest pose
+    # where that agrees with the posed shoulders.
+    head_rot = world_rot[:, index[mapping.mapping["head"]]]
+    rest_left = _unit(rest_src[index[mapping.mapping["left_shoulder"]]]
+                      - rest_src[index[mapping.mapping["right_shoulder"]]])
+    rest_left = _joint_direction(head_rot, rest_left, shoulders_left @ axes)
+    head_left = _carried(head_rot, rest_left) @ axes.T
+    lateral = {"pelvis": hips_left, "spine": _unit(hips_left + shoulders_left),
+               "chest": shoulders_left, "neck": _unit(shoulders_left + _unit(head_left)),
+               "head": head_left}
+
+    world = _world_rotations(skeleton, points, lateral, frames)
+    n = len(skeleton)
+    rest = skeleton.rest_positions
+    hips = [skeleton.index("left_hip"), skeleton.index("right_hip")]
+    hip_centre_rest = rest[hips].mean(axis=0)
+    hip_centre = 0.5 * (points["left_hip"] + points["right_hip"])
     local = world.copy()
     for j in range(1, n):
         local[:, j] = np.swapaxes(world[:, skeleton.parents[j]], -1, -2) @ world[:, j]
