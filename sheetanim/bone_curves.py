@@ -22,7 +22,6 @@ from functools import cached_property
 import cv2
 import igl
 import numpy as np
-from scipy import ndimage
 
 from sheetanim.errors import InputError
 from sheetanim.render import FrameBuffers
@@ -34,6 +33,7 @@ CURVE_KINDS = (SILHOUETTE, OCCLUDING)
 _KIND_CODES = {1: SILHOUETTE, 2: OCCLUDING}
 # 8-neighbourhood as (dy, dx); the first four are the 4-neighbours.
 _RIM_RATIO = 3.0
+_PAD = 2
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 _NEIGHBOURS = np.array([(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)])
 
@@ -156,14 +156,6 @@ class FrameCurves:
         return np.concatenate([np.full(len(c.points), c.bone) for c in self.curves])
 
 
-def _gather(depth: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    """Depth at integer pixel coordinates, ``inf`` outside the image."""
-    h, w = depth.shape
-    inside = (ys >= 0) & (ys < h) & (xs >= 0) & (xs < w)
-    values = depth[np.clip(ys, 0, h - 1), np.clip(xs, 0, w - 1)]
-    return np.where(inside, values, np.inf)
-
-
 def _jump_excess(far: np.ndarray, near: np.ndarray, near_beyond: np.ndarray) -> np.ndarray:
     """How far ``far`` lies behind the near surface extrapolated one pixel past its edge.
 
@@ -171,16 +163,44 @@ def _jump_excess(far: np.ndarray, near: np.ndarray, near_beyond: np.ndarray) -> 
     surface's rim for an occlusion (a sphere of radius r seen at pixel size s steps about
     sqrt(2 r s) between its outermost pixels). Subtracting the near surface's own step toward
     its edge (from ``near_beyond`` to ``near``, when it recedes) leaves only the
-    discontinuity. Where the jump is under ``_RIM_RATIO`` times that
-    step it is taken for the rim itself, whatever the scale: the depth of a smooth convex rim
-    sampled at pixel centres grows like sqrt(distance to the rim), and its outermost step is
-    at most 1 / (sqrt(2) - 1) ~ 2.4 times the step before it.
+    discontinuity. Where the jump is under ``_RIM_RATIO`` times that step it is taken for the
+    rim itself, whatever the scale: the depth of a smooth convex rim sampled at pixel centres
+    grows like sqrt(distance to the rim), and its outermost step is at most
+    1 / (sqrt(2) - 1) ~ 2.4 times the step before it.
     """
     with np.errstate(invalid="ignore"):  # inf - inf where both pixels are background
         step = near - near_beyond
         slope = np.where(step > 0, step, 0.0)  # nan (both background) compares False
         gap = far - near
         return np.where(gap > _RIM_RATIO * slope, gap - slope, 0.0)
+
+
+@dataclass(frozen=True)
+class _Window:
+    """The figure's bounding box, padded with ``_PAD`` background pixels on every side.
+
+    Padding lets every neighbour lookup of a covered pixel (up to two steps away) index the
+    flattened arrays directly, without bounds checks.
+    """
+
+    ids: np.ndarray
+    depth: np.ndarray
+    origin: np.ndarray  # (2,) image (x, y) of the padded window's top-left pixel
+
+    @classmethod
+    def around(cls, buffers: FrameBuffers) -> _Window | None:
+        bx, by, bw, bh = cv2.boundingRect(buffers.mask.view(np.uint8))
+        if bw == 0:
+            return None
+        ids = np.full((bh + 2 * _PAD, bw + 2 * _PAD), -1, dtype=np.int16)
+        depth = np.full(ids.shape, np.inf, dtype=np.float32)
+        ids[_PAD:-_PAD, _PAD:-_PAD] = buffers.bone_ids[by:by + bh, bx:bx + bw]
+        depth[_PAD:-_PAD, _PAD:-_PAD] = buffers.depth[by:by + bh, bx:bx + bw]
+        return cls(ids, depth, np.array([bx - _PAD, by - _PAD], dtype=np.float64))
+
+    def offsets(self, neighbours: np.ndarray) -> np.ndarray:
+        """Flat-index offsets of (dy, dx) steps."""
+        return neighbours[:, 0] * self.ids.shape[1] + neighbours[:, 1]
 
 
 def occluded_edge_pixels(buffers: FrameBuffers, depth_jump: float) -> np.ndarray:
@@ -192,62 +212,100 @@ def occluded_edge_pixels(buffers: FrameBuffers, depth_jump: float) -> np.ndarray
     tracer then classifies like any other. Removing the farther pixel of a jump between two
     bones changes nothing: the hidden side of such an edge is never drawn.
     """
-    return _occluded_edges(np.ascontiguousarray(buffers.depth), buffers.mask, depth_jump)
-
-
-def _occluded_edges(depth: np.ndarray, mask: np.ndarray, depth_jump: float) -> np.ndarray:
-    # Cheap superset first (a 4-neighbour nearer by more than the jump), exact test after.
-    nearest = cv2.erode(depth, _CROSS, borderType=cv2.BORDER_REPLICATE)
-    with np.errstate(invalid="ignore"):  # inf - inf on the background
-        candidates = (depth - nearest > depth_jump) & mask
-    ys, xs = np.nonzero(candidates)
-    far = depth[ys, xs]
-    back = np.zeros(len(ys), dtype=bool)
-    for dy, dx in _NEIGHBOURS[:4]:
-        near = _gather(depth, ys + dy, xs + dx)
-        beyond = _gather(depth, ys + 2 * dy, xs + 2 * dx)
-        back |= _jump_excess(far, near, beyond) > depth_jump
-    out = np.zeros_like(mask)
-    out[ys[back], xs[back]] = True
+    out = np.zeros(buffers.bone_ids.shape, dtype=bool)
+    window = _Window.around(buffers)
+    if window is None:
+        return out
+    flat = _occluded_edges(window, depth_jump)
+    ys, xs = np.divmod(flat, window.ids.shape[1])
+    out[ys + int(window.origin[1]), xs + int(window.origin[0])] = True
     return out
 
 
-def _classify(ys: np.ndarray, xs: np.ndarray, bones: np.ndarray, ids: np.ndarray,
-              depth: np.ndarray, removed: np.ndarray | None,
-              depth_jump: float) -> tuple[np.ndarray, np.ndarray]:
-    """Kind code (0 none, 1 silhouette, 2 occluding) and edge position of boundary pixels."""
-    h, w = ids.shape
-    ny = ys[:, None] + _NEIGHBOURS[:, 0]
-    nx = xs[:, None] + _NEIGHBOURS[:, 1]
-    inside_image = (ny >= 0) & (ny < h) & (nx >= 0) & (nx < w)
-    cy, cx = np.clip(ny, 0, h - 1), np.clip(nx, 0, w - 1)
-    n_ids = np.where(inside_image, ids[cy, cx], -1)
-    outside = n_ids != bones[:, None]
-    if removed is not None:
-        outside |= removed[cy, cx] & inside_image
+def _occluded_edges(window: _Window, depth_jump: float) -> np.ndarray:
+    """Flat indices into the window of the pixels :func:`occluded_edge_pixels` finds."""
+    depth = window.depth
+    # Cheap superset first (a 4-neighbour nearer by more than the jump), exact test after.
+    nearest = cv2.erode(depth, _CROSS, borderType=cv2.BORDER_REPLICATE)
+    with np.errstate(invalid="ignore"):  # inf - inf on the background
+        candidates = np.flatnonzero((depth - nearest > depth_jump) & (window.ids >= 0))
+    flat = depth.ravel()
+    far = flat[candidates]
+    back = np.zeros(len(candidates), dtype=bool)
+    for step in window.offsets(_NEIGHBOURS[:4]):
+        excess = _jump_excess(far, flat[candidates + step], flat[candidates + 2 * step])
+        back |= excess > depth_jump
+    return candidates[back]
+
+
+def _region_boxes(regions: np.ndarray) -> list[tuple[int, int, int, int, int]]:
+    """``(label, y0, y1, x0, x1)`` bounding box of every non-zero label, from its edges."""
+    edge = cv2.dilate(regions, _CROSS) != cv2.erode(regions, _CROSS)
+    flat = np.flatnonzero(edge & (regions > 0))
+    labels = regions.ravel()[flat]
+    order = np.argsort(labels, kind="stable")
+    labels, flat = labels[order], flat[order]
+    ys, xs = np.divmod(flat, regions.shape[1])
+    starts = np.flatnonzero(np.r_[True, labels[1:] != labels[:-1]])
+    boxes = zip(labels[starts], np.minimum.reduceat(ys, starts), np.maximum.reduceat(ys, starts),
+                np.minimum.reduceat(xs, starts), np.maximum.reduceat(xs, starts), strict=True)
+    return [(int(lab), int(y0), int(y1) + 1, int(x0), int(x1) + 1)
+            for lab, y0, y1, x0, x1 in boxes]
+
+
+def _classify(flat_index: np.ndarray, bones: np.ndarray, window: _Window,
+              removed: np.ndarray, depth_jump: float) -> tuple[np.ndarray, np.ndarray]:
+    """Kind code (0 none, 1 silhouette, 2 occluding) and edge position of boundary pixels.
+
+    Positions are in window pixel coordinates (pixel centres at +0.5), moved half a pixel
+    from the pixel centre toward the neighbours that decided the kind, i.e. onto the edge.
+    """
+    steps = window.offsets(_NEIGHBOURS)
+    neighbour = flat_index[:, None] + steps
+    ids, depth = window.ids.ravel(), window.depth.ravel()
+    n_ids = ids[neighbour]
+    outside = (n_ids != bones[:, None]) | removed[neighbour]
     background = n_ids < 0
-    near = depth[ys, xs][:, None]
-    beyond = _gather(depth, ys[:, None] - _NEIGHBOURS[:, 0], xs[:, None] - _NEIGHBOURS[:, 1])
-    farther = _jump_excess(depth[cy, cx], near, beyond) > depth_jump
+    farther = _jump_excess(depth[neighbour], depth[flat_index][:, None],
+                           depth[flat_index[:, None] - steps]) > depth_jump
     occluding = outside & ~background & farther
     silhouette = outside & background
-    kind = np.where(silhouette.any(axis=1), 1, np.where(occluding.any(axis=1), 2, 0))
-    # Put each point on the pixel edge it borders: half a pixel toward the neighbours that
-    # decided its kind, from the pixel centre.
-    chosen = np.where((kind == 1)[:, None], silhouette, occluding).astype(np.float64)
-    weight = np.maximum(chosen.sum(axis=1, keepdims=True), 1.0)
-    shift = (chosen @ _NEIGHBOURS[:, ::-1]) / weight
-    norm = np.linalg.norm(shift, axis=1, keepdims=True)
+    is_silhouette = silhouette.any(axis=1)
+    is_occluding = occluding.any(axis=1)
+    kind = np.where(is_silhouette, 1, np.where(is_occluding, 2, 0))
+    chosen = np.where(is_silhouette[:, None], silhouette,
+                      np.where(is_occluding[:, None], occluding, outside)).astype(np.float64)
+    shift = chosen @ _NEIGHBOURS[:, ::-1]
+    norm = np.hypot(shift[:, 0], shift[:, 1])[:, None]
     shift = np.where(norm > 0, 0.5 * shift / np.maximum(norm, 1e-12), 0.0)
-    positions = np.column_stack([xs + 0.5, ys + 0.5]) + shift
-    return kind, positions
+    ys, xs = np.divmod(flat_index, window.ids.shape[1])
+    return kind, np.column_stack([xs + 0.5, ys + 0.5]) + shift
+
+
+def _smooth_loops(points: np.ndarray, starts: np.ndarray, lengths: np.ndarray,
+                  sigma: float) -> np.ndarray:
+    """Gaussian-smooth every closed loop of a concatenation of loops, wrapping within each.
+
+    Hand-written so that all loops are filtered in one vectorised pass instead of one scipy
+    call per loop.
+    """
+    radius = int(np.ceil(3 * sigma))
+    taps = np.arange(-radius, radius + 1)
+    weights = np.exp(-0.5 * (taps / sigma) ** 2)
+    weights /= weights.sum()
+    loop_start = np.repeat(starts, lengths)
+    loop_length = np.repeat(lengths, lengths)
+    local = np.arange(len(points)) - loop_start
+    out = np.zeros_like(points)
+    for tap, weight in zip(taps, weights, strict=True):
+        out += weight * points[loop_start + (local + tap) % loop_length]
+    return out
 
 
 def _runs(kind: np.ndarray) -> list[tuple[int, int, int, bool]]:
-    """Maximal runs of equal non-zero kind around a closed loop.
+    """Maximal runs of equal non-zero kind around a closed loop, ``(start, stop, kind, closed)``.
 
-    Returns ``(start, stop, kind, closed)`` with indices into the loop rolled so that no run
-    wraps around (``start``/``stop`` refer to the rolled order, see the caller).
+    ``stop`` may exceed the loop length for a run that wraps past the loop's first point.
     """
     if np.all(kind == kind[0]):
         return [(0, len(kind), int(kind[0]), True)] if kind[0] else []
@@ -257,21 +315,42 @@ def _runs(kind: np.ndarray) -> list[tuple[int, int, int, bool]]:
             for a, b in zip(bounds[:-1], bounds[1:], strict=True) if kind[a]]
 
 
-def _resample(points: np.ndarray, closed: bool, spacing: float) -> np.ndarray | None:
-    """Uniform arc-length samples, as close to ``spacing`` apart as a whole count allows."""
-    path = np.vstack([points, points[:1]]) if closed else points
-    step = np.diff(path, axis=0)
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(step[:, 0], step[:, 1]))])
-    total = s[-1]
-    if total <= 0:
-        return None
-    if closed:
-        n = max(3, int(round(total / spacing)))
-        t = np.arange(n) * (total / n)
-    else:
-        n = max(2, int(round(total / spacing)) + 1)
-        t = np.linspace(0.0, total, n)
-    return np.column_stack([np.interp(t, s, path[:, 0]), np.interp(t, s, path[:, 1])])
+def _resample_runs(points: np.ndarray, runs: list[np.ndarray], closed: list[bool],
+                   spacing: float, min_length: float):
+    """Uniform arc-length samples of many polylines at once.
+
+    Each run is given by indices into ``points``; a closed run repeats its first index at
+    the end. Samples are as close to ``spacing`` apart as a whole count allows. Runs are laid
+    end to end on one arc-length axis, each shifted past the previous one, so that two
+    ``np.interp`` calls resample them all. Yields ``(run number, samples)`` for the runs at
+    least ``min_length`` long.
+    """
+    index = np.concatenate(runs)
+    sizes = np.array([len(r) for r in runs])
+    first = np.cumsum(sizes) - sizes
+    path = points[index]
+    step = np.hypot(*np.diff(path, axis=0).T)
+    step[first[1:] - 1] = 0.0  # no length between the end of a run and the next start
+    arc = np.r_[0.0, np.cumsum(step)]
+    totals = arc[first + sizes - 1] - arc[first]
+    is_closed = np.array(closed)
+    counts = np.where(is_closed, np.maximum(3, np.round(totals / spacing)),
+                      np.maximum(2, np.round(totals / spacing) + 1)).astype(np.int64)
+    keep = totals >= max(min_length, 1e-9)
+    # Lay run k on [offset_k, offset_k + total_k], with a gap of 1 before the next run.
+    offsets = np.cumsum(np.r_[0.0, totals[:-1] + 1.0]) - arc[first]
+    axis = arc + np.repeat(offsets, sizes)
+    intervals = np.where(is_closed, totals / counts, totals / np.maximum(counts - 1, 1))
+    kept = np.flatnonzero(keep)
+    n = counts[kept]
+    local = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    t = np.repeat(offsets[kept] + arc[first[kept]], n) + local * np.repeat(intervals[kept], n)
+    x = np.interp(t, axis, path[:, 0])
+    y = np.interp(t, axis, path[:, 1])
+    samples = np.column_stack([x, y])
+    bounds = np.cumsum(n) - n
+    for k, start, count in zip(kept, bounds, n, strict=True):
+        yield int(k), samples[start:start + count]
 
 
 def extract_bone_curves(
@@ -321,60 +400,46 @@ def extract_bone_curves(
         if not (np.isfinite(value) and value >= 0):
             raise InputError(f"expected a non-negative number, got {value!r}", argument=name)
     h, w = buffers.bone_ids.shape
-    curves: list[BoneCurve] = []
-    bx, by, bw, bh = cv2.boundingRect(buffers.mask.view(np.uint8))
-    if bw == 0:
+    window = _Window.around(buffers)
+    if window is None:
         return FrameCurves((), w, h)
-    # Work inside the figure's bounding box plus one pixel, so that everything outside the
-    # crop is background and whole-image passes cost only the figure's area.
-    top, left = max(by - 1, 0), max(bx - 1, 0)
-    window = np.s_[top:min(by + bh + 1, h), left:min(bx + bw + 1, w)]
-    ids, depth = buffers.bone_ids[window], np.ascontiguousarray(buffers.depth[window])
-    removed = _occluded_edges(depth, ids >= 0, depth_jump) if self_occlusion else None
-    regions = ids.astype(np.int32) + 1
-    if removed is not None:
-        regions[removed] = 0
-    origin = np.array([left, top], dtype=np.float64)
-    ch, cw = ids.shape
+    removed = np.zeros(window.ids.size, dtype=bool)
+    if self_occlusion:
+        removed[_occluded_edges(window, depth_jump)] = True
+    regions = window.ids + np.int16(1)
+    regions.ravel()[removed] = 0
+    width = window.ids.shape[1]
     loops: list[np.ndarray] = []
     loop_bones: list[int] = []
-    for label, box in enumerate(ndimage.find_objects(regions), start=1):
-        if box is None:
-            continue
-        y0, x0 = max(box[0].start - 1, 0), max(box[1].start - 1, 0)
-        y1, x1 = min(box[0].stop + 1, ch), min(box[1].stop + 1, cw)
-        crop = (regions[y0:y1, x0:x1] == label).astype(np.uint8)
+    for label, y0, y1, x0, x1 in _region_boxes(regions):
+        crop = (regions[y0 - 1:y1 + 1, x0 - 1:x1 + 1] == label).view(np.uint8)
         contours, _ = cv2.findContours(crop, cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE,
-                                       offset=(int(x0), int(y0)))
+                                       offset=(x0 - 1, y0 - 1))
         for contour in contours:
             if len(contour) >= 3:
-                loops.append(contour[:, 0, :])
+                loops.append(contour[:, 0, 1] * width + contour[:, 0, 0])
                 loop_bones.append(label - 1)
     if not loops:
         return FrameCurves((), w, h)
-    # Classify the boundary pixels of every loop in one vectorised pass.
+    # Classify and smooth the boundary pixels of every loop in one vectorised pass.
     lengths = np.array([len(loop) for loop in loops])
-    xy = np.concatenate(loops)
-    kinds, positions = _classify(xy[:, 1], xy[:, 0], np.repeat(loop_bones, lengths), ids,
-                                 depth, removed, depth_jump)
-    positions += origin
-    ends = np.cumsum(lengths)
-    for bone, stop_all, n in zip(loop_bones, ends, lengths, strict=True):
-        kind = kinds[stop_all - n:stop_all]
-        runs = _runs(kind)
-        if not runs:
-            continue
-        shift = runs[0][0]
-        loop_positions = np.roll(positions[stop_all - n:stop_all], -shift, axis=0)
-        for start, stop, code, closed in runs:
-            raw = loop_positions[start - shift:stop - shift]
-            if smoothing_px > 0 and len(raw) > 2:
-                raw = ndimage.gaussian_filter1d(raw, smoothing_px, axis=0,
-                                                mode="wrap" if closed else "nearest")
-            points = _resample(raw, closed, spacing_px)
-            if points is None:
-                continue
-            curve = BoneCurve(bone, _KIND_CODES[code], points, closed, bezier_error_px)
-            if curve.length >= min_length_px:
-                curves.append(curve)
+    starts = np.cumsum(lengths) - lengths
+    kinds, positions = _classify(np.concatenate(loops), np.repeat(loop_bones, lengths),
+                                 window, removed, depth_jump)
+    positions += window.origin
+    if smoothing_px > 0:
+        positions = _smooth_loops(positions, starts, lengths, smoothing_px)
+    runs, run_bones, run_kinds, run_closed = [], [], [], []
+    for bone, start, n in zip(loop_bones, starts, lengths, strict=True):
+        for a, b, code, closed in _runs(kinds[start:start + n]):
+            local = np.arange(a, b + 1 if closed else b) % n
+            runs.append(start + local)
+            run_bones.append(bone)
+            run_kinds.append(_KIND_CODES[code])
+            run_closed.append(closed)
+    if not runs:
+        return FrameCurves((), w, h)
+    curves = [BoneCurve(run_bones[k], run_kinds[k], points, run_closed[k], bezier_error_px)
+              for k, points in _resample_runs(positions, runs, run_closed, spacing_px,
+                                              min_length_px)]
     return FrameCurves(tuple(curves), w, h)

@@ -299,6 +299,15 @@ class FrameRenderer:
         gl.glDisable(gl.GL_MULTISAMPLE)
         gl.glEnable(gl.GL_DEPTH_TEST)
         gl.glDepthFunc(gl.GL_LESS)
+        depth = np.full((height, width), np.inf, dtype=np.float32)
+        bone_ids = np.full((height, width), BACKGROUND_BONE, dtype=np.int16)
+        x0, y0, x1, y1 = _screen_box(v, camera)
+        if x1 <= x0 or y1 <= y0 or not self._index_count:
+            return FrameBuffers(depth, bone_ids)
+        # Software GL pays per pixel for clearing, rasterising and reading back, so all
+        # three are confined to the mesh's screen box; the rest is background by definition.
+        gl.glEnable(gl.GL_SCISSOR_TEST)
+        gl.glScissor(x0, y0, x1 - x0, y1 - y0)
         gl.glClearBufferfv(gl.GL_COLOR, 0, np.array([np.inf, 0, 0, 0], dtype=np.float32))
         gl.glClearBufferiv(gl.GL_COLOR, 1, np.array([BACKGROUND_BONE, 0, 0, 0], dtype=np.int32))
         gl.glClearBufferfv(gl.GL_DEPTH, 0, np.array([1.0], dtype=np.float32))
@@ -312,18 +321,38 @@ class FrameRenderer:
         gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self._bone_texture)
         gl.glUniform1i(self._loc_bones, 0)
         gl.glBindVertexArray(self._vao)
-        if self._index_count:
-            positions = np.ascontiguousarray(v, dtype=np.float32)
-            gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._vbo)
-            gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
-            gl.glDrawElements(gl.GL_TRIANGLES, self._index_count, gl.GL_UNSIGNED_INT,
-                              ctypes.c_void_p(0))
-        depth = np.empty((height, width), dtype=np.float32)
-        bone_ids = np.empty((height, width), dtype=np.int16)
+        positions = np.ascontiguousarray(v, dtype=np.float32)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._vbo)
+        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
+        gl.glDrawElements(gl.GL_TRIANGLES, self._index_count, gl.GL_UNSIGNED_INT,
+                          ctypes.c_void_p(0))
+        gl.glDisable(gl.GL_SCISSOR_TEST)
+        # Read the box straight into the full-size arrays: rows are `width` pixels apart.
         gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
+        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, width)
         gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT0)
-        gl.glReadPixels(0, 0, width, height, gl.GL_RED, gl.GL_FLOAT, depth.ctypes.data)
+        gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RED, gl.GL_FLOAT,
+                        depth[y0:, x0:].ctypes.data)
         gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT1)
-        gl.glReadPixels(0, 0, width, height, gl.GL_RED_INTEGER, gl.GL_SHORT,
-                        bone_ids.ctypes.data)
+        gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RED_INTEGER, gl.GL_SHORT,
+                        bone_ids[y0:, x0:].ctypes.data)
+        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, 0)
         return FrameBuffers(depth, bone_ids)
+
+
+def _screen_box(vertices: np.ndarray, camera: Camera) -> tuple[int, int, int, int]:
+    """Pixel box ``(x0, y0, x1, y1)`` (exclusive ends) holding every rasterised pixel.
+
+    The whole image when a perspective camera has vertices at or behind its near plane,
+    where projected coordinates do not bound the triangles.
+    """
+    if len(vertices) == 0:
+        return 0, 0, 0, 0
+    if not camera.is_orthographic and camera.view_depth(vertices).min() <= camera.znear:
+        return 0, 0, camera.width, camera.height
+    px = camera.project(vertices)
+    lo = np.floor(px.min(axis=0)).astype(int) - 1
+    hi = np.ceil(px.max(axis=0)).astype(int) + 1
+    lo = np.clip(lo, 0, [camera.width, camera.height])
+    hi = np.clip(hi, 0, [camera.width, camera.height])
+    return int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])

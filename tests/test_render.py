@@ -150,3 +150,19 @@ def test_no_egl_raises_a_helpful_error():
         __EGL_VENDOR_LIBRARY_FILENAMES="/nonexistent/egl_vendor.json",
         PYOPENGL_PLATFORM="egl")
     assert "PYOPENGL_PLATFORM" in out.stdout and "libegl1" in out.stdout, out.stderr
+
+
+def test_mesh_partly_outside_the_image(renderer, sphere):
+    v, f, bones = sphere
+    cam = Camera.orthographic_view(np.zeros(3), 1.25, 0, 0, 200, 100)  # 40 px per metre
+    buf = renderer.render(v + [2.5, 0.0, 0.0], f, bones, cam)  # centre at the right edge
+    assert abs(buf.mask.sum() / (0.5 * np.pi * 40 ** 2) - 1) < 0.03
+    assert buf.mask[:, -1].sum() > 75 and not buf.mask[:, :150].any()
+
+
+def test_perspective_camera_inside_a_box_sees_the_walls(renderer):
+    room = trimesh.creation.box(extents=(4.0, 4.0, 4.0))  # camera inside: vertices behind it
+    cam = Camera.perspective_view(np.zeros(3), 0.5, 0, 0, 64, 48, yfov_deg=60, znear=0.05)
+    buf = renderer.render(room.vertices, room.faces, np.zeros(len(room.faces), int), cam)
+    assert buf.mask.all()
+    np.testing.assert_allclose(buf.depth[24, 32], 2.5, atol=1e-4)  # far wall at z = -2
