@@ -194,8 +194,11 @@ def test_shared_files_upright_facing_forward_feet_on_ground(shared_data: Path, p
     feet = pos[:, [sk.index(k) for k in ("left_ankle", "right_ankle", "left_toe",
                                          "right_toe")], 1].min(axis=1)
     rest_foot = sk.rest_positions[:, 1].min()
-    assert abs(np.percentile(feet, 5) - rest_foot) < 1e-6
     assert feet.min() > rest_foot - 0.05
+    # No floating: within every 2 s stretch some foot comes down to the ground.
+    chunk = max(1, int(2.0 * result.motion.fps))
+    lows = [feet[i:i + chunk].min() - rest_foot for i in range(0, len(feet), chunk)]
+    assert max(abs(v) for v in lows) < 0.03, lows
 
 
 @pytest.mark.parametrize("path", shared_bvh_files(), ids=lambda p: p.name)
@@ -213,6 +216,14 @@ def test_shared_files_motion_is_continuous(shared_data: Path, path: Path,
     # A twist flip turns a joint ~180 degrees in one frame; the fastest real step measured is
     # 65 degrees (fair1_dab at 30 fps, whose source arm itself jumps 18 degrees a frame).
     assert step[first:].max() < 90.0, step[first:].max()
+
+
+def test_shared_jumps_still_leave_the_ground(shared_data: Path) -> None:
+    result = retarget(read_bvh(shared_data / "bvh" / "animateddrawings" / "fair1_jumping.bvh"))
+    sk = result.motion.skeleton
+    feet = [sk.index(k) for k in ("left_ankle", "right_ankle", "left_toe", "right_toe")]
+    lift = (result.motion.positions[:, feet, 1] - sk.rest_positions[feet, 1]).min(axis=1)
+    assert lift.max() > 0.2
 
 
 def test_cmu_01_01_is_fast(shared_data: Path) -> None:

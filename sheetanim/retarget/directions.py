@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import percentile_filter, uniform_filter1d
 from scipy.spatial.transform import Rotation
 
 from sheetanim.bvh_kinematics import (
@@ -45,6 +46,8 @@ _STRAIGHT, _BENT = 0.05, 0.2
 _OPPOSED_STRAIGHT, _OPPOSED_BENT = 0.35, 0.5
 # Fraction of frames whose lowest foot point may lie below the ground (tracking noise).
 _GROUND_PERCENTILE = 5.0
+# Span over which the ground level may drift (capture floors drift; jumps are shorter).
+_GROUND_WINDOW_S = 1.5
 # A rest-pose direction further than this from what the posed frames say (median) is wrong.
 _PLAUSIBLE_DEG = 45.0
 _LEG_JOINTS = ("left_hip", "left_knee", "left_ankle", "right_hip", "right_knee", "right_ankle")
@@ -327,6 +330,30 @@ def _world_rotations(skeleton: Skeleton, points: dict[str, np.ndarray],
     return world
 
 
+def ground_level(lowest_foot: np.ndarray, fps: float) -> np.ndarray:
+    """Height of the ground under the feet per frame, robust to jumps and floor drift.
+
+    A low running percentile over a window longer than any jump follows a floor that drifts
+    (Rokoko captures float by tens of centimetres for seconds) while jumps stay in the air;
+    a running mean over half the window then removes its steps.
+
+    Parameters
+    ----------
+    lowest_foot : (F,) float64
+        Height of the lowest foot point per frame.
+    fps : float
+
+    Returns
+    -------
+    (F,) float64
+    """
+    window = max(1, int(round(_GROUND_WINDOW_S * fps)))
+    if window >= len(lowest_foot):
+        return np.full(len(lowest_foot), np.percentile(lowest_foot, _GROUND_PERCENTILE))
+    low = percentile_filter(lowest_foot, _GROUND_PERCENTILE, size=window, mode="nearest")
+    return uniform_filter1d(low, size=max(1, window // 2), mode="nearest")
+
+
 def retarget(
     source: BvhData,
     skeleton: Skeleton | None = None,
@@ -397,8 +424,8 @@ def retarget(
     root[:, [0, 2]] -= root[0, [0, 2]]
     feet = [skeleton.index(k) for k in ("left_ankle", "left_toe", "right_ankle", "right_toe")]
     _, canonical_positions = skeleton.forward_kinematics(quats, root)
-    ground = np.percentile(canonical_positions[:, feet, 1].min(axis=1), _GROUND_PERCENTILE)
-    root[:, 1] += rest[feet, 1].min() - ground
+    root[:, 1] += rest[feet, 1].min() - ground_level(
+        canonical_positions[:, feet, 1].min(axis=1), source.fps)
 
     # The unit guess takes the source for an adult of the canonical skeleton's build.
     canonical = canonical_skeleton()
