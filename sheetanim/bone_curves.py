@@ -32,9 +32,9 @@ CURVE_KINDS = (SILHOUETTE, OCCLUDING)
 
 _KIND_CODES = {1: SILHOUETTE, 2: OCCLUDING}
 # 8-neighbourhood as (dy, dx); the first four are the 4-neighbours.
-_RIM_RATIO = 3.0
 _PAD = 2
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+_SQUARE = np.ones((3, 3), np.uint8)
 _NEIGHBOURS = np.array([(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)])
 
 
@@ -156,23 +156,21 @@ class FrameCurves:
         return np.concatenate([np.full(len(c.points), c.bone) for c in self.curves])
 
 
-def _jump_excess(far: np.ndarray, near: np.ndarray, near_beyond: np.ndarray) -> np.ndarray:
-    """How far ``far`` lies behind the near surface extrapolated one pixel past its edge.
+def _jump_excess(far: np.ndarray, near: np.ndarray, far_beyond: np.ndarray) -> np.ndarray:
+    """How far the far surface, extended under the near pixel, lies behind it.
 
-    Hand-written: a plain depth difference mistakes the steep but continuous depth at a
-    surface's rim for an occlusion (a sphere of radius r seen at pixel size s steps about
-    sqrt(2 r s) between its outermost pixels). Subtracting the near surface's own step toward
-    its edge (from ``near_beyond`` to ``near``, when it recedes) leaves only the
-    discontinuity. Where the jump is under ``_RIM_RATIO`` times that step it is taken for the
-    rim itself, whatever the scale: the depth of a smooth convex rim sampled at pixel centres
-    grows like sqrt(distance to the rim), and its outermost step is at most
-    1 / (sqrt(2) - 1) ~ 2.4 times the step before it.
+    Hand-written: a plain depth difference between neighbours mistakes steep but continuous
+    depth for an occlusion (the rim of a sphere of radius r seen at pixel size s steps about
+    sqrt(2 r s) between its outermost pixels; a plane seen nearly edge-on steps evenly).
+    Extrapolating the far surface one pixel toward the near one, from its own step
+    ``far_beyond -> far`` (when it recedes), leaves only the discontinuity: on a steep plane
+    the steps cancel, along a convex rim each step outward is larger than the last, and a
+    far pixel with background beyond it is the rim itself, never a surface behind.
     """
-    with np.errstate(invalid="ignore"):  # inf - inf where both pixels are background
-        step = near - near_beyond
+    with np.errstate(invalid="ignore"):  # inf - inf where pixels are background
+        step = far_beyond - far
         slope = np.where(step > 0, step, 0.0)  # nan (both background) compares False
-        gap = far - near
-        return np.where(gap > _RIM_RATIO * slope, gap - slope, 0.0)
+        return (far - near) - slope
 
 
 @dataclass(frozen=True)
@@ -204,7 +202,7 @@ class _Window:
 
 
 def occluded_edge_pixels(buffers: FrameBuffers, depth_jump: float) -> np.ndarray:
-    """(H, W) bool: covered pixels just behind a depth jump (a 4-neighbour is in front).
+    """(H, W) bool: covered pixels just behind a depth jump (an 8-neighbour is in front).
 
     A bone folding over itself (an arm bent toward the camera, a foot seen from the front)
     shows one bone id on both sides of an occluding edge. Taking the farther pixel of every
@@ -225,15 +223,17 @@ def occluded_edge_pixels(buffers: FrameBuffers, depth_jump: float) -> np.ndarray
 def _occluded_edges(window: _Window, depth_jump: float) -> np.ndarray:
     """Flat indices into the window of the pixels :func:`occluded_edge_pixels` finds."""
     depth = window.depth
-    # Cheap superset first (a 4-neighbour nearer by more than the jump), exact test after.
-    nearest = cv2.erode(depth, _CROSS, borderType=cv2.BORDER_REPLICATE)
+    # Cheap superset first (a neighbour nearer by more than the jump), exact test after.
+    nearest = cv2.erode(depth, _SQUARE, borderType=cv2.BORDER_REPLICATE)
     with np.errstate(invalid="ignore"):  # inf - inf on the background
         candidates = np.flatnonzero((depth - nearest > depth_jump) & (window.ids >= 0))
     flat = depth.ravel()
     far = flat[candidates]
     back = np.zeros(len(candidates), dtype=bool)
-    for step in window.offsets(_NEIGHBOURS[:4]):
-        excess = _jump_excess(far, flat[candidates + step], flat[candidates + 2 * step])
+    # All 8 directions: the removed pixels along a diagonal edge must be a 4-connected strip,
+    # or the 8-connected tracer would join the two surfaces through the gaps.
+    for step in window.offsets(_NEIGHBOURS):
+        excess = _jump_excess(far, flat[candidates + step], flat[candidates - step])
         back |= excess > depth_jump
     return candidates[back]
 
@@ -267,7 +267,7 @@ def _classify(flat_index: np.ndarray, bones: np.ndarray, window: _Window,
     outside = (n_ids != bones[:, None]) | removed[neighbour]
     background = n_ids < 0
     farther = _jump_excess(depth[neighbour], depth[flat_index][:, None],
-                           depth[flat_index[:, None] - steps]) > depth_jump
+                           depth[neighbour + steps]) > depth_jump
     occluding = outside & ~background & farther
     silhouette = outside & background
     is_silhouette = silhouette.any(axis=1)
