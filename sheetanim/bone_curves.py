@@ -31,10 +31,10 @@ OCCLUDING = "occluding"
 CURVE_KINDS = (SILHOUETTE, OCCLUDING)
 
 _KIND_CODES = {1: SILHOUETTE, 2: OCCLUDING}
-# 8-neighbourhood as (dy, dx); the first four are the 4-neighbours.
-_PAD = 2
+_PAD = 2  # background border around the working window: neighbour lookups reach 2 pixels
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 _SQUARE = np.ones((3, 3), np.uint8)
+# 8-neighbourhood as (dy, dx); the first four are the 4-neighbours.
 _NEIGHBOURS = np.array([(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)])
 
 
@@ -370,9 +370,11 @@ def extract_bone_curves(
     buffers : FrameBuffers
         Depth and bone ids of one rendered frame.
     depth_jump : float
-        Smallest view-depth step, metres, between neighbouring pixels that counts as one
-        surface occluding another. Must exceed the depth change between neighbouring pixels
-        of one continuous surface (steepest near the silhouette).
+        Smallest depth gap, metres of view depth, between a pixel and the surface beyond its
+        edge (extrapolated one pixel from that surface's own slope) that counts as the pixel
+        occluding it. Continuous surfaces, even steep ones near their rims, stay under it;
+        the default suits human-sized figures (a forearm resting on the chest is ~0.1 m in
+        front of it).
     spacing_px : float
         Distance between consecutive output samples along each curve, pixels.
     bezier_error_px : float

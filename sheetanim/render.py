@@ -109,8 +109,8 @@ def _check_mesh(vertices: np.ndarray, faces: np.ndarray, face_bones: np.ndarray)
         raise InputError(f"expected (V, 3) positions, got {v.shape}", argument="vertices")
     if f.ndim != 2 or f.shape[1] != 3 or (f.size and (f.min() < 0 or f.max() >= len(v))):
         raise InputError(f"expected (T, 3) indices into {len(v)} vertices", argument="faces")
-    if b.shape != (len(f),) or (b.size and (b.min() < 0 or b.max() > np.iinfo(np.int16).max)):
-        raise InputError(f"expected ({len(f)},) non-negative bone indices", argument="face_bones")
+    if b.shape != (len(f),) or (b.size and (b.min() < 0 or b.max() >= np.iinfo(np.int16).max)):
+        raise InputError(f"expected ({len(f)},) bone indices in 0..32766", argument="face_bones")
     return v, f, b
 
 
@@ -274,7 +274,7 @@ class FrameRenderer:
         faces : (T, 3) int
             Triangles as vertex indices; both sides are drawn.
         face_bones : (T,) int
-            Bone (joint index) of each face, 0..32767.
+            Bone (joint index) of each face, 0..32766.
         camera : Camera
             Viewpoint and image size.
 
