@@ -28,8 +28,8 @@ from sheetanim.skinning import skin
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZES = (512, 1024)
-FRAMES = 36
-WARMUP = 3
+FRAMES = 48
+WARMUP = 10
 
 
 def figure():
