@@ -1,0 +1,270 @@
+"""Project folders ``NAME.sheetanim/`` (serialisation only).
+
+Layout::
+
+    NAME.sheetanim/
+        project.json          schema_version, created_by, name, views, joints, registration,
+                              extras
+        sources/front.png     copies of the source images (one file when both views share a
+                              sheet), so the project is self-contained
+        masks/front.png       each view's mask, box-sized, white on black
+        contours/front.json   each view's contour, [[x, y], ...] source-image pixels
+
+``project.json`` names every other file by its path relative to the folder. Joints are
+``{view: {joint: [x, y] or null}}`` in source-image pixels.
+
+Saving is atomic at the level of the whole folder: everything is written into a temporary
+sibling ``.NAME.sheetanim.new-*``, then the old folder is renamed to ``.NAME.sheetanim.old-*``,
+the new one renamed into place and the old one deleted. An interrupted save leaves the old
+project intact (before the first rename) or the complete new one (after the second); between
+the two renames, which only a crash can split, the old project waits in ``.old-*``, and
+:func:`load_project` says so.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import imageio.v3 as iio
+import numpy as np
+
+from sheetanim import __version__
+from sheetanim.errors import InputError
+from sheetanim.io.atomic import write_atomically
+from sheetanim.io.images import write_png
+from sheetanim.project import Project
+from sheetanim.sheet import SheetView, ViewJoints
+
+#: The project.json schema this version writes and the newest it reads.
+SCHEMA_VERSION = 1
+PROJECT_SUFFIX = ".sheetanim"
+PROJECT_JSON = "project.json"
+
+
+def save_project(project: Project, folder: str | os.PathLike) -> Path:
+    """Write ``project`` as the folder ``folder``, replacing it atomically if it exists.
+
+    Parameters
+    ----------
+    project : Project
+    folder : str or PathLike
+        Target folder, conventionally ``NAME.sheetanim``. An existing folder must be a
+        sheetanim project (hold ``project.json``) or be empty; it is replaced as a whole.
+
+    Returns
+    -------
+    Path
+        The folder.
+    """
+    folder = Path(folder)
+    if folder.exists():
+        if not folder.is_dir():
+            raise InputError("exists and is not a folder: expected a project folder to write",
+                             path=folder)
+        if any(folder.iterdir()) and not (folder / PROJECT_JSON).is_file():
+            raise InputError(f"is a folder that is not a sheetanim project (no {PROJECT_JSON}):"
+                             f" refusing to replace it", path=folder)
+    _check_json("registration", project.registration, folder)
+    _check_json("extras", project.extras, folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.new-", dir=folder.parent))
+    try:
+        _write_folder(project, staging)
+        _swap_into_place(staging, folder)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return folder
+
+
+def load_project(folder: str | os.PathLike) -> Project:
+    """Read a project folder written by :func:`save_project`; never modifies anything.
+
+    Raises
+    ------
+    InputError
+        Missing folder or files, broken JSON (with line and column), a schema newer than this
+        sheetanim reads, or contents that are not what the schema says.
+    """
+    folder = Path(folder)
+    path = folder / PROJECT_JSON
+    if not path.is_file():
+        hint = ""
+        leftovers = sorted(folder.parent.glob(f".{folder.name}.old-*")) if folder.name else []
+        if leftovers:
+            hint = (f" ({leftovers[-1].name} beside it is the project from before an "
+                    f"interrupted save: rename it to {folder.name})")
+        raise InputError(f"no {PROJECT_JSON}: expected a sheetanim project folder{hint}",
+                         path=folder)
+    text = path.read_text(encoding="utf-8", errors="replace")
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"broken JSON at column {exc.colno}: {exc.msg}", path=path,
+                         line=exc.lineno) from exc
+    if not isinstance(data, dict):
+        raise InputError("expected a JSON object", path=path)
+    version = data.get("schema_version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise InputError(f"expected an integer schema_version >= 1, got {version!r}", path=path)
+    if version > SCHEMA_VERSION:
+        raise InputError(f"written by a newer sheetanim ({data.get('created_by', 'unknown')}, "
+                         f"schema_version {version}): this sheetanim {__version__} reads "
+                         f"schema_version {SCHEMA_VERSION} at most; upgrade sheetanim",
+                         path=path)
+    name = _field(data, "name", str, path)
+    view_data = _field(data, "views", dict, path)
+    views, sources = {}, {}
+    for key, entry in view_data.items():
+        views[key], source = _read_view(key, entry, folder, path)
+        if source is not None:
+            sources[key] = source
+    joints = {key: _read_joints(key, entry, path)
+              for key, entry in _field(data, "joints", dict, path).items()}
+    registration = data.get("registration")
+    if registration is not None and not isinstance(registration, dict):
+        raise InputError("expected registration to be an object or null", path=path)
+    extras = data.get("extras", {})
+    if not isinstance(extras, dict):
+        raise InputError("expected extras to be an object", path=path)
+    try:
+        return Project(name=name, views=views, joints=joints, source_images=sources,
+                       registration=registration, extras=extras)
+    except InputError as exc:
+        raise InputError(exc.message, argument=exc.argument, path=path) from exc
+
+
+def _check_json(name: str, value: Any, folder: Path) -> None:
+    try:
+        json.dumps(value, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"expected JSON-serialisable data without NaN ({exc})",
+                         argument=name, path=folder) from exc
+
+
+def _write_folder(project: Project, staging: Path) -> None:
+    copied: dict[Path, str] = {}
+    views, joints = {}, {}
+    for key, view in project.views.items():
+        source = project.source_images.get(key) or view.source
+        rel_source = None
+        if source is not None:
+            origin = Path(source).resolve()
+            if origin not in copied:
+                if not origin.is_file():
+                    raise InputError(f"source image of the {key} view is missing: expected "
+                                     f"the file it was traced from", path=source)
+                shared = [k for k, v in project.views.items()
+                          if Path(project.source_images.get(k) or v.source or "").resolve()
+                          == origin]
+                stem = "sheet" if len(shared) > 1 else key
+                rel = f"sources/{stem}{origin.suffix.lower()}"
+                (staging / "sources").mkdir(exist_ok=True)
+                shutil.copyfile(origin, staging / rel)
+                copied[origin] = rel
+            rel_source = copied[origin]
+        mask_rel, contour_rel = f"masks/{key}.png", f"contours/{key}.json"
+        write_png(staging / mask_rel, np.where(view.mask, 255, 0).astype(np.uint8))
+        contour = [[round(float(x), 3), round(float(y), 3)] for x, y in view.contour]
+        write_atomically(staging / contour_rel,
+                         lambda f, c=contour: f.write(json.dumps(c).encode()))
+        views[key] = {"source": rel_source, "image_size": [int(v) for v in view.image_size],
+                      "box": [int(v) for v in view.box], "mask": mask_rel,
+                      "contour": contour_rel}
+    for key, view_joints in project.joints.items():
+        joints[key] = {n: None if np.any(np.isnan(p)) else [float(p[0]), float(p[1])]
+                       for n, p in zip(view_joints.names, view_joints.positions, strict=True)}
+    data = {"schema_version": SCHEMA_VERSION, "created_by": f"sheetanim {__version__}",
+            "name": project.name, "views": views, "joints": joints,
+            "registration": project.registration, "extras": project.extras}
+    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    write_atomically(staging / PROJECT_JSON, lambda f: f.write(text.encode()))
+
+
+def _swap_into_place(staging: Path, folder: Path) -> None:
+    if not folder.exists():
+        os.rename(staging, folder)
+        return
+    backup = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old-", dir=folder.parent))
+    backup.rmdir()  # only the unique name is wanted: rename needs it absent
+    os.rename(folder, backup)
+    try:
+        os.rename(staging, folder)
+    except BaseException:
+        os.rename(backup, folder)
+        raise
+    shutil.rmtree(backup, ignore_errors=True)
+
+
+def _field(data: dict, key: str, kind: type, path: Path) -> Any:
+    value = data.get(key)
+    if not isinstance(value, kind):
+        raise InputError(f"expected {key!r} to be a JSON {kind.__name__}, got {value!r:.60}",
+                         path=path)
+    return value
+
+
+def _inside(folder: Path, rel: Any, what: str, path: Path) -> Path:
+    if not isinstance(rel, str) or Path(rel).is_absolute() or ".." in Path(rel).parts:
+        raise InputError(f"expected {what} as a path inside the project folder, got {rel!r}",
+                         path=path)
+    target = folder / rel
+    if not target.is_file():
+        raise InputError(f"{what} file {rel} is missing: expected it beside {PROJECT_JSON}",
+                         path=path)
+    return target
+
+
+def _read_view(key: str, entry: Any, folder: Path, path: Path) -> tuple[SheetView, str | None]:
+    if not isinstance(entry, dict):
+        raise InputError(f"expected view {key!r} to be an object", path=path)
+    source = entry.get("source")
+    source_path = None if source is None else str(
+        _inside(folder, source, f"view {key!r} source image", path))
+    mask_path = _inside(folder, entry.get("mask"), f"view {key!r} mask", path)
+    contour_path = _inside(folder, entry.get("contour"), f"view {key!r} contour", path)
+    try:
+        mask = iio.imread(mask_path)
+    except Exception as exc:  # imageio raises plugin-specific types for broken files
+        raise InputError(f"cannot read the mask ({exc}): expected a PNG", path=mask_path) from exc
+    if mask.ndim == 3:
+        mask = mask[..., 0]
+    try:
+        contour = json.loads(contour_path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InputError(f"broken JSON at column {exc.colno}: {exc.msg}", path=contour_path,
+                         line=exc.lineno) from exc
+    try:
+        contour = np.asarray(contour, dtype=np.float64)
+        view = SheetView(name=key, image_size=entry.get("image_size"), box=entry.get("box"),
+                         mask=mask > 127, contour=contour, source=source_path)
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, InputError):
+            raise InputError(exc.message, argument=f"views.{key}.{exc.argument}",
+                             path=path) from exc
+        raise InputError(f"view {key!r}: expected image_size [w, h], box [x0, y0, x1, y1] and "
+                         f"a contour [[x, y], ...] ({exc})", path=path) from exc
+    return view, source_path
+
+
+def _read_joints(key: str, entry: Any, path: Path) -> ViewJoints:
+    if not isinstance(entry, dict):
+        raise InputError(f"expected joints of view {key!r} as {{name: [x, y] or null}}",
+                         path=path)
+    positions = []
+    for name, value in entry.items():
+        if value is None:
+            positions.append([math.nan, math.nan])
+        elif (isinstance(value, list) and len(value) == 2 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+            positions.append([float(value[0]), float(value[1])])
+        else:
+            raise InputError(f"joint {key}.{name}: expected [x, y] or null, got {value!r}",
+                             path=path)
+    return ViewJoints(view=key, names=tuple(entry), positions=np.reshape(positions, (-1, 2)))
