@@ -20,6 +20,7 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from sheetanim.errors import InputError
+from sheetanim.io.atomic import write_atomically
 from sheetanim.rigged_mesh import RiggedMesh
 
 _GLB_MAGIC = 0x46546C67  # b"glTF"
@@ -368,4 +369,4 @@ def write_gltf(path: str | PathLike, mesh: RiggedMesh, *, name: str = "sheetanim
     out = struct.pack("<III", _GLB_MAGIC, 2, total)
     out += struct.pack("<II", len(text), _CHUNK_JSON) + text
     out += struct.pack("<II", len(binary), _CHUNK_BIN) + binary
-    Path(path).write_bytes(out)
+    write_atomically(path, lambda handle: handle.write(out))

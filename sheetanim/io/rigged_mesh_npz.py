@@ -9,8 +9,6 @@ float32, the skeleton as ``joint_names`` (J,) str, ``joint_parents`` (J,) int32,
 
 from __future__ import annotations
 
-import os
-import tempfile
 import zipfile
 from collections.abc import Mapping
 from os import PathLike
@@ -19,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.io.atomic import write_atomically
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.skeleton import Skeleton
 
@@ -52,15 +51,7 @@ def write_rigged_mesh_npz(path: str | PathLike, mesh: RiggedMesh,
     }
     for key, value in (attributes or {}).items():
         arrays[f"attribute_{key}"] = np.array(str(value))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez_compressed(handle, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomically(path, lambda handle: np.savez_compressed(handle, **arrays))
 
 
 def _load(path: str | PathLike) -> dict[str, np.ndarray]:
