@@ -6,14 +6,18 @@ The pipeline, all OpenCV:
    darker or more saturated than its surroundings: an adaptive mean threshold on the darkest
    channel (so yellow crayon counts as much as pencil), with a window a fifth of the image, so
    the uneven light of a photographed page does not count.
-2. **Figures.** Ink is gap-closed (morphological closing with a kernel scaled to the stroke
-   width and the figure's size), its holes filled (flood fill from the border), and the
+2. **Figures.** Ink is gap-closed (morphological closing with a kernel scaled to the
+   figure's size), its holes filled (flood fill from the border), and the
    components large enough to be a character are the figures; specks and text are too small.
 3. **Views.** One figure is a front view; two figures separated by a run of empty columns are
    the front (left) and side (right) views, the sheet split at the middle of the gap. User
    boxes override the split.
-4. **Outline.** Per view: the largest filled component is the character; its outer boundary
+4. **Outline.** Per view: the largest filled component is the character, grown by
+   EDGE_GROWTH of its height to the lines' outer edge; its outer boundary
    (``cv2.findContours``, every pixel) lightly smoothed is the contour.
+
+Gap closing keeps only the closing's additions that border a region they enclose (a bridge
+across a gap), not those filling concave corners open to the outside (between the legs).
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ FIGURE_MIN_AREA = 0.12
 FIGURE_MIN_HEIGHT = 0.35
 #: A figure must also span this fraction of its box's height (smaller marks are specks).
 FIGURE_MIN_BOX_HEIGHT = 0.04
-#: Gap-closing kernel, relative to the figure's height (or two stroke widths when wider).
+#: Gap-closing kernel, relative to the figure's height.
 CLOSING_KERNEL = 0.02
 #: How far the traced region grows to reach the lines' outer edge, relative to the figure's
 #: height (at least 1 px).
@@ -127,19 +131,6 @@ def ink_mask(image: np.ndarray) -> np.ndarray:
     return ink
 
 
-def stroke_width(ink: np.ndarray) -> float:
-    """Typical width of the drawn strokes, pixels (1 when nothing is drawn).
-
-    From the distance to the paper along the strokes' centre lines (the distance transform's
-    ridge): a stroke ``w`` pixels wide reaches ``(w + 1) / 2`` there.
-    """
-    if not ink.any():
-        return 1.0
-    dist = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 3)
-    ridge = ink & (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8)))
-    return float(max(1.0, 2.0 * np.median(dist[ridge]) - 1.0))
-
-
 def _as_rgba(image: np.ndarray, source: str | None) -> np.ndarray:
     image = np.asarray(image)
     if image.dtype != np.uint8:
@@ -176,10 +167,13 @@ def _checked_box(box: Sequence[int], name: str, width: int, height: int,
 
 
 def _closing_kernel_px(ink: np.ndarray) -> int:
-    """Closing kernel size: bridges gaps of a couple of stroke widths, or ~1% of the figure."""
+    """Closing kernel size: CLOSING_KERNEL of the ink's height, so gaps scale with the figure.
+
+    (Stroke width is no guide: colour fills and crayon hatching read as very wide strokes.)
+    """
     rows = np.flatnonzero(ink.any(axis=1))
     extent = float(rows[-1] - rows[0] + 1) if rows.size else 1.0
-    size = max(2.0 * stroke_width(ink), CLOSING_KERNEL * extent, 3.0)
+    size = max(CLOSING_KERNEL * extent, 3.0)
     return int(min(size, 0.05 * extent + 3)) | 1
 
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -183,7 +184,11 @@ def _write_folder(project: Project, staging: Path) -> None:
     data = {"schema_version": SCHEMA_VERSION, "created_by": f"sheetanim {__version__}",
             "name": project.name, "views": views, "joints": joints,
             "registration": project.registration, "extras": project.extras}
-    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    # Lists of numbers on one line keep the file readable where indent=2 alone spreads a point
+    # [x, y] over four lines.
+    text = re.sub(r"\[\s+((?:-?[\d.eE+-]+,\s+)*-?[\d.eE+-]+)\s+\]",
+                  lambda m: "[" + ", ".join(m.group(1).replace(",", " ").split()) + "]",
+                  json.dumps(data, indent=2, allow_nan=False)) + "\n"
     write_atomically(staging / PROJECT_JSON, lambda f: f.write(text.encode()))
 
 

@@ -1,0 +1,114 @@
+"""``sheetanim init FRONT [SIDE] -o NAME.sheetanim``: a project from a model sheet."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sheetanim.errors import InputError
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser(
+        "init", help="create a project from a model sheet",
+        description="Trace the character's views on a model sheet (one image with the front and "
+                    "side views next to each other, two images, or a front view alone), place "
+                    "the joints and save the project folder.")
+    p.add_argument("front", type=Path, metavar="FRONT",
+                   help="PNG/JPEG with the front view (and the side view to its right)")
+    p.add_argument("side", type=Path, metavar="SIDE", nargs="?",
+                   help="PNG/JPEG with the side view, when it is a separate image")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="NAME.sheetanim",
+                   help="project folder to create")
+    p.add_argument("--joints", type=Path, metavar="FILE.json",
+                   help="joints per view {view: {joint: [x, y]}} (or an AnimatedDrawings "
+                        "char_cfg.yaml); joints it leaves out are placed automatically")
+    p.add_argument("--box-front", type=_box, metavar="x0,y0,x1,y1",
+                   help="the front view's rectangle in FRONT, pixels (x1, y1 exclusive)")
+    p.add_argument("--box-side", type=_box, metavar="x0,y0,x1,y1",
+                   help="the side view's rectangle (in SIDE, or in FRONT when there is no SIDE)")
+    p.add_argument("--force", action="store_true", help="replace an existing project")
+    p.set_defaults(run=run)
+
+
+def _box(text: str) -> tuple[int, int, int, int]:
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 4:
+        raise argparse.ArgumentTypeError(f"expected x0,y0,x1,y1 in pixels, got {text!r}")
+    return values  # type: ignore[return-value]
+
+
+def run(args: argparse.Namespace) -> int:
+    from sheetanim.io.project_file import PROJECT_SUFFIX, save_project
+    from sheetanim.io.sheet_image import read_sheet_image
+    from sheetanim.project import Project
+    from sheetanim.sheet_tracing import trace_views
+
+    out: Path = args.output
+    if out.suffix != PROJECT_SUFFIX or not out.stem:
+        raise InputError(f"expected a folder named NAME{PROJECT_SUFFIX}", argument="-o",
+                         path=out)
+    if out.exists() and not args.force:
+        raise InputError("already exists: pass --force to replace it", argument="-o", path=out)
+
+    views, sources = {}, {}
+    if args.side is not None:
+        for name, path, box in (("front", args.front, args.box_front),
+                                ("side", args.side, args.box_side)):
+            boxes = None if box is None else {name: box}
+            views.update(trace_views(read_sheet_image(path), boxes=boxes, views=(name,),
+                                     source=str(path)))
+            sources[name] = str(path)
+    else:
+        given = {n: b for n, b in (("front", args.box_front), ("side", args.box_side)) if b}
+        if "side" in given and "front" not in given:
+            raise InputError("expected --box-front too when the side view is boxed on the "
+                             "same image", argument="--box-side")
+        views = trace_views(read_sheet_image(args.front), boxes=given or None,
+                            views=tuple(given) or None, source=str(args.front))
+        sources = {name: str(args.front) for name in views}
+
+    joints = _joints(views, args.joints)
+    project = Project(name=out.stem, views=views, joints=joints, source_images=sources)
+    save_project(project, out)
+
+    print(f"{out}: {len(views)} view{'s' if len(views) > 1 else ''}")
+    for name, view in views.items():
+        placed = int(np.isfinite(joints[name].positions).all(axis=1).sum())
+        x0, y0, x1, y1 = (int(v) for v in view.box)
+        print(f"  {name:<5}  box {x0},{y0},{x1},{y1}  contour {len(view.contour)} points  "
+              f"height {view.height_px:.0f} px  joints {placed}/{len(joints[name].names)}")
+    return 0
+
+
+def _joints(views: dict, joints_path: Path | None) -> dict:
+    """Joints per view: from the file where given, placed from the mask for the rest."""
+    given = {}
+    if joints_path is not None:
+        from sheetanim.io.joints_file import read_joints_file
+
+        given = read_joints_file(joints_path)
+        extra = sorted(set(given) - set(views))
+        if extra:
+            raise InputError(f"has joints for the {', '.join(extra)} view, which the sheet does "
+                             f"not have (views: {', '.join(views)})", path=joints_path)
+    try:
+        from sheetanim.joint_placement import place_joints, validate_joints
+    except ImportError:  # automatic placement not installed: the file must give every view
+        missing = sorted(set(views) - set(given))
+        if missing:
+            raise InputError(f"automatic joint placement is unavailable: expected --joints "
+                             f"with the {', '.join(missing)} view") from None
+        return given
+    out = {}
+    for name, view in views.items():
+        out[name] = place_joints(view, known=given.get(name))
+        for warning in validate_joints(out[name], view):
+            print(f"sheetanim: warning: {name} view: {warning}", file=sys.stderr)
+    return out
