@@ -23,6 +23,7 @@ import numpy as np
 from sheetanim.bone_curves import extract_bone_curves
 from sheetanim.camera import Camera
 from sheetanim.default_motions import dance
+from sheetanim.frame_geometry import iter_frame_geometry
 from sheetanim.render import FrameRenderer
 from sheetanim.skinning import skin
 
@@ -77,6 +78,19 @@ def main() -> None:
                     times[key].append(1e3 * value)
                 counts.append(len(curves))
             row = {"size_px": size, "frames": FRAMES, "curves_per_frame": float(np.mean(counts))}
+            # Whole-stream throughput, serial against pipelined (curves traced on a worker
+            # thread while the next frame renders), alternated so both see the same load.
+            stream = {False: [], True: []}
+            for _ in range(3):
+                for pipelined in (False, True):
+                    t0 = time.perf_counter()
+                    for _geometry in iter_frame_geometry(mesh, motion, camera, frames=frames,
+                                                         renderer=renderer, pipelined=pipelined):
+                        pass
+                    stream[pipelined].append(1e3 * (time.perf_counter() - t0) / FRAMES)
+            row["stream_serial_ms"] = float(np.median(stream[False]))
+            row["stream_pipelined_ms"] = float(np.median(stream[True]))
+            row["pipelined_speedup"] = row["stream_serial_ms"] / row["stream_pipelined_ms"]
             for key, values in times.items():
                 row[f"{key}_median_ms"] = float(np.median(values))
                 row[f"{key}_mean_ms"] = float(np.mean(values))
@@ -89,18 +103,21 @@ def main() -> None:
         "view": "orthographic, azimuth 30, elevation 10",
         "gl_platform": os.environ.get("PYOPENGL_PLATFORM", "egl"),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
-        "note": "total = skin + render + curves; bezier = lazy fit of every curve, extra",
+        "note": "total = skin + render + curves; bezier = lazy fit of every curve, extra; "
+            "stream = iter_frame_geometry throughput per frame, serial vs pipelined",
         "rows": rows,
     }
     print(f"mesh: {mesh_name}, {len(mesh.vertices)} vertices, {len(faces)} faces")
     print(f"{FRAMES} frames of the dance loop, ms per frame as median (mean)")
-    header = ("size", "skin", "render", "curves", "total", "bezier fit", "curves/frame")
+    header = ("size", "skin", "render", "curves", "total", "bezier fit", "curves/frame",
+              "stream serial", "pipelined", "speedup")
     print("".join(f"{h:>16}" for h in header))
     for row in rows:
         cells = [f"{row['size_px']} px"] + [
             f"{row[k + '_median_ms']:.1f} ({row[k + '_mean_ms']:.1f})"
             for k in ("skin", "render", "curves", "total", "bezier")] + [
-            f"{row['curves_per_frame']:.1f}"]
+            f"{row['curves_per_frame']:.1f}", f"{row['stream_serial_ms']:.1f}",
+            f"{row['stream_pipelined_ms']:.1f}", f"{row['pipelined_speedup']:.2f}x"]
         print("".join(f"{c:>16}" for c in cells))
     out = ROOT / "benchmarks" / "results" / "frame_geometry.json"
     out.parent.mkdir(parents=True, exist_ok=True)
