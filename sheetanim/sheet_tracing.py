@@ -40,8 +40,10 @@ FIGURE_MIN_BOX_HEIGHT = 0.04
 #: Gap-closing kernel, relative to the figure's height.
 CLOSING_KERNEL = 0.02
 #: How far the traced region grows to reach the lines' outer edge, relative to the figure's
-#: height (at least 1 px).
+#: height: at least 1 px, at most EDGE_GROWTH_MAX_PX (antialiasing and blur stay a few pixels
+#: wide on big sheets).
 EDGE_GROWTH = 0.004
+EDGE_GROWTH_MAX_PX = 2
 #: The contour's smoothing, pixels (Gaussian sigma along the curve).
 CONTOUR_SMOOTHING_PX = 1.0
 
@@ -116,11 +118,13 @@ def ink_mask(image: np.ndarray) -> np.ndarray:
     (H, W) bool
     """
     rgba = _as_rgba(image, None)
-    alpha = rgba[..., 3:4].astype(np.float32) / 255.0
-    alpha = np.where(alpha < 0.5, 0.0, alpha)
-    over_white = rgba[..., :3].astype(np.float32) * alpha + 255.0 * (1.0 - alpha)
-    # The darkest channel sees both dark ink and saturated colour on a light page.
-    darkest = np.rint(over_white.min(axis=2)).astype(np.uint8)
+    # The darkest channel sees both dark ink and saturated colour on a light page. Compositing
+    # over white commutes with taking it, so only one channel is blended.
+    darkest = np.minimum(np.minimum(rgba[..., 0], rgba[..., 1]), rgba[..., 2])
+    alpha = rgba[..., 3]
+    if (alpha < 255).any():
+        a = np.where(alpha < 128, 0.0, alpha / 255.0).astype(np.float32)
+        darkest = np.rint(darkest * a + 255.0 * (1.0 - a)).astype(np.uint8)
     height, width = darkest.shape
     window = max(15, int(0.2 * min(height, width)) | 1)
     # Adaptive mean: a pixel is ink when it is this much darker than its window's mean, which
@@ -197,10 +201,11 @@ def _close_gaps(ink: np.ndarray) -> np.ndarray:
     concavities open to the outside stay open. (Hand-written: a reconstruction step OpenCV
     does not offer as one call.)
     """
-    k = _closing_kernel_px(ink)
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
-    ink_u8 = ink.astype(np.uint8)
-    closed = cv2.morphologyEx(ink_u8, cv2.MORPH_CLOSE, kernel) > 0
+    radius = _closing_kernel_px(ink) / 2.0
+    # Closing by a disc as two distance transforms: linear time whatever the radius, where
+    # cv2.morphologyEx with a large elliptic kernel is not.
+    dilated = cv2.distanceTransform((~ink).astype(np.uint8), cv2.DIST_L2, 5) <= radius
+    closed = cv2.distanceTransform(dilated.astype(np.uint8), cv2.DIST_L2, 5) > radius
     enclosed = _fill_holes(closed) & ~closed
     added = closed & ~ink
     if not added.any() or not enclosed.any():
@@ -297,7 +302,7 @@ def _trace_outline(ink: np.ndarray, name: str, source: str | None) -> np.ndarray
     # The threshold keeps the strokes' dark core; their visible edge (antialiasing, photo blur,
     # pencil grain) lies a pixel or two further out. Growing by EDGE_GROWTH of the figure's
     # height puts the outline there, as hand-checked masks of drawings do.
-    radius = max(1, int(round(EDGE_GROWTH * h)))
+    radius = min(max(1, int(round(EDGE_GROWTH * h))), EDGE_GROWTH_MAX_PX)
     grow = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
     return _fill_holes(cv2.dilate(mask.astype(np.uint8), grow) > 0)
 
