@@ -242,7 +242,7 @@ class CharacterDesign:
 
 def _hero() -> CharacterDesign:
     shape = _shape({
-        "head": (1.25, 1.35, 1.3), "neck": (0.8, 1.1, 1.1),
+        "head": (1.35, 1.45, 1.4), "neck": (0.8, 1.1, 1.1),
         "chest": (1.0, 1.15, 1.1), "clavicle": (1.25, 1.1, 1.1),
         "shoulder": (0.95, 1.15, 1.15), "elbow": (0.95, 1.1, 1.1),
         "wrist": (1.2, 1.4, 1.25), "pelvis": (1.0, 0.95, 1.0),
@@ -262,7 +262,7 @@ def _chibi() -> CharacterDesign:
         "spine": (0.7, 1.05, 1.1), "chest": (0.7, 1.0, 1.05), "pelvis": (0.8, 1.0, 1.05),
         "clavicle": (0.8, 1.3, 1.3),
         "shoulder": (0.55, 1.35, 1.35), "elbow": (0.55, 1.35, 1.35), "wrist": (0.8, 1.7, 1.4),
-        "hip": (0.5, 1.15, 1.15), "knee": (0.5, 1.3, 1.3), "ankle": (1.0, 1.5, 1.6),
+        "hip": (0.45, 1.2, 1.2), "knee": (0.45, 1.3, 1.3), "ankle": (1.0, 1.5, 1.6),
     })
     return CharacterDesign(
         name="chibi", shape=shape,

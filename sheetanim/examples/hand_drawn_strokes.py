@@ -188,7 +188,7 @@ def _draw_stroke(coverage: np.ndarray, centre: np.ndarray, normals: np.ndarray, 
                    0.0, 1.0) ** 2
     flick = rng.normal(0.0, 0.8 * style.wobble * scale, size=2)
     wander += ends * np.where(np.arange(n) < n / 2, flick[0], flick[1])
-    points = centre + normals * np.clip(wander, -1.6 * scale, 1.6 * scale)[:, None]
+    points = centre + normals * np.clip(wander, -1.4 * scale, 1.4 * scale)[:, None]
     t = np.linspace(0.0, 1.0, n)
     pressure = rng.uniform(0.8, 1.15)
     profile = 0.3 + 0.7 * np.sin(np.pi * t) ** 0.6  # swell in the middle, taper at both ends

@@ -240,15 +240,24 @@ def _view_box(mask: np.ndarray, pad: float) -> np.ndarray:
 # ----------------------------------------------------------------------------- line art
 
 
-def _outline_curves(mask: np.ndarray) -> list[InkCurve]:
-    """Every boundary between figure and paper (outer outline and holes), closed."""
+def _outline_curves(mask: np.ndarray, inset: float) -> list[InkCurve]:
+    """Every boundary between figure and paper (outer outline and holes), closed, moved
+    ``inset`` pixels into the figure so the line's outer edge stays near the mask's edge."""
     contours, _ = cv2.findContours(mask.view(np.uint8), cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
+    h, w = mask.shape
     out = []
     for contour in contours:
         if len(contour) >= 8:
             points = contour[:, 0, :].astype(np.float64) + 0.5  # pixel centres
             points = gaussian_filter1d(points, 1.5, axis=0, mode="wrap")
-            out.append(InkCurve(points, closed=True, weight=1.0))
+            tangent = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)
+            normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+            normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9)
+            # Holes and outer outlines run opposite ways: find the figure's side by probing.
+            probe = np.round(points + 2.0 * normal).astype(int)
+            inside = mask[np.clip(probe[:, 1], 0, h - 1), np.clip(probe[:, 0], 0, w - 1)]
+            sign = 1.0 if inside.mean() >= 0.5 else -1.0
+            out.append(InkCurve(points + sign * inset * normal, closed=True, weight=1.0))
     return out
 
 
@@ -457,7 +466,7 @@ def generate_model_sheet(design: CharacterDesign, *, height_px: float = 800, see
                                   cameras[view].project(pose.joint_positions))
         view_regions = pixel_regions(buf, pose, mesh, design)
         labels = np.where(buf.mask, view_regions, labels)
-        curves += _outline_curves(buf.mask)
+        curves += _outline_curves(buf.mask, 0.5 * scale)
         curves += [InkCurve(c.points, closed=c.closed, weight=style.interior_weight)
                    for c in extract_bone_curves(buf, min_length_px=6.0 * scale)
                    if c.kind == OCCLUDING]
