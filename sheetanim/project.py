@@ -11,6 +11,7 @@ from types import MappingProxyType
 from typing import Any
 
 from sheetanim.errors import InputError
+from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import VIEW_NAMES, SheetView, ViewJoints
 
 
@@ -33,6 +34,9 @@ class Project:
         Result of registering the template to the sheet (JSON-serialisable); None until then.
     extras : dict
         Later layers (strokes, colours, details, edits), JSON-serialisable, keyed by layer.
+    registered_mesh : RiggedMesh, optional
+        The template registered to the sheet, in its rest pose; set together with
+        ``registration``.
     """
 
     name: str
@@ -41,6 +45,7 @@ class Project:
     source_images: dict[str, str] = field(default_factory=dict)
     registration: dict[str, Any] | None = None
     extras: dict[str, Any] = field(default_factory=dict)
+    registered_mesh: RiggedMesh | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip() or any(
@@ -66,6 +71,8 @@ class Project:
                                  argument="source_images")
         if self.registration is not None and not isinstance(self.registration, dict):
             raise InputError("expected a dict or None", argument="registration")
+        if self.registered_mesh is not None and not isinstance(self.registered_mesh, RiggedMesh):
+            raise InputError("expected a RiggedMesh or None", argument="registered_mesh")
         if not isinstance(self.extras, dict):
             raise InputError("expected a dict", argument="extras")
         # Frozen in spirit: the mappings are read-only views of copies.
@@ -76,9 +83,10 @@ class Project:
         """A copy with the joints of the given views replaced."""
         return replace(self, joints={**self.joints, **joints})
 
-    def with_registration(self, registration: dict[str, Any] | None) -> Project:
-        """A copy with ``registration`` replaced."""
-        return replace(self, registration=registration)
+    def with_registration(self, registration: dict[str, Any] | None,
+                          mesh: RiggedMesh | None = None) -> Project:
+        """A copy with ``registration`` (and the registered mesh) replaced."""
+        return replace(self, registration=registration, registered_mesh=mesh)
 
     def with_extras(self, **layers: Any) -> Project:
         """A copy with the given extras layers added or replaced."""

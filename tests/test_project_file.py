@@ -144,3 +144,21 @@ def test_an_interrupted_swap_is_explained(tmp_path):
     os.rename(folder, tmp_path / ".hero.sheetanim.old-abc123")  # a crash between the renames
     with pytest.raises(InputError, match=r"\.hero\.sheetanim\.old-abc123.*interrupted save"):
         load_project(folder)
+
+
+def test_registered_mesh_is_saved_beside_the_json_and_read_back(tmp_path):
+    from sheetanim.template import load_template
+
+    mesh = load_template()
+    project = _project(tmp_path).with_registration({"iou": {"front": 0.97}}, mesh)
+    folder = save_project(project, tmp_path / "hero.sheetanim")
+    data = json.loads((folder / "project.json").read_text())
+    assert data["registration"] == {"iou": {"front": 0.97}, "mesh": "registration/mesh.npz"}
+    back = load_project(folder)
+    assert back.registration["iou"] == {"front": 0.97}
+    np.testing.assert_allclose(back.registered_mesh.vertices, mesh.vertices, atol=1e-6)
+    np.testing.assert_array_equal(back.registered_mesh.faces, mesh.faces)
+    assert back.registered_mesh.skeleton.names == mesh.skeleton.names
+    (folder / "registration" / "mesh.npz").unlink()
+    with pytest.raises(InputError, match="registered mesh file registration/mesh.npz is missing"):
+        load_project(folder)

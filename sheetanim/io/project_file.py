@@ -9,6 +9,7 @@ Layout::
                               sheet), so the project is self-contained
         masks/front.png       each view's mask, box-sized, white on black
         contours/front.json   each view's contour, [[x, y], ...] source-image pixels
+        registration/mesh.npz the registered template mesh (rest pose), once registered
 
 ``project.json`` names every other file by its path relative to the folder. Joints are
 ``{view: {joint: [x, y] or null}}`` in source-image pixels.
@@ -39,6 +40,7 @@ from sheetanim import __version__
 from sheetanim.errors import InputError
 from sheetanim.io.atomic import write_atomically
 from sheetanim.io.images import write_png
+from sheetanim.io.rigged_mesh_npz import read_rigged_mesh_npz, write_rigged_mesh_npz
 from sheetanim.project import Project
 from sheetanim.sheet import SheetView, ViewJoints
 
@@ -46,6 +48,7 @@ from sheetanim.sheet import SheetView, ViewJoints
 SCHEMA_VERSION = 1
 PROJECT_SUFFIX = ".sheetanim"
 PROJECT_JSON = "project.json"
+MESH_FILE = "registration/mesh.npz"
 
 
 def save_project(project: Project, folder: str | os.PathLike) -> Path:
@@ -131,12 +134,16 @@ def load_project(folder: str | os.PathLike) -> Project:
     registration = data.get("registration")
     if registration is not None and not isinstance(registration, dict):
         raise InputError("expected registration to be an object or null", path=path)
+    mesh = None
+    if registration is not None and "mesh" in registration:
+        mesh = read_rigged_mesh_npz(_inside(folder, registration["mesh"], "registered mesh",
+                                            path))
     extras = data.get("extras", {})
     if not isinstance(extras, dict):
         raise InputError("expected extras to be an object", path=path)
     try:
         return Project(name=name, views=views, joints=joints, source_images=sources,
-                       registration=registration, extras=extras)
+                       registration=registration, extras=extras, registered_mesh=mesh)
     except InputError as exc:
         raise InputError(exc.message, argument=exc.argument, path=path) from exc
 
@@ -181,9 +188,13 @@ def _write_folder(project: Project, staging: Path) -> None:
     for key, view_joints in project.joints.items():
         joints[key] = {n: None if np.any(np.isnan(p)) else [float(p[0]), float(p[1])]
                        for n, p in zip(view_joints.names, view_joints.positions, strict=True)}
+    registration = project.registration
+    if project.registered_mesh is not None:
+        write_rigged_mesh_npz(staging / MESH_FILE, project.registered_mesh)
+        registration = {**(registration or {}), "mesh": MESH_FILE}
     data = {"schema_version": SCHEMA_VERSION, "created_by": f"sheetanim {__version__}",
             "name": project.name, "views": views, "joints": joints,
-            "registration": project.registration, "extras": project.extras}
+            "registration": registration, "extras": project.extras}
     # Lists of numbers on one line keep the file readable where indent=2 alone spreads a point
     # [x, y] over four lines.
     text = re.sub(r"\[\s+((?:-?[\d.eE+-]+,\s+)*-?[\d.eE+-]+)\s+\]",
