@@ -11,34 +11,27 @@ silhouette, white on black, sheet-sized). Try it with
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
+import numpy as np  # noqa: E402
+
 from sheetanim.examples import BUNDLED_EXAMPLE_FILES, bundled_example_sheet  # noqa: E402
-from sheetanim.io.atomic import write_atomically  # noqa: E402
 from sheetanim.io.images import write_png  # noqa: E402
-
-
-def joints_json(document: dict[str, dict[str, list[float]]]) -> str:
-    """The joints document as JSON text, one joint per line."""
-    views = []
-    for view, joints in document.items():
-        rows = ",\n".join(f"    {json.dumps(name)}: {json.dumps(xy)}"
-                           for name, xy in joints.items())
-        views.append(f"  {json.dumps(view)}: {{\n{rows}\n  }}")
-    return "{\n" + ",\n".join(views) + "\n}\n"
+from sheetanim.io.joints_file import write_joints_file  # noqa: E402
+from sheetanim.sheet import ViewJoints  # noqa: E402
 
 
 def main(out_dir: Path) -> None:
     sheet = bundled_example_sheet()
     write_png(out_dir / BUNDLED_EXAMPLE_FILES["sheet"], sheet.image)
-    text = joints_json(sheet.joints_document)
-    write_atomically(out_dir / BUNDLED_EXAMPLE_FILES["joints"],
-                     lambda handle: handle.write(text.encode()))
+    # Rounded to 1/1000 px so the committed file reads well and compares exactly.
+    write_joints_file(out_dir / BUNDLED_EXAMPLE_FILES["joints"],
+                      {view: ViewJoints(view, joints.names, np.round(joints.positions, 3))
+                       for view, joints in sheet.joints.items()})
     for view in ("front", "side"):
         write_png(out_dir / BUNDLED_EXAMPLE_FILES[f"{view}_mask"],
                   sheet.masks[view].astype("uint8") * 255)

@@ -18,6 +18,7 @@ from sheetanim.examples import (
     bundled_example_sheet,
     generate_model_sheet,
 )
+from sheetanim.io.joints_file import read_joints_file
 from sheetanim.render import FrameRenderer
 from sheetanim.skeleton import CANONICAL_JOINTS, END_JOINTS
 from sheetanim.skinning import skin
@@ -240,6 +241,9 @@ def test_bundled_example_matches_fresh_generation(renderer):
     assert diff.mean() < 0.5 and (diff.max(axis=2) > 40).mean() < 0.002
     joints = json.loads((EXAMPLES / BUNDLED_EXAMPLE_FILES["joints"]).read_text())
     assert joints == sheet.joints_document
+    read = read_joints_file(EXAMPLES / BUNDLED_EXAMPLE_FILES["joints"])  # what init reads
+    for view in ("front", "side"):
+        assert np.array_equal(read[view].positions, np.round(sheet.joints[view].positions, 3))
     assert set(joints) == {"front", "side"} and set(joints["front"]) == set(CANONICAL_JOINTS)
     for view in ("front", "side"):
         mask = iio.imread(EXAMPLES / BUNDLED_EXAMPLE_FILES[f"{view}_mask"]) > 127

@@ -312,8 +312,8 @@ def _visible(points: np.ndarray, camera: Camera, buffers: FrameBuffers,
     return camera.view_depth(points) <= buffers.depth[row, col] + tolerance
 
 
-def _face_marks(design: CharacterDesign, pose: ViewPose, buffers: FrameBuffers, side: bool,
-                scale: float) -> tuple[list[tuple[np.ndarray, np.ndarray]], list[InkCurve]]:
+def _face_marks(design: CharacterDesign, pose: ViewPose, buffers: FrameBuffers,
+                side: bool) -> tuple[list[tuple[np.ndarray, np.ndarray]], list[InkCurve]]:
     """Eyes (centre (2,) and half-axes (2,) of filled ellipses, pixels) and a mouth curve.
 
     Placed in the head's frame a little inside the surface of the head's ellipsoid of girths,
@@ -342,7 +342,6 @@ def _face_marks(design: CharacterDesign, pose: ViewPose, buffers: FrameBuffers, 
         world = origin + local @ rot.T
         if _visible(world, camera, buffers, 0.5 * front_r).all():
             mouth.append(InkCurve(camera.project(world), closed=False, weight=0.5))
-    del scale
     return eyes, mouth
 
 
@@ -361,7 +360,7 @@ def _draw_labels(coverage: np.ndarray, title: str, boxes: Mapping[str, np.ndarra
     thickness = max(int(round(2 * scale)), 1)
     font = cv2.FONT_HERSHEY_SIMPLEX
     size = 0.9 * scale
-    (tw, th), _ = cv2.getTextSize(title, font, size, thickness)
+    th = cv2.getTextSize(title, font, size, thickness)[0][1]
     cv2.putText(coverage, title, (int(0.04 * height_px), int(0.02 * height_px) + th), font,
                 size, 255, thickness, cv2.LINE_AA)
     for view, box in boxes.items():
@@ -371,7 +370,6 @@ def _draw_labels(coverage: np.ndarray, title: str, boxes: Mapping[str, np.ndarra
         y = int(box[3] + 0.03 * height_px + lh)
         if y < coverage.shape[0] - 2:
             cv2.putText(coverage, label, (x, y), font, 0.8 * size, 255, thickness, cv2.LINE_AA)
-    del tw
 
 
 # ----------------------------------------------------------------------------- the sheet
@@ -471,7 +469,7 @@ def generate_model_sheet(design: CharacterDesign, *, height_px: float = 800, see
                    for c in extract_bone_curves(buf, min_length_px=6.0 * scale)
                    if c.kind == OCCLUDING]
         curves += _seam_curves(view_regions, buf.depth, 6.0 * scale, style.seam_weight)
-        view_eyes, mouth = _face_marks(design, pose, buf, view == "side", scale)
+        view_eyes, mouth = _face_marks(design, pose, buf, view == "side")
         eyes += view_eyes
         curves += mouth
     coverage = ink_curves(size, curves, style, scale, rng)
