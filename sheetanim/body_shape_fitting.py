@@ -116,14 +116,14 @@ def _width_equations(mesh: RiggedMesh, shape: BodyShape, sheet: SheetView, pose:
     direction = np.repeat(perp, ns * 2, axis=0) * side[:, None]
     allowed = _allowed_bones(skeleton)
     ids = buffers.bone_ids
-    max_len = 4.0 * np.max(shape.front_radii.max() + shape.side_radii.max()) * ppm
+    max_len = 5.0 * np.max(shape.front_radii.max() + shape.side_radii.max()) * ppm
     rendered, rendered_ok = _march(origin, direction, max_len,
                                    lambda r, c, b: allowed[b, ids[r, c] + 1],
                                    lambda r, c, b: ids[r, c] < 0, bone, ids.shape)
     drawn_mask = sheet.full_mask
     drawn, drawn_ok = _march(origin, direction, max_len,
                              lambda r, c, b: drawn_mask[r, c], None, bone, drawn_mask.shape)
-    valid = (rendered_ok & drawn_ok & (rendered > 1.0) & (drawn <= 3.0 * rendered + 4.0))
+    valid = rendered_ok & drawn_ok & (rendered > 1.0) & (drawn <= 4.0 * rendered + 4.0)
     # Image direction p in world coordinates (image y runs down).
     right, up = camera.pose[:3, 0], camera.pose[:3, 1]
     p_world = direction[:, :1] * right - direction[:, 1:] * up
@@ -196,7 +196,7 @@ def _solve_factors(equations: list[tuple[np.ndarray, ...]], n_bones: int,
     ata += equalise * np.array([[1.0, -1.0], [-1.0, 1.0]]) + prior * np.eye(2)
     atb += prior
     k2 = np.linalg.solve(ata, atb[..., None])[..., 0]
-    k = np.sqrt(np.clip(k2, 0.3 ** 2, 3.0 ** 2))
+    k = np.sqrt(np.clip(k2, 0.15 ** 2, 4.0 ** 2))
     return k[..., 0], k[..., 1]
 
 
@@ -207,4 +207,4 @@ def _end_factors(k: np.ndarray) -> np.ndarray:
     slope = ((k - mean[:, None]) @ (t - t.mean())) / np.sum((t - t.mean()) ** 2)
     slope *= 0.5  # extrapolating to the joints is uncertain: keep half the slope
     ends = mean[:, None] + slope[:, None] * (np.array([0.0, 1.0]) - t.mean())
-    return np.clip(ends, 0.3, 3.0)
+    return np.clip(ends, 0.15, 4.0)

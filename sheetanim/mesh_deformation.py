@@ -101,18 +101,25 @@ class LaplacianDeformer:
         q = (lap.T @ sp.diags(1.0 / mass) @ lap) * area + self.anchor * sp.diags(mass / area)
         return sp.kron(q, sp.eye(3), format="csr")
 
-    def solve(self, constraints: LinearConstraints) -> np.ndarray:
+    def solve(self, constraints: LinearConstraints, base: np.ndarray | None = None
+              ) -> np.ndarray:
         """Deformed positions meeting ``constraints`` as closely as the energy allows.
 
         Parameters
         ----------
         constraints : LinearConstraints
+        base : (V, 3) float64, optional
+            Positions the smooth displacement is added to (an earlier result, so iterations
+            build on each other); the reference ``vertices`` when omitted. The operator stays
+            the reference's.
 
         Returns
         -------
         (V, 3) float64
         """
-        ref = np.asarray(self.vertices, dtype=np.float64)
+        ref = np.asarray(self.vertices if base is None else base, dtype=np.float64)
+        if ref.shape != np.shape(self.vertices):
+            raise InputError(f"expected ({len(self.vertices)}, 3) positions", argument="base")
         n = len(ref)
         c = constraints
         if len(c.vertices) and (c.vertices.min() < 0 or c.vertices.max() >= n):

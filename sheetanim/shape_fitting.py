@@ -174,7 +174,10 @@ def fit_shape(template: RiggedMesh, views: Mapping[str, tuple[SheetView, ViewPos
         for _ in range(int(iterations)):
             parts = [_view_constraints(mesh, sheet, pose, transforms[name], edges, renderer)
                      for name, (sheet, pose) in views.items()]
-            mesh = mesh.with_vertices(deformer.solve(LinearConstraints.concatenate(parts)))
+            # Each round builds on the last: a limb pulled in stays in when the round after
+            # matches the one that now shows behind it.
+            mesh = mesh.with_vertices(deformer.solve(LinearConstraints.concatenate(parts),
+                                                     base=mesh.vertices))
         iou = {name: silhouette_iou(mesh, sheet, pose, renderer)
                for name, (sheet, pose) in views.items()}
     flipped = flipped_faces(start.vertices, mesh.vertices, mesh.faces)
@@ -189,7 +192,7 @@ def _view_constraints(mesh: RiggedMesh, sheet: SheetView, pose: ViewPose,
     linear, translation = transform
     posed = np.einsum("vab,vb->va", linear, mesh.vertices) + translation
     buffers = renderer.render(posed, mesh.faces, mesh.face_bones, camera)
-    silhouette = silhouette_vertices(posed, edges, camera, buffers)
+    silhouette = silhouette_vertices(posed, edges, camera, buffers, mesh.weights)
     jac, offset = _image_jacobian(camera)
     ppm = camera.height / (2.0 * camera.ymag)
     depth_px = camera.view_depth(posed) * ppm
@@ -202,7 +205,14 @@ def _view_constraints(mesh: RiggedMesh, sheet: SheetView, pose: ViewPose,
     # About one sample per 1.5 px, at most 3000: finer than the mesh's silhouette vertices.
     count = int(np.clip(perimeter / 1.5, 64, 3000))
     samples = resample_closed(contour, count)
-    match = match_contour(samples, silhouette, scaled, max_distance=0.1 * sheet.height_px)
+    skeleton = mesh.skeleton
+    joints = camera.project(skeleton.forward_kinematics(pose.rotations, pose.root_position)[1])
+    child = np.where(skeleton.primary_child >= 0, skeleton.primary_child,
+                     np.arange(len(skeleton)))
+    segments = np.stack([joints, joints[child]], axis=1)
+    match = match_contour(samples, silhouette, scaled, max_distance=0.1 * sheet.height_px,
+                          vertex_bones=mesh.vertex_bones, bone_segments=segments,
+                          bone_slack=0.03 * sheet.height_px)
     vertices, targets = match.targets()
     rows = np.einsum("rk,vkl->vrl", jac, linear[vertices]) / ppm
     goal = (targets - offset - translation[vertices] @ jac.T) / ppm

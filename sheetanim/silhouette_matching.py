@@ -126,7 +126,9 @@ def resample_closed(points: np.ndarray, count: int) -> np.ndarray:
 
 
 def silhouette_vertices(vertices: np.ndarray, edges: MeshEdges, camera: Camera,
-                        buffers: FrameBuffers, *, band_px: float = 2.0) -> SilhouetteVertices:
+                        buffers: FrameBuffers, weights: np.ndarray | None = None, *,
+                        band_px: float = 2.0, depth_slack: float = 0.03
+                        ) -> SilhouetteVertices:
     """Find the vertices of a posed mesh that lie on its visible outer silhouette.
 
     Parameters
@@ -138,9 +140,13 @@ def silhouette_vertices(vertices: np.ndarray, edges: MeshEdges, camera: Camera,
     camera : Camera
         Orthographic camera the buffers were rendered with.
     buffers : FrameBuffers
-        Render of exactly these vertices.
+        Render of exactly these vertices (bone ids = the mesh's face bones).
+    weights : (V, J) float64, optional
+        Skin weights; when given a vertex also needs its own bones in the pixels around it.
     band_px : float
         Largest distance, pixels, from the rendered outer outline.
+    depth_slack : float
+        Metres a vertex may lie behind the farthest surface around its pixel.
 
     Returns
     -------
@@ -160,16 +166,24 @@ def silhouette_vertices(vertices: np.ndarray, edges: MeshEdges, camera: Camera,
     h, w = buffers.depth.shape
     col = np.clip(np.floor(px[:, 0]).astype(int), 0, w - 1)
     row = np.clip(np.floor(px[:, 1]).astype(int), 0, h - 1)
-    # Depth falls steeply just inside a silhouette, so compare with the farthest covered
-    # pixel around the vertex: on the rim that is the rim itself, behind an occluder it is
-    # the occluder.
+    # Depth falls steeply just inside a silhouette (by sqrt(2 r d) a distance d in from the
+    # rim of a limb of radius r), so compare with the farthest covered pixel around the
+    # vertex, with centimetres of slack, and ask that some pixel there shows the vertex's own
+    # bones: an occluder in front (another limb, the torso) shows other bones.
     farthest = np.full(len(candidates), -np.inf)
+    own_bone = np.zeros(len(candidates), bool)
     for dr in (-1, 0, 1):
         for dc in (-1, 0, 1):
-            d = buffers.depth[np.clip(row + dr, 0, h - 1), np.clip(col + dc, 0, w - 1)]
+            r, c = np.clip(row + dr, 0, h - 1), np.clip(col + dc, 0, w - 1)
+            d = buffers.depth[r, c]
             farthest = np.maximum(farthest, np.where(np.isfinite(d), d, -np.inf))
+            if weights is not None:
+                ids = buffers.bone_ids[r, c].astype(np.int64)
+                own_bone |= (ids >= 0) & (weights[candidates, np.maximum(ids, 0)] > 0.02)
     pixel_m = 2.0 * camera.ymag / camera.height
-    visible = depth <= farthest + 3.0 * pixel_m
+    visible = depth <= farthest + max(3.0 * pixel_m, depth_slack)
+    if weights is not None:
+        visible &= own_bone
     outline = outer_outline(buffers.mask)
     if len(outline) < 3:
         return SilhouetteVertices(np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0), 0.0)
@@ -213,7 +227,9 @@ class ContourMatch:
 def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
                   posed_pixels_3d: np.ndarray, *, candidates: int = 8,
                   max_distance: float = np.inf, smoothness: float = 1.0,
-                  continuity: float = 1.0) -> ContourMatch:
+                  continuity: float = 1.0, vertex_bones: np.ndarray | None = None,
+                  bone_segments: np.ndarray | None = None, bone_slack: float = 0.0
+                  ) -> ContourMatch:
     """Match ordered contour samples to silhouette vertices by dynamic programming.
 
     Hand-written Viterbi (no library offers this correspondence): the state of sample ``i`` is
@@ -224,7 +240,10 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
       vertices of successive samples, so the chain does not jump between body parts that
       overlap in the image;
     * continuity: squared backward step along the rendered outline, so the vertex sequence
-      runs around the outline the same way as the contour.
+      runs around the outline the same way as the contour;
+    * (optional) part consistency: a sample should take a vertex of a bone whose projected
+      segment is about as near to it as the nearest bone's, so a drawn limb whose mesh limb is
+      misplaced does not drag the torso's silhouette out into a web.
 
     Parameters
     ----------
@@ -241,6 +260,13 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
         Samples whose chosen vertex is farther than this, pixels, are dropped.
     smoothness, continuity : float
         Weights of the two chain terms relative to proximity.
+    vertex_bones : (V,) int64, optional
+        Dominant bone of each mesh vertex.
+    bone_segments : (J, 2, 2) float64, optional
+        Each bone's projected segment (start, end pixels) in the view's pose.
+    bone_slack : float
+        Pixels by which a sample's distance to its vertex's bone may exceed its distance to
+        the nearest bone before the part term costs anything.
 
     Returns
     -------
@@ -257,6 +283,11 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
     dist, cand = cKDTree(silhouette.pixels).query(samples, k=k)
     dist, cand = dist.reshape(len(samples), k), cand.reshape(len(samples), k)
     unary = (dist / spacing) ** 2
+    if vertex_bones is not None and bone_segments is not None:
+        to_bone = _segment_distances(samples, bone_segments)  # (n, J)
+        own = np.take_along_axis(to_bone, vertex_bones[silhouette.indices[cand]], axis=1)
+        excess = np.maximum(own - to_bone.min(axis=1, keepdims=True) - bone_slack, 0.0)
+        unary = unary + (excess / spacing) ** 2
     points = posed_pixels_3d[silhouette.indices[cand]]  # (n, k, 3)
     gap = np.linalg.norm(points[:-1, :, None, :] - points[1:, None, :, :], axis=-1)
     pair = smoothness * (np.maximum(gap - 2.0 * spacing, 0.0) / spacing) ** 2
@@ -282,6 +313,16 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
     keep = chosen_dist <= max_distance
     return ContourMatch(samples[keep], silhouette.indices[cand[rows, state]][keep],
                         chosen_dist[keep])
+
+
+def _segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """(n, J) distances from points (n, 2) to segments (J, 2, 2)."""
+    a, b = segments[:, 0], segments[:, 1]
+    ab = b - a
+    t = np.einsum("njk,jk->nj", points[:, None, :] - a[None], ab) / np.maximum(
+        np.sum(ab * ab, axis=1), 1e-12)
+    closest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - closest, axis=2)
 
 
 def _samples_ccw(samples: np.ndarray) -> bool:
