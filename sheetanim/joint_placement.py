@@ -273,6 +273,11 @@ def _auto_major(geo: _MaskGeometry, view_name: str) -> dict[str, np.ndarray]:
         cand = low[(geo.points[low, 0] >= centre_x) == right_of]
         if cand.size:
             feet[side] = int(cand[np.argmax(geo.points[cand, 1])])
+    if view_name == "side" and low.size:
+        # Legs overlap in a side view: both follow the leg end nearest the body's centre
+        # (the toe tips are ends too).
+        one = int(low[np.argmin(np.abs(geo.points[low, 0] - centre_x))])
+        feet = {"left": one, "right": one}
     if len(feet) < 2:
         one = int(low[np.argmax(geo.points[low, 1])]) if low.size else geo.nearest_node(
             np.array([centre_x, geo.bottom]))
@@ -347,6 +352,9 @@ def _auto_major(geo: _MaskGeometry, view_name: str) -> dict[str, np.ndarray]:
             out[f"{side}_elbow"] = np.array([x, y + 0.17 * geo.height])
             out[f"{side}_wrist"] = np.array([x, y + 0.32 * geo.height])
         shoulders_y.append(out[f"{side}_shoulder"][1])
+    if view_name == "front" and out["left_shoulder"][0] < out["right_shoulder"][0]:
+        # Thin arms can route both arm paths across the chest: keep the front convention.
+        out["left_shoulder"], out["right_shoulder"] = out["right_shoulder"], out["left_shoulder"]
     # The chest joint sits on the trunk axis level with the shoulders (as AnimatedDrawings'
     # torso joint does), kept between the pelvis and the neck.
     t = np.clip((pelvis[1] - np.mean(shoulders_y)) / max(pelvis[1] - neck[1], 1.0), 0.3, 0.95)
@@ -398,6 +406,10 @@ def _derive(geo: _MaskGeometry, j: dict[str, np.ndarray], view_name: str) -> Non
             step = min(_HAND_ALONG_FOREARM * length, 0.75 * reach) if reach > 0.1 * length \
                 else 0.5 * _HAND_ALONG_FOREARM * length
             j[f"{side}_hand"] = wrist + step * forearm / max(length, 1e-9)
+    left, right = j["left_clavicle"], j["right_clavicle"]
+    if view_name == "front" and left[0] < right[0]:
+        # Shoulders drawn near the trunk axis: the clavicles meet on it rather than cross.
+        j["left_clavicle"] = j["right_clavicle"] = 0.5 * (left + right)
     facing = _facing(geo, j) if view_name == "side" else 0.0
     for side in ("left", "right"):
         if f"{side}_toe" in j:

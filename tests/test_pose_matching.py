@@ -187,3 +187,48 @@ def test_real_drawings_front_only(shared_data, char):
     assert others.max() < 0.012 * view.height_px
     assert err[girdle].max() < 0.06 * view.height_px
     assert np.all(m.bone_scale > 0.1) and np.all(m.bone_scale < 3.0)
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    from sheetanim.render import FrameRenderer
+
+    with FrameRenderer() as r:
+        yield r
+
+
+@pytest.mark.parametrize("preset", ["hero", "chibi", "heavy", "lanky"])
+def test_generated_sheets_same_pose(renderer, preset):
+    from sheetanim.examples.character_design import CharacterDesign
+    from sheetanim.examples.sheet_generator import generate_model_sheet
+
+    g = generate_model_sheet(CharacterDesign.preset(preset), height_px=400, side_pose="front",
+                             renderer=renderer)
+    h, w = g.image.shape[:2]
+    m = match_pose(g.joints["front"], g.joints["side"], image_sizes={"front": (w, h),
+                                                                     "side": (w, h)})
+    assert not m.separate_poses
+    for view in ("front", "side"):
+        err = np.linalg.norm(m.views[view].joint_pixels - g.joints[view].positions, axis=1)
+        assert np.nanmax(err) < 0.5
+    true_scale = (np.linalg.norm(g.poses["front"].skeleton.offsets, axis=1)
+                  / np.linalg.norm(canonical_skeleton().offsets, axis=1))
+    ratio = m.bone_scale[1:] / true_scale[1:]
+    # Proportions up to the one free unit (metres per pixel), which keeps the template height.
+    np.testing.assert_allclose(ratio, np.median(ratio), rtol=0.02)
+
+
+@pytest.mark.parametrize(("preset", "pose"), [("hero", "stride"), ("chibi", "gesture")])
+def test_generated_sheets_other_side_pose(renderer, preset, pose):
+    from sheetanim.examples.character_design import CharacterDesign
+    from sheetanim.examples.sheet_generator import generate_model_sheet
+
+    g = generate_model_sheet(CharacterDesign.preset(preset), height_px=400, side_pose=pose,
+                             renderer=renderer)
+    h, w = g.image.shape[:2]
+    m = match_pose(g.joints["front"], g.joints["side"], image_sizes={"front": (w, h),
+                                                                     "side": (w, h)})
+    assert m.separate_poses
+    for view in ("front", "side"):
+        err = np.linalg.norm(m.views[view].joint_pixels - g.joints[view].positions, axis=1)
+        assert np.nanmax(err) < 0.015 * g.height_px
