@@ -1,0 +1,220 @@
+"""Bundled stroke styles: hand-drawn-looking stroke sets over a view's contour.
+
+Four styles, as an animator might ink the same model sheet (the paper's figure 8):
+
+- ``'long'``: long smooth strokes that end at the outline's corners, slightly overlapping;
+- ``'short'``: short strokes, each overlapping the last by about a third of its length;
+- ``'sketchy'``: stretches drawn in two or three slightly offset passes, like a pencil sketch;
+- ``'line_art'``: the sheet's own line art vectorised (:mod:`sheetanim.line_art_strokes`).
+
+The first three are generated from the contour: its corners cut it into runs, the runs into
+strokes of randomised length, and each stroke wanders a little off the contour (smoothed noise)
+and tapers in pressure at both ends. Lengths are for a figure 800 px tall and follow the
+contour's height. Deterministic given the seed. The generators are hand-written.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from sheetanim.errors import InputError
+from sheetanim.line_art_strokes import line_art_strokes
+from sheetanim.polyline_sampling import resample_polyline
+from sheetanim.stroke_capture import capture_strokes
+from sheetanim.strokes import Stroke, StrokeStyle
+
+STYLE_NAMES = ("long", "short", "sketchy", "line_art")
+
+
+@dataclass(frozen=True)
+class GeneratedStyle:
+    """How a generated style's strokes are laid (lengths in px at 800 px figure height).
+
+    Parameters
+    ----------
+    length : (2,) float
+        Range of a stroke's (a stretch's, when sketchy) length along the contour.
+    overlap : (2,) float
+        Range of how far a stroke runs past the start of the next.
+    passes : (2,) int
+        Range of passes per stretch (1, 1 for one stroke each).
+    pass_offset : float
+        Standard deviation of a pass's sideways offset from the contour.
+    pass_jitter : float
+        Standard deviation of where a pass starts and ends, along the contour.
+    wobble : float
+        Standard deviation of the slow sideways wander along a stroke.
+    wobble_wavelength : float
+        Length over which the wander changes direction.
+    width : float
+        Width at full pressure.
+    taper : float
+        Share of the stroke's length over which pressure rises at the start and falls at
+        the end.
+    colour : (4,) float
+        RGBA in [0, 1].
+    corner_angle_deg : float
+        Turns of the contour sharper than this end strokes.
+    """
+
+    length: tuple[float, float]
+    overlap: tuple[float, float]
+    passes: tuple[int, int] = (1, 1)
+    pass_offset: float = 0.0
+    pass_jitter: float = 0.0
+    wobble: float = 0.6
+    wobble_wavelength: float = 40.0
+    width: float = 3.0
+    taper: float = 0.2
+    colour: tuple[float, float, float, float] = (0.12, 0.11, 0.14, 1.0)
+    corner_angle_deg: float = 60.0
+
+
+GENERATED_STYLES = {
+    "long": GeneratedStyle(length=(220.0, 380.0), overlap=(6.0, 14.0), wobble=0.7,
+                           wobble_wavelength=60.0, width=3.2, taper=0.12),
+    "short": GeneratedStyle(length=(24.0, 44.0), overlap=(9.0, 15.0), pass_offset=0.8,
+                            wobble=0.5, wobble_wavelength=20.0, width=2.6, taper=0.3),
+    "sketchy": GeneratedStyle(length=(50.0, 100.0), overlap=(4.0, 10.0), passes=(2, 3),
+                              pass_offset=1.4, pass_jitter=5.0, wobble=0.9,
+                              wobble_wavelength=25.0, width=1.7, taper=0.25,
+                              colour=(0.2, 0.19, 0.22, 0.85)),
+}
+
+
+def _smooth_noise(count: int, wavelength: float, rng: np.random.Generator) -> np.ndarray:
+    """(count,) unit-variance noise that changes over ``wavelength`` samples."""
+    sigma = max(wavelength / 4.0, 1.0)
+    pad = int(3 * sigma) + 2
+    noise = gaussian_filter1d(rng.normal(size=count + 2 * pad), sigma)[pad:pad + count]
+    return noise / max(float(noise.std()), 1e-9) if count > 1 else noise
+
+
+def _corners(loop: np.ndarray, angle_deg: float, window: int) -> np.ndarray:
+    n = len(loop)
+    idx = np.arange(n)
+    u = loop - loop[(idx - window) % n]
+    v = loop[(idx + window) % n] - loop
+    cos = np.einsum("ij,ij->i", u, v) / np.maximum(
+        np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1), 1e-9)
+    turn = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    out = [i for i in np.flatnonzero(turn > angle_deg)
+           if turn[i] >= turn[(idx[i] + np.arange(-window, window + 1)) % n].max()]
+    # Plateaus give neighbouring maxima: keep one per window.
+    kept: list[int] = []
+    for i in out:
+        if not kept or i - kept[-1] > window:
+            kept.append(int(i))
+    if len(kept) > 1 and kept[0] + n - kept[-1] <= window:
+        kept.pop()
+    return np.array(kept, dtype=np.int64)
+
+
+def _taper(count: int, taper: float) -> np.ndarray:
+    t = np.linspace(0.0, 1.0, count)
+    ramp = np.clip(np.minimum(t, 1.0 - t) / max(taper, 1e-6), 0.0, 1.0)
+    return 0.25 + 0.75 * ramp * ramp * (3.0 - 2.0 * ramp)
+
+
+def _span_stroke(loop: np.ndarray, normals: np.ndarray, start: float, stop: float,
+                 offset: float, spec: GeneratedStyle, scale: float,
+                 rng: np.random.Generator) -> Stroke | None:
+    n = len(loop)
+    idx = np.arange(int(np.floor(start)), int(np.ceil(stop)) + 1) % n
+    if len(idx) < 3:
+        return None
+    wander = spec.wobble * scale * _smooth_noise(len(idx), spec.wobble_wavelength * scale, rng)
+    # A pass sits off the line by a constant plus a slow tilt, as a hand drifts.
+    tilt = rng.normal(0.0, spec.pass_offset * scale * 0.5) * np.linspace(-1.0, 1.0, len(idx))
+    points = loop[idx] + normals[idx] * (offset + wander + tilt)[:, None]
+    pressure = _taper(len(idx), spec.taper) * rng.uniform(0.85, 1.0)
+    pressure = np.clip(pressure * (1.0 + 0.05 * _smooth_noise(len(idx), 15.0, rng)), 0.0, 1.0)
+    return Stroke(points, pressure, spec.width * scale, spec.colour)
+
+
+def generated_strokes(name: str, contour: np.ndarray, *, seed: int = 0,
+                      scale: float | None = None) -> tuple[Stroke, ...]:
+    """Strokes of a generated style (``'long'``, ``'short'``, ``'sketchy'``) over a contour.
+
+    Parameters
+    ----------
+    name : str
+    contour : (m, 2) float64
+        Closed contour of the view, pixels.
+    seed : int
+    scale : float, optional
+        Multiplies every length; default the contour's height / 800.
+
+    Returns
+    -------
+    tuple of Stroke
+        In drawing order along the contour.
+    """
+    if name not in GENERATED_STYLES:
+        raise InputError(f"expected one of {', '.join(GENERATED_STYLES)}, got {name!r}",
+                         argument="name")
+    spec = GENERATED_STYLES[name]
+    contour = np.asarray(contour, dtype=np.float64)
+    loop = resample_polyline(contour, 1.0, closed=True)
+    if scale is None:
+        scale = max(float(np.ptp(contour[:, 1])) / 800.0, 0.05)
+    if not (np.isfinite(scale) and scale > 0):
+        raise InputError(f"expected a positive scale, got {scale!r}", argument="scale")
+    # A hand follows the outline's shape, not its pixel steps.
+    loop = gaussian_filter1d(loop, max(1.5, 3.0 * scale), axis=0, mode="wrap")
+    rng = np.random.default_rng(seed)
+    n = len(loop)
+    tangent = np.roll(loop, -1, axis=0) - np.roll(loop, 1, axis=0)
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
+    normals = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+    corners = _corners(loop, spec.corner_angle_deg, max(3, int(round(6 * scale))))
+    if not len(corners):
+        corners = np.array([int(rng.integers(n))])
+    bounds = np.concatenate([corners, [corners[0] + n]])
+    strokes: list[Stroke] = []
+    lo, hi = (v * scale for v in spec.length)
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        run = float(b - a)
+        count = max(1, int(round(run / (0.5 * (lo + hi)))))
+        # Randomised cuts, each piece within the style's length range where the run allows.
+        weights = rng.uniform(lo, hi, count)
+        cuts = a + np.concatenate([[0.0], np.cumsum(weights) / weights.sum() * run])
+        for s, e in zip(cuts[:-1], cuts[1:], strict=True):
+            half = 0.5 * rng.uniform(*spec.overlap) * scale
+            first, last = (s - half, e + half)
+            passes = int(rng.integers(spec.passes[0], spec.passes[1] + 1))
+            for _ in range(passes):
+                jitter = spec.pass_jitter * scale
+                p0 = first + (rng.normal(0.0, jitter) if jitter else 0.0)
+                p1 = last + (rng.normal(0.0, jitter) if jitter else 0.0)
+                offset = rng.normal(0.0, spec.pass_offset * scale) if spec.pass_offset else 0.0
+                stroke = _span_stroke(loop, normals, p0, p1, offset, spec, scale, rng)
+                if stroke is not None:
+                    strokes.append(stroke)
+    return tuple(strokes)
+
+
+def style_strokes(name: str, contour: np.ndarray, *, seed: int = 0, scale: float | None = None,
+                  ink: np.ndarray | None = None,
+                  image: np.ndarray | None = None) -> tuple[Stroke, ...]:
+    """Strokes of a bundled style; ``'line_art'`` needs the sheet's ``ink`` mask (and takes
+    colours from ``image`` when given), in the contour's pixel frame."""
+    if name not in STYLE_NAMES:
+        raise InputError(f"expected one of {', '.join(STYLE_NAMES)}, got {name!r}",
+                         argument="name")
+    if name == "line_art":
+        if ink is None:
+            raise InputError("the line_art style needs the sheet's ink mask", argument="ink")
+        return line_art_strokes(ink, image=image)
+    return generated_strokes(name, contour, seed=seed, scale=scale)
+
+
+def bundled_style(name: str, contour: np.ndarray, *, seed: int = 0, spacing: float = 2.0,
+                  scale: float | None = None, ink: np.ndarray | None = None,
+                  image: np.ndarray | None = None) -> StrokeStyle:
+    """A bundled style's strokes captured against ``contour`` (details split off)."""
+    strokes = style_strokes(name, contour, seed=seed, scale=scale, ink=ink, image=image)
+    return capture_strokes(strokes, contour, spacing=spacing)
