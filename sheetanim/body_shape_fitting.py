@@ -48,6 +48,33 @@ def bone_scale_for(template: Skeleton, skeleton: Skeleton) -> np.ndarray:
     return scale
 
 
+def onto_skeleton(mesh: RiggedMesh, skeleton: Skeleton) -> RiggedMesh:
+    """``mesh`` moved with its joints onto ``skeleton``'s rest pose (same hierarchy).
+
+    A :class:`BodyShape` scales all offsets out of one joint alike, but a drawing's pelvis
+    and chest branch unevenly (wide hips on a short spine, shoulders level with the chest), so
+    pose matching's skeleton is generally not a body shape's. Each vertex is written relative
+    to every bone that weighs on it, translated with the bone's joint and stretched along the
+    bone by the ratio of its lengths, and the results are blended by the skin weights (the
+    part of :func:`sheetanim.template.reshape` that moves joints, for any per-offset scale).
+    Bone directions must agree, as they do between skeletons that differ by bone scales.
+    """
+    old = mesh.skeleton
+    rows, bones = np.nonzero(mesh.weights)
+    weight = mesh.weights[rows, bones]
+    axes, _, _ = bone_frames(old)
+    ratio = skeleton.bone_lengths / np.maximum(old.bone_lengths, 1e-12)
+    ratio = np.where(old.bone_lengths > 1e-12, ratio, 1.0)
+    rel = mesh.vertices[rows] - old.rest_positions[bones]
+    along = np.sum(rel * axes[bones], axis=1)
+    moved = (skeleton.rest_positions[bones] + rel
+             + ((ratio[bones] - 1.0) * along)[:, None] * axes[bones])
+    total = np.bincount(rows, weight, minlength=len(mesh.vertices))
+    vertices = np.column_stack([np.bincount(rows, weight * moved[:, k],
+                                            minlength=len(mesh.vertices)) for k in range(3)])
+    return mesh.with_vertices(vertices / total[:, None], skeleton)
+
+
 def fit_body_shape(template: RiggedMesh, views: Mapping[str, tuple[SheetView, ViewPose]],
                    renderer: FrameRenderer, *, template_shape: BodyShape | None = None,
                    rounds: int = 2) -> tuple[BodyShape, RiggedMesh]:
@@ -68,20 +95,21 @@ def fit_body_shape(template: RiggedMesh, views: Mapping[str, tuple[SheetView, Vi
     -------
     shape : BodyShape
     mesh : RiggedMesh
-        ``template`` reshaped to ``shape``.
+        ``template`` reshaped to ``shape``, on the views' skeleton (:func:`onto_skeleton`).
     """
     base = BodyShape.default() if template_shape is None else template_shape
     scales = [bone_scale_for(template.skeleton, pose.skeleton) for _, pose in views.values()]
     shape = BodyShape(base.bone_scale * np.mean(scales, axis=0), base.front_radii,
                       base.side_radii)
-    mesh = reshape(template, base, shape)
+    target = next(iter(views.values()))[1].skeleton
+    mesh = onto_skeleton(reshape(template, base, shape), target)
     for _ in range(rounds):
         equations = [_width_equations(mesh, shape, sheet, pose, renderer)
                      for sheet, pose in views.values()]
         k_front, k_side = _solve_factors(equations, len(mesh.skeleton))
         shape = BodyShape(shape.bone_scale, shape.front_radii * _end_factors(k_front),
                           shape.side_radii * _end_factors(k_side))
-        mesh = reshape(template, base, shape)
+        mesh = onto_skeleton(reshape(template, base, shape), target)
     return shape, mesh
 
 
