@@ -18,9 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
@@ -41,25 +39,12 @@ from sheetanim.template import load_template  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from handmade_style import contour_style, resample_closed  # noqa: E402
+from handmade_style import contour_style, mask_contour  # noqa: E402
 
 SIZE = 1024
 SPACING = 2.0
 FRAMES = 12
 WARMUP = 2
-
-
-def front_contour(mask: np.ndarray) -> np.ndarray:
-    """The mask's outer contour at pixel centres, lightly smoothed, counter-clockwise on
-    screen, resampled at SPACING."""
-    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
-                                   cv2.CHAIN_APPROX_NONE)
-    points = max(contours, key=cv2.contourArea)[:, 0, :].astype(np.float64) + 0.5
-    points = gaussian_filter1d(points, 1.0, axis=0, mode="wrap")
-    x, y = points[:, 0], points[:, 1]
-    if np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0:
-        points = points[::-1]
-    return resample_closed(points, SPACING)
 
 
 def scene():
@@ -76,7 +61,7 @@ def scene():
         sheet = renderer.render(rest, mesh.faces, mesh.face_bones, front)
         curves = [extract_bone_curves(renderer.render(v, mesh.faces, mesh.face_bones, camera))
                   for v in posed]
-    style = contour_style(front_contour(sheet.mask), SPACING, lengths=(20, 60), overlap=3,
+    style = contour_style(mask_contour(sheet.mask, SPACING), SPACING, lengths=(20, 60), overlap=3,
                           wobble=0.6, stroke_spacing=1.5, seed=4)
     return style, curves
 

@@ -6,7 +6,9 @@ index n_ij is its closest segment sample.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from sheetanim.strokes import CapturedStroke, Stroke, StrokeStyle
 
@@ -57,3 +59,16 @@ def contour_style(contour: np.ndarray, spacing: float = 2.0, lengths=(20, 60),
         if start + overlap >= m:
             break
     return StrokeStyle(c, spacing, tuple(strokes), float(overlap))
+
+
+def mask_contour(mask: np.ndarray, spacing: float = 2.0) -> np.ndarray:
+    """A mask's outer contour at pixel centres, lightly smoothed, counter-clockwise on screen
+    (like the sheet tracer's), resampled at ``spacing``."""
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                   cv2.CHAIN_APPROX_NONE)
+    points = max(contours, key=cv2.contourArea)[:, 0, :].astype(np.float64) + 0.5
+    points = gaussian_filter1d(points, 1.0, axis=0, mode="wrap")
+    x, y = points[:, 0], points[:, 1]
+    if np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y) > 0:
+        points = points[::-1]
+    return resample_closed(points, spacing)
