@@ -112,6 +112,44 @@ def line_art_strokes(ink: np.ndarray, *, image: np.ndarray | None = None,
     return tuple(strokes)
 
 
+def line_ink_mask(image: np.ndarray, *, line_width_px: float | None = None) -> np.ndarray:
+    """Drawn lines only: pixels darker than everything around them within a few line widths.
+
+    A morphological black-hat (``cv2.morphologyEx``) of the luminance keeps thin dark lines and
+    drops flat colour fills wider than the kernel, so a coloured sheet gives its outlines, not
+    its colour areas.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8
+        RGB or RGBA sheet (alpha < 128 counts as white paper).
+    line_width_px : float, optional
+        The widest line, pixels (default 5); fills narrower than about three times this
+        count as lines.
+
+    Returns
+    -------
+    (H, W) bool
+    """
+    image = np.asarray(image)
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] not in (3, 4):
+        raise InputError(f"expected an RGB or RGBA uint8 image, got {image.dtype} "
+                         f"{image.shape}", argument="image")
+    rgb = image[..., :3].astype(np.float32)
+    if image.shape[2] == 4:
+        alpha = (image[..., 3:4] >= 128).astype(np.float32)
+        rgb = rgb * alpha + 255.0 * (1.0 - alpha)
+    grey = cv2.cvtColor(np.rint(rgb).astype(np.uint8), cv2.COLOR_RGB2GRAY)
+    width = 5.0 if line_width_px is None else float(line_width_px)
+    size = int(2 * round(1.5 * width) + 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    response = cv2.morphologyEx(grey, cv2.MORPH_BLACKHAT, kernel)
+    # Lines over a dark fill stand out less than over paper: a low share of the strongest
+    # response keeps them (Otsu's level would drop lines on colour).
+    strongest = float(np.percentile(response, 99.5))
+    return response > max(0.15 * strongest, 12.0)
+
+
 def _typical_width(ink: np.ndarray, dist: np.ndarray) -> float:
     ridge = ink & (dist >= cv2.dilate(dist, np.ones((3, 3), np.uint8)))
     return float(max(1.0, 2.0 * np.median(dist[ridge]) - 1.0)) if ridge.any() else 1.0

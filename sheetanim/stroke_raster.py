@@ -131,13 +131,16 @@ def _composite(premultiplied: np.ndarray, stroke: Stroke, scale: float, ss: int,
     # Output coordinate x lies at x * ss - 0.5 in the supersampled image's pixel-centre frame.
     local = (points - [x0, y0]) * ss - 0.5
     fixed = np.rint(local * _ONE).astype(np.int64)
-    fixed_radii = np.maximum(np.rint(radii * ss * _ONE), 1).astype(np.int64)
+    # OpenCV fills every sub-pixel its edge touches: one sub-pixel too wide, so pull each edge
+    # in by half a sub-pixel.
+    sub_radii = np.maximum(radii * ss - 0.5, 0.25)
+    fixed_radii = np.maximum(np.rint(sub_radii * _ONE), 1).astype(np.int64)
     # Each segment's own normal: with the discs at its ends the quad makes a capsule, also
     # where the stroke turns sharply.
     step = np.diff(local, axis=0)
     length = np.linalg.norm(step, axis=1, keepdims=True)
     seg_normals = np.column_stack([-step[:, 1], step[:, 0]]) / np.maximum(length, 1e-12)
-    r = (radii * ss)[:, None]
+    r = sub_radii[:, None]
     quads = np.stack([local[:-1] + seg_normals * r[:-1], local[1:] + seg_normals * r[1:],
                       local[1:] - seg_normals * r[1:], local[:-1] - seg_normals * r[:-1]],
                      axis=1)

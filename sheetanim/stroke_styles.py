@@ -21,7 +21,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 from sheetanim.errors import InputError
-from sheetanim.line_art_strokes import line_art_strokes
+from sheetanim.line_art_strokes import line_art_strokes, line_ink_mask
 from sheetanim.polyline_sampling import resample_polyline
 from sheetanim.stroke_capture import capture_strokes
 from sheetanim.strokes import Stroke, StrokeStyle
@@ -200,15 +200,20 @@ def generated_strokes(name: str, contour: np.ndarray, *, seed: int = 0,
 def style_strokes(name: str, contour: np.ndarray, *, seed: int = 0, scale: float | None = None,
                   ink: np.ndarray | None = None,
                   image: np.ndarray | None = None) -> tuple[Stroke, ...]:
-    """Strokes of a bundled style; ``'line_art'`` needs the sheet's ``ink`` mask (and takes
-    colours from ``image`` when given), in the contour's pixel frame."""
+    """Strokes of a bundled style.
+
+    ``'line_art'`` vectorises the sheet's lines: ``ink`` when given, else the lines of ``image``
+    (:func:`sheetanim.line_art_strokes.line_ink_mask`), both in the contour's pixel frame;
+    strokes take their colours from ``image`` when given.
+    """
     if name not in STYLE_NAMES:
         raise InputError(f"expected one of {', '.join(STYLE_NAMES)}, got {name!r}",
                          argument="name")
     if name == "line_art":
-        if ink is None:
-            raise InputError("the line_art style needs the sheet's ink mask", argument="ink")
-        return line_art_strokes(ink, image=image)
+        if ink is None and image is None:
+            raise InputError("the line_art style needs the sheet image or its ink mask",
+                             argument="image")
+        return line_art_strokes(line_ink_mask(image) if ink is None else ink, image=image)
     return generated_strokes(name, contour, seed=seed, scale=scale)
 
 

@@ -1,0 +1,101 @@
+"""Bundled stroke styles over the example character's contour and the template silhouette."""
+
+import cv2
+import numpy as np
+import pytest
+
+from sheetanim.camera import Camera
+from sheetanim.errors import InputError
+from sheetanim.examples.character_design import CharacterDesign
+from sheetanim.examples.sheet_generator import generate_model_sheet
+from sheetanim.render import FrameRenderer
+from sheetanim.sheet_tracing import trace_views
+from sheetanim.stroke_metrics import coverage, fidelity
+from sheetanim.stroke_styles import STYLE_NAMES, bundled_style, style_strokes
+from sheetanim.template import load_template
+
+
+@pytest.fixture(scope="module")
+def example_sheet():
+    sheet = generate_model_sheet(CharacterDesign.preset("hero"), height_px=500, seed=0)
+    views = trace_views(sheet.image, boxes={k: v.tolist() for k, v in sheet.views.items()})
+    return sheet, views["front"].contour
+
+
+@pytest.fixture(scope="module")
+def template_contour():
+    mesh = load_template()
+    camera = Camera.framing(mesh.vertices, 0.0, 0.0, 512, 512, 0.05)
+    with FrameRenderer() as renderer:
+        mask = renderer.render(mesh.vertices, mesh.faces, mesh.face_bones, camera).mask
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                   cv2.CHAIN_APPROX_NONE)
+    return max(contours, key=cv2.contourArea)[:, 0, :].astype(np.float64)
+
+
+def closed(points):
+    return [np.vstack([points, points[:1]])]
+
+
+@pytest.mark.parametrize("name", ["long", "short", "sketchy"])
+def test_generated_styles_draw_the_whole_contour(example_sheet, template_contour, name):
+    for contour in (example_sheet[1], template_contour):
+        style = bundled_style(name, contour, seed=3)
+        strokes = [c.stroke for c in style.strokes]
+        assert not style.details and len(strokes) >= 5
+        assert coverage(strokes, closed(contour)) >= 0.99
+        assert fidelity(strokes, closed(contour), tolerance_px=2.0 if name != "sketchy"
+                        else 4.0) >= 0.97
+        for stroke in strokes:
+            # Pressure tapers at both ends.
+            middle = stroke.pressure[len(stroke.pressure) // 2]
+            assert stroke.pressure[0] < 0.6 * middle and stroke.pressure[-1] < 0.6 * middle
+
+
+def test_styles_differ_as_named(example_sheet):
+    contour = example_sheet[1]
+    styles = {name: bundled_style(name, contour, seed=0) for name in ("long", "short",
+                                                                       "sketchy")}
+    length = {n: np.median([c.stroke.length for c in s.strokes]) for n, s in styles.items()}
+    assert length["long"] > 4 * length["short"]
+    assert styles["short"].average_overlap * styles["short"].spacing >= 0.2 * length["short"]
+    # Sketchy: most of the outline is drawn two or more times.
+    samples = len(styles["sketchy"].contour)
+    passes = np.zeros(samples, int)
+    for c in styles["sketchy"].strokes:
+        passes[(c.segment_start + np.arange(c.segment_length)) % samples] += 1
+    assert np.mean(passes >= 2) >= 0.7
+    # Long strokes barely overlap.
+    assert styles["long"].average_overlap * styles["long"].spacing < 0.1 * length["long"]
+
+
+def test_deterministic_with_a_seed(template_contour):
+    a = style_strokes("short", template_contour, seed=5)
+    b = style_strokes("short", template_contour, seed=5)
+    c = style_strokes("short", template_contour, seed=6)
+    assert len(a) == len(b) and all(np.array_equal(x.points, y.points) for x, y in zip(a, b,
+                                                                                      strict=True))
+    assert len(a) != len(c) or not all(np.array_equal(x.points, y.points)
+                                       for x, y in zip(a, c, strict=True))
+
+
+def test_line_art_style_from_the_sheet(example_sheet):
+    sheet, contour = example_sheet
+    style = bundled_style("line_art", contour, image=sheet.image)
+    strokes = [c.stroke for c in style.strokes]
+    # The outline's strokes are style strokes; face marks, seams and the side view are
+    # details. The traced contour lies on the lines' outer edge, about 3.5 px off their
+    # centres at this size, hence the 5 px tolerance.
+    assert len(strokes) >= 5 and len(style.details) >= 10
+    assert coverage(strokes, closed(contour), tolerance_px=5.0) >= 0.9
+    assert fidelity(strokes, closed(contour), tolerance_px=5.0) >= 0.9
+    # Colours come from the sheet's dark ink.
+    assert np.median([s.colour[:3].mean() for s in strokes]) < 0.4
+
+
+def test_bad_names_and_missing_sheet(template_contour):
+    with pytest.raises(InputError):
+        style_strokes("crosshatch", template_contour)
+    with pytest.raises(InputError):
+        style_strokes("line_art", template_contour)
+    assert set(STYLE_NAMES) == {"long", "short", "sketchy", "line_art"}
