@@ -43,7 +43,7 @@ from handmade_style import contour_style, mask_contour  # noqa: E402
 
 SIZE = 1024
 SPACING = 2.0
-FRAMES = 12
+FRAMES = 6
 WARMUP = 2
 
 

@@ -37,10 +37,12 @@ Interpretations of the paper (its plain text lost some formatting):
 Speed (hand-written, no library does this): for one start s and one window the running sums
 of coordinates, squared norms, dot and cross products grow by one term per extra sample, so
 every window length of a placement costs O(1) (:mod:`sheetanim.rigid_fit` gives the closed
-form). Most placements are abandoned after a few samples, exactly: the residual of a placement
-never decreases as its window grows, and a part whose residual exceeds the cost of some
-two-part cover of the same samples (found from already-computed shorter and later windows,
-starts being processed from the end) is never in an optimal chain. See :func:`_window_costs`.
+form). Placements are abandoned early, exactly: a window's residual is at least its first
+L samples' residual plus a lower bound on the rest's, and a part costing more than some
+cheaper cover of the same samples by a chain (found from windows already computed: starts
+run from the end) is never in an optimal chain. See :func:`_window_costs`. On body
+contours many placements stay competitive (straight-ish limbs match much of the contour), so
+the pruning saves less than on random curves; the benchmark reports the time.
 """
 
 from __future__ import annotations
@@ -269,8 +271,8 @@ def _window_costs(b, seg, offsets, counts, window, lmin, overlap, penalty, prune
     placement grown to length L with residual r, any longer window L' has residual at least
     ``r + low[s + L, L' - L]`` (one motion for the whole window is no better than the best
     motion of each half), where ``low`` bounds every window's residual from below. A part
-    is useless when it costs more than the two-part cover ``split[L']`` of the same samples
-    (best first part, from a few seed placements, plus a known later part, plus b_p). So
+    is useless when it costs more than ``split[L']``: a first part (from a few seed
+    placements), b_p and the cheapest known chain ``chain`` over the rest of its samples. So
     the placement stops when ``r > max_{L'} split[L'] - low[s + L, L' - L]``. Entries of
     ``best`` then may keep a larger value only for useless parts, which the chain never
     picks (the cheaper cover is available to it), so the chain and its cost are exact.
