@@ -35,6 +35,7 @@ REQUIRED_SHEET_JOINTS: tuple[str, ...] = (
 PAIRED_PARTS: tuple[str, ...] = ("clavicle", "shoulder", "elbow", "wrist", "hand", "hip", "knee",
                                  "ankle", "toe")
 # Where joints sit along their chains, from the template's proportions (see _fractions).
+_WORK_HEIGHT_PX = 640.0  # figure height the mask geometry is computed at, at most
 _HEAD_ALONG_HEAD = 0.45   # head joint between the neck and the head top (face centre)
 _CLAVICLE_ALONG = 0.17    # clavicle between the trunk axis and the shoulder
 _HAND_ALONG_FOREARM = 0.68
@@ -153,6 +154,14 @@ class _MaskGeometry:
         if not mask.any():
             raise InputError(f"view {view.name!r} has an empty mask", argument="view",
                              path=view.source)
+        # Every rule here is relative to the figure's height, so a big sheet is worked on at
+        # a reduced size: thinning and the medial-axis graph grow with the pixel count.
+        self.scale = min(1.0, _WORK_HEIGHT_PX / max(view.height_px, 1.0))
+        if self.scale < 1.0:
+            size = (max(1, round(mask.shape[1] * self.scale)),
+                    max(1, round(mask.shape[0] * self.scale)))
+            mask = (cv2.resize(mask * 255, size, interpolation=cv2.INTER_AREA) >= 128).astype(
+                np.uint8)
         self.mask = mask.astype(bool)
         self.offset = np.array(view.box[:2], dtype=np.float64)
         self.dt = cv2.distanceTransform(np.pad(mask, 1), cv2.DIST_L2, 5)[1:-1, 1:-1]
@@ -183,10 +192,10 @@ class _MaskGeometry:
         self.degree = np.diff(self.graph.indptr)
 
     def to_source(self, points: np.ndarray) -> np.ndarray:
-        return np.asarray(points, dtype=np.float64) + self.offset
+        return np.asarray(points, dtype=np.float64) / self.scale + self.offset
 
     def to_box(self, points: np.ndarray) -> np.ndarray:
-        return np.asarray(points, dtype=np.float64) - self.offset
+        return (np.asarray(points, dtype=np.float64) - self.offset) * self.scale
 
     def inside(self, point: np.ndarray) -> bool:
         col, row = int(np.floor(point[0])), int(np.floor(point[1]))

@@ -49,6 +49,8 @@ class Registration:
     warnings : tuple of str
     seconds : float
         Wall time of the registration.
+    stages : dict of str to float
+        Wall time of each stage (``joints``, ``pose``, ``shape``), seconds.
     """
 
     mesh: RiggedMesh
@@ -60,6 +62,7 @@ class Registration:
     separate_poses: bool
     warnings: tuple[str, ...]
     seconds: float
+    stages: dict[str, float]
 
     def to_record(self) -> dict[str, Any]:
         """JSON-serialisable summary for ``project.json`` (the mesh is stored beside it)."""
@@ -68,6 +71,7 @@ class Registration:
             "joint_error_px": {k: round(v, 3) for k, v in self.joint_error_px.items()},
             "separate_poses": self.separate_poses,
             "seconds": round(self.seconds, 3),
+            "stages": {k: round(v, 3) for k, v in self.stages.items()},
             "warnings": list(self.warnings),
             "body_shape": [float(v) for v in self.body_shape.parameters],
             "poses": {name: _pose_record(p) for name, p in self.poses.items()},
@@ -146,15 +150,20 @@ def register_sheet(
             raise InputError(f"expected SheetViews keyed by their names {VIEW_NAMES}",
                              argument="views")
     joints = dict(joints or {})
+    stages = {}
     complete = {name: place_joints(view, known=joints.get(name)) for name, view in views.items()}
+    stages["joints"] = time.perf_counter() - start
     sizes = {name: (int(v.image_size[0]), int(v.image_size[1])) for name, v in views.items()}
     match = match_pose(complete["front"], complete.get("side"), image_sizes=sizes)
+    stages["pose"] = time.perf_counter() - start - stages["joints"]
     template = load_template() if template is None else template
     own = renderer is None
     renderer = FrameRenderer() if own else renderer
     try:
+        shape_start = time.perf_counter()
         fit = fit_shape(template, {name: (views[name], match.views[name]) for name in views},
                         renderer=renderer, iterations=iterations)
+        stages["shape"] = time.perf_counter() - shape_start
     finally:
         if own:
             renderer.close()
@@ -163,4 +172,4 @@ def register_sheet(
     return Registration(
         mesh=fit.mesh, body_shape=fit.body_shape, poses=dict(match.views), joints=complete,
         iou=dict(fit.iou), joint_error_px=errors, separate_poses=match.separate_poses,
-        warnings=tuple(match.warnings), seconds=time.perf_counter() - start)
+        warnings=tuple(match.warnings), seconds=time.perf_counter() - start, stages=stages)
