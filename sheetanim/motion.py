@@ -8,13 +8,8 @@ from functools import cached_property
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.skeleton import Skeleton
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array = np.array(array, dtype=np.float64)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,8 +50,8 @@ class Motion:
         norms = np.linalg.norm(rot, axis=-1, keepdims=True)
         if np.any(norms < 1e-8):
             raise InputError("expected unit quaternions, found a zero one", argument="rotations")
-        object.__setattr__(self, "rotations", _frozen(rot / norms))
-        object.__setattr__(self, "root_positions", _frozen(root))
+        object.__setattr__(self, "rotations", frozen_array(rot / norms))
+        object.__setattr__(self, "root_positions", frozen_array(root))
         object.__setattr__(self, "fps", float(self.fps))
 
     @property

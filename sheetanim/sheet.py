@@ -13,15 +13,10 @@ from functools import cached_property
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 
 #: View names in the order a model sheet shows them.
 VIEW_NAMES: tuple[str, ...] = ("front", "side")
-
-
-def _frozen(array: np.ndarray, dtype) -> np.ndarray:
-    out = np.array(array, dtype=dtype)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,10 +50,10 @@ class SheetView:
     def __post_init__(self) -> None:
         if self.name not in VIEW_NAMES:
             raise InputError(f"expected one of {VIEW_NAMES}, got {self.name!r}", argument="name")
-        size = _frozen(self.image_size, np.int64)
-        box = _frozen(self.box, np.int64)
-        mask = _frozen(self.mask, bool)
-        contour = _frozen(self.contour, np.float64)
+        size = frozen_array(self.image_size, np.int64)
+        box = frozen_array(self.box, np.int64)
+        mask = frozen_array(self.mask, bool)
+        contour = frozen_array(self.contour, np.float64)
         if size.shape != (2,) or np.any(size <= 0):
             raise InputError("expected (width, height) > 0", argument="image_size")
         x0, y0, x1, y1 = (int(v) for v in box) if box.shape == (4,) else (0, 0, -1, -1)
@@ -110,7 +105,7 @@ class ViewJoints:
     positions: np.ndarray
 
     def __post_init__(self) -> None:
-        pos = _frozen(self.positions, np.float64)
+        pos = frozen_array(self.positions, np.float64)
         names = tuple(self.names)
         if pos.shape != (len(names), 2):
             raise InputError(f"expected ({len(names)}, 2) positions, got {pos.shape}",
