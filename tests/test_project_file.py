@@ -162,3 +162,24 @@ def test_registered_mesh_is_saved_beside_the_json_and_read_back(tmp_path):
     (folder / "registration" / "mesh.npz").unlink()
     with pytest.raises(InputError, match="registered mesh file registration/mesh.npz is missing"):
         load_project(folder)
+
+
+def test_image_layers_are_pngs_beside_project_json(tmp_path):
+    colours = np.zeros((8, 12, 4), np.uint8)
+    colours[2:5, 3:9] = (200, 40, 10, 255)
+    project = _project(tmp_path, extras={"colours": colours, "style": "long"})
+    folder = save_project(project, tmp_path / "hero.sheetanim")
+    data = json.loads((folder / "project.json").read_text())
+    assert data["image_layers"] == {"colours": "layers/colours.png"}
+    assert data["extras"] == {"style": "long"}
+    loaded = load_project(folder)
+    assert loaded.extras["style"] == "long"
+    assert np.array_equal(loaded.extras["colours"], colours)
+    # A loaded project saved again (e.g. by `sheetanim register`) keeps its layers.
+    save_project(loaded, folder)
+    assert np.array_equal(load_project(folder).extras["colours"], colours)
+    with pytest.raises(InputError, match="image layer"):
+        save_project(_project(tmp_path, extras={"../x": colours}), tmp_path / "bad.sheetanim")
+    with pytest.raises(InputError, match="image layer"):
+        save_project(_project(tmp_path, extras={"c": colours.astype(float)}),
+                     tmp_path / "bad.sheetanim")

@@ -10,9 +10,15 @@ Layout::
         masks/front.png       each view's mask, box-sized, white on black
         contours/front.json   each view's contour, [[x, y], ...] source-image pixels
         registration/mesh.npz the registered template mesh (rest pose), once registered
+        layers/KEY.png        image layers of ``extras`` (e.g. a colour layer), see below
 
 ``project.json`` names every other file by its path relative to the folder. Joints are
 ``{view: {joint: [x, y] or null}}`` in source-image pixels.
+
+Image layers: an ``extras`` entry whose value is a uint8 image array ((H, W), (H, W, 3) or
+(H, W, 4)) is written as ``layers/KEY.png`` and listed in ``project.json`` under
+``image_layers`` (``{KEY: "layers/KEY.png"}``) instead of ``extras``; loading puts the array
+back into ``extras[KEY]``. Keys of image layers are letters, digits, ``_`` and ``-``.
 
 Saving is atomic at the level of the whole folder: everything is written into a temporary
 sibling ``.NAME.sheetanim.new-*``, then the old folder is renamed to ``.NAME.sheetanim.old-*``,
@@ -75,7 +81,13 @@ def save_project(project: Project, folder: str | os.PathLike) -> Path:
             raise InputError(f"is a folder that is not a sheetanim project (no {PROJECT_JSON}):"
                              f" refusing to replace it", path=folder)
     _check_json("registration", project.registration, folder)
-    _check_json("extras", project.extras, folder)
+    _check_json("extras", _json_extras(project.extras), folder)
+    for key, layer in _image_layers(project.extras).items():
+        if not _LAYER_KEY.fullmatch(key) or layer.dtype != np.uint8 or layer.ndim not in (2, 3) \
+                or (layer.ndim == 3 and layer.shape[2] not in (3, 4)):
+            raise InputError(f"image layer {key!r}: expected a key of letters, digits, _ or - "
+                             f"and a uint8 grey, RGB or RGBA image, got {layer.dtype} "
+                             f"{layer.shape}", argument="extras", path=folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.new-", dir=folder.parent))
     try:
@@ -141,11 +153,32 @@ def load_project(folder: str | os.PathLike) -> Project:
     extras = data.get("extras", {})
     if not isinstance(extras, dict):
         raise InputError("expected extras to be an object", path=path)
+    layers = data.get("image_layers", {})
+    if not isinstance(layers, dict):
+        raise InputError("expected image_layers to be an object {key: path}", path=path)
+    for key, rel in layers.items():
+        layer_path = _inside(folder, rel, f"image layer {key!r}", path)
+        try:
+            extras[key] = iio.imread(layer_path)
+        except Exception as exc:  # imageio raises plugin-specific types for broken files
+            raise InputError(f"cannot read image layer {key!r} ({exc}): expected a PNG",
+                             path=layer_path) from exc
     try:
         return Project(name=name, views=views, joints=joints, source_images=sources,
                        registration=registration, extras=extras, registered_mesh=mesh)
     except InputError as exc:
         raise InputError(exc.message, argument=exc.argument, path=path) from exc
+
+
+_LAYER_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _image_layers(extras: dict[str, Any]) -> dict[str, np.ndarray]:
+    return {k: v for k, v in extras.items() if isinstance(v, np.ndarray)}
+
+
+def _json_extras(extras: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in extras.items() if not isinstance(v, np.ndarray)}
 
 
 def _check_json(name: str, value: Any, folder: Path) -> None:
@@ -188,13 +221,19 @@ def _write_folder(project: Project, staging: Path) -> None:
     for key, view_joints in project.joints.items():
         joints[key] = {n: None if np.any(np.isnan(p)) else [float(p[0]), float(p[1])]
                        for n, p in zip(view_joints.names, view_joints.positions, strict=True)}
+    layers = {}
+    for key, layer in _image_layers(project.extras).items():
+        layers[key] = f"layers/{key}.png"
+        write_png(staging / layers[key], layer)
     registration = project.registration
     if project.registered_mesh is not None:
         write_rigged_mesh_npz(staging / MESH_FILE, project.registered_mesh)
         registration = {**(registration or {}), "mesh": MESH_FILE}
     data = {"schema_version": SCHEMA_VERSION, "created_by": f"sheetanim {__version__}",
             "name": project.name, "views": views, "joints": joints,
-            "registration": registration, "extras": project.extras}
+            "registration": registration, "extras": _json_extras(project.extras)}
+    if layers:
+        data["image_layers"] = layers
     # Lists of numbers on one line keep the file readable where indent=2 alone spreads a point
     # [x, y] over four lines.
     text = re.sub(r"\[\s+((?:-?[\d.eE+-]+,\s+)*-?[\d.eE+-]+)\s+\]",
