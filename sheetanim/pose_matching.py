@@ -30,6 +30,11 @@ offsets from the front. Depths no view gives (front-only sheets, disagreeing seg
 from the segment's length - the template's scaled to the drawing, or what either view
 shows - and their sign from the joint limits (knees bend backward, elbows forward), ties
 going forward for arms. The sign search over each limb's segments is hand-written.
+
+Last, a least-squares refinement (:mod:`sheetanim.pose_refinement`) moves the rotations, roots
+and bone lengths, and frees the direction of the girdles' offsets (pelvis -> hips, chest ->
+clavicles), so that every drawn joint is met, the hips and clavicles too, within the joint
+limits.
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ from scipy.spatial.transform import Rotation
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.joint_placement import REQUIRED_SHEET_JOINTS
+from sheetanim.pose_refinement import refine_poses
 from sheetanim.retarget.directions import _world_rotations
 from sheetanim.sheet import ViewJoints
 from sheetanim.skeleton import CANONICAL_JOINTS, Skeleton, canonical_skeleton
@@ -91,8 +97,9 @@ class PoseMatch:
         vertical extent between the views as a fraction of the figure's height; 0 without a
         side view.
     bone_scale : (J,) float64
-        Drawn length over template length of each joint's offset from its parent (root 1):
-        ``skeleton.with_bone_scale(bone_scale)`` is the views' skeleton.
+        Drawn length over template length of each joint's offset from its parent (root 1).
+        Without refinement ``skeleton.with_bone_scale(bone_scale)`` is the views' skeleton;
+        with it the girdle offsets (hips, clavicles) may also have turned.
     warnings : tuple of str
     """
 
@@ -352,7 +359,8 @@ def _pose_segments(skeleton: Skeleton, segments: np.ndarray,
 def match_pose(front: ViewJoints, side: ViewJoints | None = None, *,
                image_sizes: Mapping[str, tuple[int, int]], skeleton: Skeleton | None = None,
                side_azimuth_deg: float | None = None,
-               disagreement_threshold: float = DISAGREEMENT_THRESHOLD) -> PoseMatch:
+               disagreement_threshold: float = DISAGREEMENT_THRESHOLD,
+               refine: bool = True) -> PoseMatch:
     """Pose and reproportion the template so it projects onto the drawn joints.
 
     Parameters
@@ -372,6 +380,10 @@ def match_pose(front: ViewJoints, side: ViewJoints | None = None, *,
     disagreement_threshold : float
         Fraction of the figure's height by which a segment's vertical extent may differ
         between the views before the side counts as another pose.
+    refine : bool
+        Refine the analytic poses and bone scales by least squares on all drawn joints
+        (:func:`sheetanim.pose_refinement.refine_poses`), so the rigid girdles' hips and
+        clavicles meet the drawing too.
 
     Returns
     -------
@@ -511,9 +523,42 @@ def match_pose(front: ViewJoints, side: ViewJoints | None = None, *,
             s_rot, s_root = rot, root
         views["side"] = ViewPose("side", shaped, s_rot, s_root,
                                  _camera(shaped, s_rot, s_root, spx, azimuth, sizes["side"]))
+    if refine:
+        views, bone_scale = _refined(skeleton, bone_scale, views,
+                                     {"front": fpx, "side": spx}, separate)
     return PoseMatch(views=views, separate_poses=separate,
                      bone_disagreement=_frozen(disagreement), bone_scale=_frozen(bone_scale),
                      warnings=tuple(notes))
+
+
+def _refined(template: Skeleton, bone_scale: np.ndarray, views: dict[str, ViewPose],
+             pixels: dict[str, np.ndarray | None], separate: bool
+             ) -> tuple[dict[str, ViewPose], np.ndarray]:
+    """Views and bone scales after :func:`refine_poses`, in the analytic solution's units.
+
+    The refinement keeps the cameras, so the figure's size in metres may drift a little; all
+    lengths, roots and cameras are then scaled back so the head-to-ankle chain keeps the
+    template's length (the projections do not change).
+    """
+    fit = refine_poses(template, bone_scale, views, {v: pixels[v] for v in views},
+                       shared_pose=not separate)
+    template_lengths = np.linalg.norm(template.offsets, axis=1)
+    unit = (_chain_length(template, template_lengths * fit.bone_scale)
+            / _chain_length(template, template_lengths))
+    rest = fit.skeleton.rest_positions
+    shaped = fit.skeleton.with_rest_positions(rest[0] + (rest - rest[0]) / unit)
+    scale = fit.bone_scale / unit
+    scale[0] = 1.0
+    out = {}
+    for name, view in views.items():
+        cam = view.camera
+        pose = cam.pose.copy()
+        pose[:3, 3] /= unit
+        camera = Camera(pose, cam.width, cam.height, cam.znear, cam.zfar,
+                        xmag=cam.xmag / unit, ymag=cam.ymag / unit)
+        out[name] = ViewPose(name, shaped, fit.rotations[name],
+                             fit.root_positions[name] / unit, camera)
+    return out, scale
 
 
 def _camera(skeleton: Skeleton, rot: np.ndarray, root: np.ndarray, pixels: np.ndarray,

@@ -119,9 +119,24 @@ def test_side_in_another_pose_is_posed_on_its_own():
     assert np.all(m.bone_disagreement[legs] > 0.05)
     assert m.bone_disagreement[truth.index("spine")] < 0.01
     height = np.ptp(front.positions[:, 1])
-    assert np.abs(m.views["front"].joint_pixels - front.positions).max() < 0.5
-    assert np.abs(m.views["side"].joint_pixels - side.positions).max() < 0.01 * height
+    # The analytic poses break the ankles' and hips' limits (the side shows another pose, so
+    # the front's depths are guessed); the refinement trades a little reprojection for them.
+    assert np.abs(m.views["front"].joint_pixels - front.positions).max() < 0.005 * height
+    assert np.abs(m.views["side"].joint_pixels - side.positions).max() < 0.005 * height
     assert not np.allclose(m.views["front"].rotations, m.views["side"].rotations)
+    analytic = match_pose(front, side, image_sizes=SIZES, refine=False)
+    assert _limit_violation(m) < 0.8 * _limit_violation(analytic)
+
+
+def _limit_violation(match):
+    """Summed radians by which every view's local rotations leave the joint limits."""
+    total = 0.0
+    for pose in match.views.values():
+        sk = pose.skeleton
+        euler = Rotation.from_quat(pose.rotations).as_euler("XYZ")
+        total += float(np.sum(np.maximum(sk.lower_limits - euler, 0)
+                              + np.maximum(euler - sk.upper_limits, 0)))
+    return total
 
 
 def test_front_only_reprojects_and_bends_knees_backward():
@@ -179,13 +194,17 @@ def test_real_drawings_front_only(shared_data, char):
     joints = place_joints(view, known=given)
     m = match_pose(joints, None, image_sizes={"front": tuple(view.image_size)})
     err = np.linalg.norm(m.views["front"].joint_pixels - joints.positions, axis=1)
-    # The girdle joints (pelvis, hips, clavicles) are held by the template's rigid pelvis and
-    # chest; every other drawn joint is met within a few pixels.
+    # The girdle joints (AnimatedDrawings' hip joint sits on the hip line, its torso joint
+    # level with the shoulders) are met as well as every other joint.
     girdle = [CANONICAL_JOINTS.index(n) for n in ("pelvis", "left_hip", "right_hip",
-                                                  "left_clavicle", "right_clavicle")]
-    others = np.delete(err, girdle)
-    assert others.max() < 0.012 * view.height_px
-    assert err[girdle].max() < 0.06 * view.height_px
+                                                  "left_clavicle", "right_clavicle",
+                                                  "left_shoulder", "right_shoulder")]
+    assert err[girdle].max() < 0.02 * view.height_px
+    assert np.delete(err, girdle).max() < 0.012 * view.height_px
+    analytic = match_pose(joints, None, image_sizes={"front": tuple(view.image_size)},
+                          refine=False)
+    before = np.linalg.norm(analytic.views["front"].joint_pixels - joints.positions, axis=1)
+    assert err[girdle].max() < before[girdle].max()
     assert np.all(m.bone_scale > 0.1) and np.all(m.bone_scale < 3.0)
 
 
