@@ -11,6 +11,11 @@ module borrows pyrender's EGL platform for the headless context and draws with o
 shader program into a single-sample framebuffer with two colour targets: exact view depth
 (``R32F``) and the bone of the face under each pixel (``R16I``, looked up in a buffer texture
 by ``gl_PrimitiveID``, so vertices stay shared and only positions are uploaded per frame).
+
+A second program (:meth:`FrameRenderer.render_colours`, :meth:`FrameRenderer.render_surface`)
+draws the same way with the same depth test, interpolating per-vertex RGBA colours into an
+``RGBA8`` target and writing the face under each pixel (``R32I``, ``gl_PrimitiveID``); it keeps
+its own vertex arrays so alternating it with :meth:`FrameRenderer.render` re-uploads nothing.
 """
 
 from __future__ import annotations
@@ -52,6 +57,34 @@ void main() {
     bone_out = texelFetch(face_bones, gl_PrimitiveID).r;
 }
 """
+
+
+_COLOUR_VERTEX_SHADER = """
+#version 410 core
+layout(location = 0) in vec3 position;
+layout(location = 1) in vec4 colour;
+uniform mat4 world_to_camera;
+uniform mat4 projection;
+out vec4 vertex_colour;
+void main() {
+    vertex_colour = colour;
+    gl_Position = projection * (world_to_camera * vec4(position, 1.0));
+}
+"""
+
+_COLOUR_FRAGMENT_SHADER = """
+#version 410 core
+in vec4 vertex_colour;
+layout(location = 0) out vec4 colour_out;
+layout(location = 1) out int face_out;
+void main() {
+    colour_out = vertex_colour;
+    face_out = gl_PrimitiveID;
+}
+"""
+
+BACKGROUND_FACE = -1
+"""Face id of pixels that no face covers."""
 
 
 class RenderUnavailableError(SheetanimError):
@@ -156,6 +189,13 @@ class FrameRenderer:
         self._bone_texture = GL.glGenTextures(1)
         self._vbo_bytes = 0
         self._index_count = 0
+        # The colour/face-id program and its own vertex arrays (see the module docstring).
+        self._colour_program = None
+        self._colour_framebuffers: dict[tuple[int, int], tuple[int, int, int, int]] = {}
+        self._colour_key: tuple[int, int, int] | None = None
+        self._colour_vao = None
+        self._colour_buffers: tuple[int, int, int] | None = None
+        self._colour_index_count = 0
 
     # ----------------------------------------------------------------- lifetime
 
@@ -176,6 +216,14 @@ class FrameRenderer:
             gl.glDeleteFramebuffers(1, [fbo])
             gl.glDeleteRenderbuffers(3, [colour_depth, colour_bone, depth_rb])
         self._framebuffers.clear()
+        for fbo, colour_rb, face_rb, depth_rb in self._colour_framebuffers.values():
+            gl.glDeleteFramebuffers(1, [fbo])
+            gl.glDeleteRenderbuffers(3, [colour_rb, face_rb, depth_rb])
+        self._colour_framebuffers.clear()
+        if self._colour_program is not None:
+            gl.glDeleteBuffers(3, list(self._colour_buffers))
+            gl.glDeleteVertexArrays(1, [self._colour_vao])
+            gl.glDeleteProgram(self._colour_program)
         gl.glDeleteTextures([self._bone_texture])
         gl.glDeleteBuffers(3, [self._vbo, self._ebo, self._tbo])
         gl.glDeleteVertexArrays(1, [self._vao])
@@ -190,11 +238,12 @@ class FrameRenderer:
 
     # ----------------------------------------------------------------- GL setup
 
-    def _build_program(self) -> int:
+    def _build_program(self, vertex_source: str = _VERTEX_SHADER,
+                       fragment_source: str = _FRAGMENT_SHADER) -> int:
         gl = self._gl
         shaders = []
-        for kind, source in ((gl.GL_VERTEX_SHADER, _VERTEX_SHADER),
-                             (gl.GL_FRAGMENT_SHADER, _FRAGMENT_SHADER)):
+        for kind, source in ((gl.GL_VERTEX_SHADER, vertex_source),
+                             (gl.GL_FRAGMENT_SHADER, fragment_source)):
             shader = gl.glCreateShader(kind)
             gl.glShaderSource(shader, source)
             gl.glCompileShader(shader)
@@ -211,9 +260,10 @@ class FrameRenderer:
                 f"GL program did not link: {gl.glGetProgramInfoLog(program)!r}")
         for shader in shaders:
             gl.glDeleteShader(shader)
-        self._loc_view = gl.glGetUniformLocation(program, "world_to_camera")
-        self._loc_proj = gl.glGetUniformLocation(program, "projection")
-        self._loc_bones = gl.glGetUniformLocation(program, "face_bones")
+        if vertex_source is _VERTEX_SHADER:
+            self._loc_view = gl.glGetUniformLocation(program, "world_to_camera")
+            self._loc_proj = gl.glGetUniformLocation(program, "projection")
+            self._loc_bones = gl.glGetUniformLocation(program, "face_bones")
         return program
 
     def _framebuffer(self, width: int, height: int) -> int:
@@ -338,6 +388,150 @@ class FrameRenderer:
                         bone_ids[y0:, x0:].ctypes.data)
         gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, 0)
         return FrameBuffers(depth, bone_ids)
+
+    # ----------------------------------------------------------------- colour and face ids
+
+    def render_colours(self, vertices: np.ndarray, faces: np.ndarray,
+                       vertex_colours: np.ndarray, camera: Camera) -> np.ndarray:
+        """Draw one posed mesh filled with per-vertex colours, interpolated across faces.
+
+        Same rasterisation and depth test as :meth:`render`: the nearest surface wins and a
+        pixel is covered exactly where :attr:`FrameBuffers.mask` is.
+
+        Parameters
+        ----------
+        vertices : (V, 3) float64 or float32
+            Posed vertex positions, world coordinates.
+        faces : (T, 3) int
+        vertex_colours : (V, 4) float32
+            Straight RGBA per vertex in [0, 1].
+        camera : Camera
+
+        Returns
+        -------
+        (H, W, 4) uint8
+            Straight RGBA; alpha 0 where no face covers the pixel.
+        """
+        colours = np.asarray(vertex_colours, dtype=np.float32)
+        if colours.shape != (len(np.asarray(vertices)), 4) or not np.all(np.isfinite(colours)):
+            raise InputError(f"expected finite ({len(np.asarray(vertices))}, 4) RGBA per vertex, "
+                             f"got {colours.shape}", argument="vertex_colours")
+        return self._colour_pass(vertices, faces, np.clip(colours, 0.0, 1.0), camera)[0]
+
+    def render_face_ids(self, vertices: np.ndarray, faces: np.ndarray,
+                        camera: Camera) -> np.ndarray:
+        """(H, W) int32: index of the face seen at each pixel, :data:`BACKGROUND_FACE` (-1)
+        where none is; same depth test as :meth:`render`."""
+        return self._colour_pass(vertices, faces, None, camera)[1]
+
+    def _colour_pass(self, vertices, faces, colours, camera) -> tuple[np.ndarray, np.ndarray]:
+        if self._closed:
+            raise SheetanimError("FrameRenderer is closed")
+        v, f, _ = _check_mesh(vertices, faces, np.zeros(len(np.asarray(faces)), np.int64))
+        if not isinstance(camera, Camera):
+            raise InputError(f"expected a Camera, got {type(camera).__name__}",
+                             argument="camera")
+        gl = self._gl
+        self._platform.make_current()
+        width, height = camera.width, camera.height
+        if self._colour_program is None:
+            self._colour_program = self._build_program(_COLOUR_VERTEX_SHADER,
+                                                       _COLOUR_FRAGMENT_SHADER)
+            self._colour_vao = gl.glGenVertexArrays(1)
+            self._colour_buffers = tuple(gl.glGenBuffers(3))
+        self._upload_colour_topology(f, len(v))
+        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, self._colour_framebuffer(width, height))
+        gl.glViewport(0, 0, width, height)
+        gl.glDisable(gl.GL_CULL_FACE)
+        gl.glDisable(gl.GL_BLEND)
+        gl.glDisable(gl.GL_MULTISAMPLE)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        gl.glDepthFunc(gl.GL_LESS)
+        rgba = np.zeros((height, width, 4), dtype=np.uint8)
+        face_ids = np.full((height, width), BACKGROUND_FACE, dtype=np.int32)
+        x0, y0, x1, y1 = _screen_box(v, camera)
+        if x1 <= x0 or y1 <= y0 or not self._colour_index_count:
+            return rgba, face_ids
+        gl.glEnable(gl.GL_SCISSOR_TEST)
+        gl.glScissor(x0, y0, x1 - x0, y1 - y0)
+        gl.glClearBufferfv(gl.GL_COLOR, 0, np.zeros(4, dtype=np.float32))
+        gl.glClearBufferiv(gl.GL_COLOR, 1, np.array([BACKGROUND_FACE, 0, 0, 0], dtype=np.int32))
+        gl.glClearBufferfv(gl.GL_DEPTH, 0, np.array([1.0], dtype=np.float32))
+        program = self._colour_program
+        gl.glUseProgram(program)
+        projection = np.diag([1.0, -1.0, 1.0, 1.0]) @ camera.projection
+        gl.glUniformMatrix4fv(gl.glGetUniformLocation(program, "world_to_camera"), 1, gl.GL_TRUE,
+                              camera.world_to_camera.astype(np.float32))
+        gl.glUniformMatrix4fv(gl.glGetUniformLocation(program, "projection"), 1, gl.GL_TRUE,
+                              projection.astype(np.float32))
+        gl.glBindVertexArray(self._colour_vao)
+        vbo, cbo, _ = self._colour_buffers
+        positions = np.ascontiguousarray(v, dtype=np.float32)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, vbo)
+        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
+        if colours is None:
+            gl.glDisableVertexAttribArray(1)
+            gl.glVertexAttrib4f(1, 0.0, 0.0, 0.0, 0.0)
+        else:
+            gl.glEnableVertexAttribArray(1)
+            data = np.ascontiguousarray(colours, dtype=np.float32)
+            gl.glBindBuffer(gl.GL_ARRAY_BUFFER, cbo)
+            gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, data.nbytes, data)
+        gl.glDrawElements(gl.GL_TRIANGLES, self._colour_index_count, gl.GL_UNSIGNED_INT,
+                          ctypes.c_void_p(0))
+        gl.glDisable(gl.GL_SCISSOR_TEST)
+        gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
+        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, width)
+        if colours is not None:
+            gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT0)
+            gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE,
+                            rgba[y0:, x0:].ctypes.data)
+        gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT1)
+        gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RED_INTEGER, gl.GL_INT,
+                        face_ids[y0:, x0:].ctypes.data)
+        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, 0)
+        return rgba, face_ids
+
+    def _colour_framebuffer(self, width: int, height: int) -> int:
+        key = (width, height)
+        if key not in self._colour_framebuffers:
+            gl = self._gl
+            fbo = gl.glGenFramebuffers(1)
+            colour_rb, face_rb, depth_rb = gl.glGenRenderbuffers(3)
+            gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, fbo)
+            for rb, fmt, attach in ((colour_rb, gl.GL_RGBA8, gl.GL_COLOR_ATTACHMENT0),
+                                    (face_rb, gl.GL_R32I, gl.GL_COLOR_ATTACHMENT1),
+                                    (depth_rb, gl.GL_DEPTH_COMPONENT32F, gl.GL_DEPTH_ATTACHMENT)):
+                gl.glBindRenderbuffer(gl.GL_RENDERBUFFER, rb)
+                gl.glRenderbufferStorage(gl.GL_RENDERBUFFER, fmt, width, height)
+                gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, attach, gl.GL_RENDERBUFFER, rb)
+            gl.glDrawBuffers(2, [gl.GL_COLOR_ATTACHMENT0, gl.GL_COLOR_ATTACHMENT1])
+            status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
+            if status != gl.GL_FRAMEBUFFER_COMPLETE:
+                raise RenderUnavailableError(f"GL framebuffer incomplete (status {status})")
+            self._colour_framebuffers[key] = (fbo, colour_rb, face_rb, depth_rb)
+        return self._colour_framebuffers[key][0]
+
+    def _upload_colour_topology(self, faces: np.ndarray, n_vertices: int) -> None:
+        key = (n_vertices, len(faces), hash(faces.tobytes()))
+        if key == self._colour_key:
+            return
+        gl = self._gl
+        vbo, cbo, ebo = self._colour_buffers
+        gl.glBindVertexArray(self._colour_vao)
+        indices = np.ascontiguousarray(faces, dtype=np.uint32)
+        gl.glBindBuffer(gl.GL_ELEMENT_ARRAY_BUFFER, ebo)
+        gl.glBufferData(gl.GL_ELEMENT_ARRAY_BUFFER, max(indices.nbytes, 4),
+                        indices if indices.size else None, gl.GL_STATIC_DRAW)
+        for buffer, location, count in ((vbo, 0, 3), (cbo, 1, 4)):
+            gl.glBindBuffer(gl.GL_ARRAY_BUFFER, buffer)
+            gl.glBufferData(gl.GL_ARRAY_BUFFER, max(n_vertices * 4 * count, 16), None,
+                            gl.GL_DYNAMIC_DRAW)
+            gl.glEnableVertexAttribArray(location)
+            gl.glVertexAttribPointer(location, count, gl.GL_FLOAT, gl.GL_FALSE, 4 * count,
+                                     ctypes.c_void_p(0))
+        self._colour_index_count = indices.size
+        self._colour_key = key
 
 
 def _screen_box(vertices: np.ndarray, camera: Camera) -> tuple[int, int, int, int]:

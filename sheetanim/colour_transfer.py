@@ -1,0 +1,388 @@
+"""Colour carried from the model sheet to every frame (SheetAnim section 5.3).
+
+1. **Colour layer.** The sheet's own fills (or a layer the animator painted, sheet-sized RGBA,
+   alpha 0 = not painted) per view. :func:`colour_from_sheet` takes the drawing inside each
+   view's mask and removes the ink lines, so colours do not carry the outline.
+2. **Projection onto the mesh.** :func:`project_vertex_colours` skins the registered mesh into
+   each view's pose, renders its depth and gives every vertex visible in a view the layer's
+   colour at its projection. Vertices seen in both views blend by how squarely each view sees
+   the surface; vertices seen in neither (the back) take the colour of the nearest seen vertex
+   of the same bone over the surface, so the back of the shirt is the shirt's colour.
+3. **Per frame.** :func:`render_colour_layer` fills the posed figure from the vertex colours
+   by GL interpolation and smooths the result inside the figure with an edge-aware filter.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from sheetanim.camera import Camera
+from sheetanim.errors import InputError
+from sheetanim.frame_geometry import FrameGeometry
+from sheetanim.render import FrameRenderer
+from sheetanim.rigged_mesh import RiggedMesh
+from sheetanim.shape_fitting import blended_transforms
+from sheetanim.sheet import SheetView
+from sheetanim.view_pose import ViewPose
+
+#: A pixel is ink line when its brightest channel is at most this share of the brightest
+#: channel of its surroundings after a grey closing (lines are thin and darker than the fills
+#: on both sides, even next to dark hair) and at least LINE_MIN_CONTRAST darker.
+LINE_RELATIVE_DARKNESS = 0.8
+LINE_MIN_CONTRAST = 18
+#: Widest line the closing removes, relative to the view's figure height (at least 5 px).
+LINE_MAX_WIDTH = 0.012
+#: Largest channel difference from the paper's colour at which a pixel of the mask's rim is
+#: still paper (the rim also holds the blend of paper into the outline).
+PAPER_DISTANCE = 60
+#: Vertices facing a view at least this squarely (normal . view direction) give their colour
+#: to unseen vertices; silhouette vertices sample the least reliable pixels.
+RELIABLE_FACING = 0.3
+#: How far a vertex's projection may fall outside the painted region and still take the
+#: nearest painted colour, pixels of the sheet (registration is not pixel-exact at edges).
+EDGE_REACH_PX = 6.0
+
+
+@dataclass(frozen=True, eq=False)
+class VertexColours:
+    """A colour for every vertex of a registered mesh.
+
+    Parameters
+    ----------
+    colours : (V, 4) float64
+        Straight RGBA in [0, 1]. Alpha 0 only where no view painted anything at all.
+    seen : (V,) bool
+        The vertex took its colour from a painted layer in at least one view (False: filled
+        from the same bone's seen vertices).
+    """
+
+    colours: np.ndarray
+    seen: np.ndarray
+
+    def __post_init__(self) -> None:
+        colours = np.array(self.colours, dtype=np.float64)
+        seen = np.array(self.seen, dtype=bool)
+        if colours.ndim != 2 or colours.shape[1] != 4 or seen.shape != (len(colours),):
+            raise InputError(f"expected (V, 4) colours and (V,) seen flags, got {colours.shape} "
+                             f"and {seen.shape}", argument="colours/seen")
+        if not np.all((colours >= 0) & (colours <= 1)):
+            raise InputError("expected RGBA in [0, 1]", argument="colours")
+        for name, value in (("colours", colours), ("seen", seen)):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+
+# ----------------------------------------------------------------------------- colour layers
+
+
+def _rgb_over_white(image: np.ndarray) -> np.ndarray:
+    image = np.asarray(image)
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] not in (3, 4):
+        raise InputError(f"expected an (H, W, 3|4) uint8 image, got {image.dtype} "
+                         f"{image.shape}", argument="image")
+    if image.shape[2] == 3:
+        return image
+    alpha = image[..., 3:].astype(np.float32) / 255.0
+    rgb = image[..., :3].astype(np.float32) * alpha + 255.0 * (1.0 - alpha)
+    return np.rint(rgb).astype(np.uint8)
+
+
+def line_mask(image: np.ndarray, figure_height_px: float) -> np.ndarray:
+    """(H, W) bool: thin dark ink lines (outlines, creases, eyes) in an RGB drawing.
+
+    A grey closing of the brightest channel with a kernel wider than the lines fills them
+    with the colour around them; pixels much darker than that are line. Flat fills, however
+    dark (hair, shoes), survive the closing and are kept.
+    """
+    rgb = _rgb_over_white(image)
+    value = rgb.max(axis=2)
+    width = max(5, int(round(LINE_MAX_WIDTH * figure_height_px)) | 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (width, width))
+    closed = cv2.morphologyEx(value, cv2.MORPH_CLOSE, kernel)
+    v = value.astype(np.int32)
+    c = closed.astype(np.int32)
+    lines = (v <= LINE_RELATIVE_DARKNESS * c) & (c - v >= LINE_MIN_CONTRAST)
+    # Antialiased fringes blend line into fill: one more pixel round every line.
+    return cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+
+
+def _paper_fringe(rgb: np.ndarray, inside: np.ndarray, figure_height_px: float) -> np.ndarray:
+    """(h, w) bool: paper-coloured pixels in the mask's outer band, or in small specks.
+
+    Tracing grows the mask to the outline's outer edge, so its rim holds paper and the
+    antialiased blend of paper into ink; those must not become fills.
+    """
+    band_px = max(3, int(round(LINE_MAX_WIDTH * figure_height_px)))
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1, 2 * band_px + 1))
+    band = inside & ~(cv2.erode(inside.astype(np.uint8), kernel) > 0)
+    if inside.all():
+        return np.zeros_like(inside)
+    paper = np.median(rgb[~inside].reshape(-1, 3), axis=0)
+    near_paper = (np.abs(rgb.astype(np.float32) - paper).max(axis=2) < PAPER_DISTANCE) & inside
+    # Small paper specks enclosed by lines (a gap between the legs) are paper too; large
+    # paper-coloured regions are a white fill.
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(near_paper.astype(np.uint8), 8)
+    small = np.zeros(count, bool)
+    small[1:] = stats[1:, cv2.CC_STAT_AREA] < (4 * band_px) ** 2
+    return near_paper & (band | small[labels])
+
+
+def colour_from_sheet(image: np.ndarray,
+                      views: Mapping[str, SheetView]) -> dict[str, np.ndarray]:
+    """The sheet's own fills as each view's colour layer, with the ink lines removed.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8
+        The model sheet the views were traced from (RGBA is composited over white).
+    views : mapping of view name to SheetView
+
+    Returns
+    -------
+    dict of str to (H, W, 4) uint8
+        Per view, a sheet-sized straight-RGBA layer: alpha 255 inside the view's mask, 0
+        elsewhere; line pixels take the colour of the nearest fill pixel.
+    """
+    rgb = _rgb_over_white(image)
+    out = {}
+    for name, view in views.items():
+        if not isinstance(view, SheetView):
+            raise InputError(f"expected SheetViews, views[{name!r}] is "
+                             f"{type(view).__name__}", argument="views")
+        width, height = (int(v) for v in view.image_size)
+        if rgb.shape[:2] != (height, width):
+            raise InputError(f"the {name} view was traced from a {width}x{height} image, got "
+                             f"{rgb.shape[1]}x{rgb.shape[0]}", argument="image")
+        x0, y0, x1, y1 = (int(v) for v in view.box)
+        crop = rgb[y0:y1, x0:x1]
+        inside = view.mask
+        fill = inside & ~line_mask(crop, view.height_px) & ~_paper_fringe(crop, inside,
+                                                                           view.height_px)
+        layer = np.zeros((height, width, 4), np.uint8)
+        if fill.any():
+            # Nearest-fill "inpainting": flat cel colours keep crisp boundaries between
+            # regions, where diffusion (cv2.inpaint) would blur the sleeve into the arm and
+            # pull the paper in through the outline.
+            _, (rows, cols) = ndimage.distance_transform_edt(~fill, return_indices=True)
+            filled = crop[rows, cols]
+            layer[y0:y1, x0:x1, :3] = np.where(inside[..., None], filled, 0)
+            layer[y0:y1, x0:x1, 3] = np.where(inside, 255, 0)
+        out[name] = layer
+    return out
+
+
+# ----------------------------------------------------------------------------- vertex colours
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(V, 3) float64: area-weighted unit vertex normals (outward for counter-clockwise
+    faces)."""
+    tri = vertices[faces]
+    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normals = np.zeros_like(vertices)
+    for corner in range(3):
+        np.add.at(normals, faces[:, corner], face_n)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return normals / np.maximum(length, 1e-12)
+
+
+def towards_camera(camera: Camera, points: np.ndarray) -> np.ndarray:
+    """(N, 3) float64: unit vectors from each point toward the camera."""
+    if camera.is_orthographic:
+        return np.broadcast_to(camera.pose[:3, 2], points.shape)
+    d = camera.pose[:3, 3] - points
+    return d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+
+
+def visible_points(points: np.ndarray, camera: Camera, depth: np.ndarray,
+                   tolerance: float) -> np.ndarray:
+    """(N,) bool: points not hidden behind the rendered surface.
+
+    A point is visible when its view depth is within ``tolerance`` (metres) of the farthest
+    surface among the 3x3 pixels round its projection: the neighbourhood keeps points on
+    steep surfaces and at silhouettes (background depth is infinite) visible, where one
+    pixel's depth can belong to the surface just beside them.
+    """
+    px = camera.project(points)
+    h, w = depth.shape
+    inside = np.all(np.isfinite(px), axis=1) & (px[:, 0] >= 0) & (px[:, 0] < w) \
+        & (px[:, 1] >= 0) & (px[:, 1] < h)
+    cols = np.clip(np.floor(px[:, 0]).astype(np.int64), 0, w - 1)
+    rows = np.clip(np.floor(px[:, 1]).astype(np.int64), 0, h - 1)
+    farthest = np.full(len(points), -np.inf)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            r = np.clip(rows + dr, 0, h - 1)
+            c = np.clip(cols + dc, 0, w - 1)
+            farthest = np.maximum(farthest, depth[r, c])
+    return inside & (camera.view_depth(points) <= farthest + tolerance)
+
+
+def _reachable_layer(layer: np.ndarray, reach_px: float) -> tuple[np.ndarray, np.ndarray]:
+    """RGB with the painted colours pushed ``reach_px`` beyond the painted region, and the
+    (H, W) bool of where a colour is available."""
+    painted = layer[..., 3] > 0
+    if not painted.any():
+        return layer[..., :3], painted
+    distance, (rows, cols) = ndimage.distance_transform_edt(~painted, return_indices=True)
+    return layer[rows, cols, :3], distance <= reach_px
+
+
+def _check_layer(name: str, layer: np.ndarray, camera: Camera) -> np.ndarray:
+    layer = np.asarray(layer)
+    if layer.dtype != np.uint8 or layer.shape != (camera.height, camera.width, 4):
+        raise InputError(f"expected the {name} layer as ({camera.height}, {camera.width}, 4) "
+                         f"uint8 (the sheet's size), got {layer.dtype} {layer.shape}",
+                         argument="layers")
+    return layer
+
+
+def _surface_graph(mesh: RiggedMesh, same_bone_only: bool):
+    """Sparse symmetric edge-length graph of the rest mesh (optionally cut between bones)."""
+    f = mesh.faces
+    edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    if same_bone_only:
+        bones = mesh.vertex_bones
+        edges = edges[bones[edges[:, 0]] == bones[edges[:, 1]]]
+    length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
+    length = np.maximum(length, 1e-9)  # csgraph treats explicit zeros as missing edges
+    n = len(mesh.vertices)
+    return coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
+
+
+def _nearest_seen(graph, seen: np.ndarray) -> np.ndarray:
+    """(V,) int64: the nearest seen vertex over the graph, -1 where none is reachable."""
+    _, _, sources = dijkstra(graph, directed=False, indices=np.flatnonzero(seen),
+                             min_only=True, return_predecessors=True)
+    return np.asarray(sources, dtype=np.int64)
+
+
+def project_vertex_colours(mesh: RiggedMesh, poses: Mapping[str, ViewPose],
+                           layers: Mapping[str, np.ndarray], renderer: FrameRenderer, *,
+                           depth_tolerance: float = 0.01,
+                           reach_px: float = EDGE_REACH_PX) -> VertexColours:
+    """Colour the registered mesh's vertices from the views' colour layers.
+
+    Parameters
+    ----------
+    mesh : RiggedMesh
+        Registered mesh in its rest pose.
+    poses : mapping of view name to ViewPose
+        Each view's pose and camera (``Registration.poses``).
+    layers : mapping of view name to (H, W, 4) uint8
+        Sheet-sized straight-RGBA layers (:func:`colour_from_sheet` or painted); alpha 0 is
+        unpainted. Views may be missing: painting only one view works.
+    renderer : FrameRenderer
+    depth_tolerance : float
+        How far behind the visible surface (metres) a vertex still counts as seen.
+    reach_px : float
+        How far outside the painted region a vertex's projection still takes the nearest
+        painted colour.
+
+    Returns
+    -------
+    VertexColours
+    """
+    if not isinstance(mesh, RiggedMesh):
+        raise InputError(f"expected a RiggedMesh, got {type(mesh).__name__}", argument="mesh")
+    unknown = sorted(set(layers) - set(poses))
+    if unknown:
+        raise InputError(f"layers for views {unknown} that have no pose; poses are for "
+                         f"{sorted(poses)}", argument="layers")
+    n = len(mesh.vertices)
+    total = np.zeros((n, 3))
+    weight = np.zeros(n)
+    reliable = np.zeros(n, bool)
+    for name, layer in layers.items():
+        pose = poses[name]
+        layer = _check_layer(name, layer, pose.camera)
+        linear, translation = blended_transforms(mesh, pose)
+        posed = np.einsum("vab,vb->va", linear, mesh.vertices) + translation
+        depth = renderer.render(posed, mesh.faces, mesh.face_bones, pose.camera).depth
+        visible = visible_points(posed, pose.camera, depth, depth_tolerance)
+        rgb, available = _reachable_layer(layer, reach_px)
+        px = pose.camera.project(posed)
+        cols = np.clip(np.floor(px[:, 0]).astype(np.int64), 0, pose.camera.width - 1)
+        rows = np.clip(np.floor(px[:, 1]).astype(np.int64), 0, pose.camera.height - 1)
+        use = visible & available[rows, cols]
+        facing = np.einsum("va,va->v", vertex_normals(posed, mesh.faces),
+                           towards_camera(pose.camera, posed))
+        # Squarely seen surface wins; grazing (even slightly back-facing silhouette) vertices
+        # keep a small weight so a vertex seen only there still takes that colour.
+        w = np.where(use, np.clip(facing, 0.05, 1.0) ** 2, 0.0)
+        reliable |= use & (facing >= RELIABLE_FACING)
+        total += w[:, None] * rgb[rows, cols] / 255.0
+        weight += w
+    seen = weight > 0
+    colours = np.zeros((n, 4))
+    colours[seen, :3] = total[seen] / weight[seen, None]
+    colours[seen, 3] = 1.0
+    if seen.any() and not seen.all():
+        sources = reliable if reliable.any() else seen
+        nearest = _nearest_seen(_surface_graph(mesh, same_bone_only=True), sources)
+        missing = (nearest < 0) & ~seen
+        if missing.any():  # a bone no view saw: nearest seen vertex of any bone
+            anywhere = _nearest_seen(_surface_graph(mesh, same_bone_only=False), sources)
+            nearest[missing] = anywhere[missing]
+        fill = ~seen & (nearest >= 0)
+        colours[fill] = colours[nearest[fill]]
+        left = ~seen & (nearest < 0)  # islands cut off from every seen vertex
+        colours[left] = np.append(colours[seen, :3].mean(axis=0), 1.0)
+    return VertexColours(np.clip(colours, 0.0, 1.0), seen)
+
+
+# ----------------------------------------------------------------------------- per frame
+
+
+def render_colour_layer(geometry: FrameGeometry, mesh: RiggedMesh, colours: VertexColours,
+                        renderer: FrameRenderer, smoothing_px: float = 1.5) -> np.ndarray:
+    """One frame's colour layer: the posed figure filled from its vertex colours.
+
+    Parameters
+    ----------
+    geometry : FrameGeometry
+        The frame's posed vertices and camera.
+    mesh : RiggedMesh
+        The mesh the vertex colours belong to (its faces are drawn).
+    colours : VertexColours
+    renderer : FrameRenderer
+    smoothing_px : float
+        Spatial sigma of the edge-aware (bilateral) smoothing inside the figure, pixels;
+        0 turns it off.
+
+    Returns
+    -------
+    (H, W, 4) uint8
+        Straight RGBA the camera's size; alpha 0 outside the figure.
+    """
+    if len(colours.colours) != len(geometry.vertices):
+        raise InputError(f"expected colours for {len(geometry.vertices)} vertices, got "
+                         f"{len(colours.colours)}", argument="colours")
+    if not (np.isfinite(smoothing_px) and smoothing_px >= 0):
+        raise InputError(f"expected a smoothing of >= 0 px, got {smoothing_px}",
+                         argument="smoothing_px")
+    rgba = renderer.render_colours(geometry.vertices, mesh.faces,
+                                   colours.colours.astype(np.float32), geometry.camera)
+    inside = rgba[..., 3] > 0
+    if smoothing_px <= 0 or not inside.any():
+        return rgba
+    rows = np.flatnonzero(inside.any(axis=1))
+    cols = np.flatnonzero(inside.any(axis=0))
+    pad = int(np.ceil(3 * smoothing_px)) + 1
+    r0, r1 = max(rows[0] - pad, 0), min(rows[-1] + pad + 1, rgba.shape[0])
+    c0, c1 = max(cols[0] - pad, 0), min(cols[-1] + pad + 1, rgba.shape[1])
+    box = np.ascontiguousarray(rgba[r0:r1, c0:c1, :3])
+    # Bilateral: smooths the interpolation's speckle but keeps part boundaries (shirt/arm)
+    # sharp; the background's black is far in colour, so it barely bleeds into dark fills.
+    smooth = cv2.bilateralFilter(box, d=2 * pad - 1, sigmaColor=24.0, sigmaSpace=smoothing_px)
+    out = rgba.copy()
+    region = inside[r0:r1, c0:c1]
+    out[r0:r1, c0:c1, :3] = np.where(region[..., None], smooth, box)
+    return out
