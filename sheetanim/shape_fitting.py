@@ -30,6 +30,7 @@ from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import VIEW_NAMES, SheetView
 from sheetanim.silhouette_matching import (
     MeshEdges,
+    hidden_partner_targets,
     mask_edge_outline,
     match_contour,
     resample_closed,
@@ -184,6 +185,17 @@ def fit_shape(template: RiggedMesh, views: Mapping[str, tuple[SheetView, ViewPos
     return ShapeFit(mesh, shape, iou, flipped, time.perf_counter() - began)
 
 
+def _mirror_bones(skeleton) -> np.ndarray:
+    """(J,) int64: each left bone's right counterpart and back (centre bones: themselves)."""
+    names = list(skeleton.names)
+    out = np.arange(len(names))
+    for j, name in enumerate(names):
+        for a, b in (("left_", "right_"), ("right_", "left_")):
+            if name.startswith(a) and b + name[len(a):] in names:
+                out[j] = names.index(b + name[len(a):])
+    return out
+
+
 def _view_constraints(mesh: RiggedMesh, sheet: SheetView, pose: ViewPose,
                       transform: tuple[np.ndarray, np.ndarray], edges: MeshEdges,
                       renderer: FrameRenderer) -> LinearConstraints:
@@ -214,6 +226,11 @@ def _view_constraints(mesh: RiggedMesh, sheet: SheetView, pose: ViewPose,
                           vertex_bones=mesh.vertex_bones, bone_segments=segments,
                           bone_slack=0.03 * sheet.height_px)
     vertices, targets = match.targets()
+    partners, partner_targets = hidden_partner_targets(
+        silhouette, match, scaled[:, :2], mesh.vertex_bones, _mirror_bones(skeleton),
+        max_distance=2.0)
+    vertices = np.concatenate([vertices, partners])
+    targets = np.concatenate([targets, partner_targets])
     rows = np.einsum("rk,vkl->vrl", jac, linear[vertices]) / ppm
     goal = (targets - offset - translation[vertices] @ jac.T) / ppm
     return LinearConstraints(vertices, rows, goal, np.ones(len(vertices)))

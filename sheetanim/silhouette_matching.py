@@ -9,7 +9,7 @@ exactly as a Viterbi pass over the candidates of successive samples.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import cv2
@@ -69,12 +69,19 @@ class SilhouetteVertices:
         Arc length, pixels, of each vertex's nearest point on the rendered outline.
     outline_length : float
         Length of the rendered outer outline, pixels.
+    hidden : (h,) int64
+        Rim vertices (on a front/back facing change) that project onto the outer outline
+        but are hidden there, e.g. a far leg exactly behind the near one in a side view.
+    hidden_pixels : (h, 2) float64
+        Their projections.
     """
 
     indices: np.ndarray
     pixels: np.ndarray
     outline_position: np.ndarray
     outline_length: float
+    hidden: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    hidden_pixels: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
 
 def outer_outline(mask: np.ndarray) -> np.ndarray:
@@ -193,8 +200,49 @@ def silhouette_vertices(vertices: np.ndarray, edges: MeshEdges, camera: Camera,
         np.diff(np.vstack([outline, outline[:1]]), axis=0), axis=1))])
     position = arc[nearest_point[keep]]
     order = np.argsort(position, kind="stable")
+    hidden = ~visible & (dist <= band_px)
     return SilhouetteVertices(candidates[keep][order], px[keep][order], position[order],
-                              float(arc[-1]))
+                              float(arc[-1]), candidates[hidden], px[hidden])
+
+
+def hidden_partner_targets(silhouette: SilhouetteVertices, match: ContourMatch,
+                           posed_pixels: np.ndarray, vertex_bones: np.ndarray,
+                           partner_bones: np.ndarray, max_distance: float
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """Targets for hidden rim vertices that lie on the outline behind a partner limb.
+
+    In a side view the far leg (or arm) is drawn exactly behind the near one: the contour is
+    matched to the near limb only, and the far one, unconstrained, would stay as thick as it
+    was and show past the near one once that is pulled in. Each hidden rim vertex whose bone's
+    partner (``partner_bones``, e.g. left <-> right) owns the matched vertex nearest to it in
+    the image, within ``max_distance`` pixels, gets that vertex's target.
+
+    Parameters
+    ----------
+    silhouette : SilhouetteVertices
+    match : ContourMatch
+        The contour matched to ``silhouette``.
+    posed_pixels : (V, 2) float64
+        Projections of all posed mesh vertices.
+    vertex_bones : (V,) int64
+        Dominant bone of each vertex.
+    partner_bones : (J,) int64
+        The bone that stands in for each bone in the view (itself where none does).
+    max_distance : float
+
+    Returns
+    -------
+    vertices : (h,) int64
+    targets : (h, 2) float64
+    """
+    matched, targets = match.targets()
+    if len(matched) == 0 or len(silhouette.hidden) == 0:
+        return np.zeros(0, np.int64), np.zeros((0, 2))
+    dist, nearest = cKDTree(posed_pixels[matched]).query(silhouette.hidden_pixels)
+    own = vertex_bones[silhouette.hidden]
+    ok = ((dist <= max_distance) & (partner_bones[own] != own)
+          & (vertex_bones[matched[nearest]] == partner_bones[own]))
+    return silhouette.hidden[ok], targets[nearest[ok]]
 
 
 @dataclass(frozen=True, eq=False)
