@@ -289,9 +289,9 @@ def parse_camera_spec(text: str) -> CameraPath:
              "optionally followed by @ELEVATION (e.g. 'orbit:0:180@15')")
     if not isinstance(text, str) or not text.strip():
         raise InputError(f"{usage}; got {text!r}", argument="--camera")
-    body, _, elevation_text = text.strip().lower().partition("@")
+    body, at, elevation_text = text.strip().lower().partition("@")
     try:
-        elevation = float(elevation_text) if elevation_text else 0.0
+        elevation = float(elevation_text) if at else 0.0
     except ValueError:
         raise InputError(f"{usage}; bad elevation {elevation_text!r}",
                          argument="--camera") from None
