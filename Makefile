@@ -11,7 +11,7 @@ $(BIN)/activate:
 
 venv: $(BIN)/activate
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[dev]"
+	$(BIN)/pip install --quiet -e ".[dev,gui]"
 
 demo: venv
 	$(BIN)/sheetanim demo --out out/demo

@@ -1,0 +1,422 @@
+"""The open project as a document model, without widgets.
+
+:class:`Document` holds a project's views, joints, strokes, details, colour layers, stroke
+style, registration, motion and current frame, emits a signal on every change and records
+every user action on its :class:`QUndoStack`. Views observe the signals and change the
+document only through its public action methods (each one undoable command).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PySide6.QtCore import QObject, Signal
+from PySide6.QtGui import QUndoStack
+
+from sheetanim.errors import InputError
+from sheetanim.io.bvh import BvhData
+from sheetanim.motion import Motion
+from sheetanim.project import Project
+from sheetanim.rigged_mesh import RiggedMesh
+from sheetanim.sheet import ViewJoints
+from sheetanim.strokes import Stroke
+from sheetanim_gui import commands
+from sheetanim_gui.colour_layer import Patch, apply_patch, blank_layer
+from sheetanim_gui.stroke_records import stroke_record, strokes_by_view
+
+#: Stroke layers of a view.
+STROKE_LAYERS = ("strokes", "details")
+#: Style names the preview can redraw curves with: the drawn strokes or a bundled style.
+DRAWN_STYLE = "drawn"
+
+
+@dataclass(frozen=True, eq=False)
+class SheetImage:
+    """One source image of the project, placed in the canvas.
+
+    Parameters
+    ----------
+    key : str
+        Name of its colour layer: the first view drawn on it (``'front'`` or ``'side'``).
+    path : str
+    pixels : (H, W, 4) uint8
+    offset : float
+        x of its left edge in the canvas (images sit side by side).
+    views : tuple of str
+    """
+
+    key: str
+    path: str
+    pixels: np.ndarray
+    offset: float
+    views: tuple[str, ...]
+
+    @property
+    def width(self) -> int:
+        return int(self.pixels.shape[1])
+
+    @property
+    def height(self) -> int:
+        return int(self.pixels.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class RegistrationState:
+    """A registration: its project record, mesh, and the mesh outline per view.
+
+    ``outlines`` maps view name to a list of (n, 2) float64 closed polylines in source-image
+    pixels; None until computed (it needs a renderer).
+    """
+
+    record: dict[str, Any]
+    mesh: RiggedMesh
+    outlines: dict[str, list[np.ndarray]] | None = None
+
+    def iou(self) -> dict[str, float]:
+        return {k: float(v) for k, v in self.record.get("iou", {}).items()}
+
+
+@dataclass(frozen=True, eq=False)
+class MotionState:
+    """A loaded BVH and the user's fixes to its joint mapping.
+
+    Parameters
+    ----------
+    path : str
+    bvh : BvhData
+    overrides : dict of str to str or None
+        Canonical joint -> source joint (None: absent), on top of the automatic mapping.
+    """
+
+    path: str
+    bvh: BvhData
+    overrides: dict[str, str | None] = field(default_factory=dict)
+
+    @cached_property
+    def mapping(self):
+        from sheetanim.retarget import map_joint_names
+
+        return map_joint_names(self.bvh.names, self.bvh.parents, self.overrides or None,
+                               offsets=self.bvh.offsets)
+
+    def retargeted(self, mesh: RiggedMesh) -> Motion:
+        """The motion on ``mesh``'s skeleton (cached per mesh)."""
+        cache = self.__dict__.setdefault("_motions", {})
+        if id(mesh) not in cache:
+            from sheetanim.retarget import retarget
+
+            cache.clear()
+            cache[id(mesh)] = retarget(self.bvh, mesh.skeleton, self.mapping).motion
+        return cache[id(mesh)]
+
+
+class Document(QObject):
+    """The open project (see the module notes). Coordinates are source-image pixels."""
+
+    projectChanged = Signal()           # a project was opened or created: everything changed
+    jointsChanged = Signal(str)         # view
+    strokesChanged = Signal(str, str)   # layer, view
+    coloursChanged = Signal(str, object)  # sheet key, box (x0, y0, x1, y1)
+    styleChanged = Signal(str)
+    registrationChanged = Signal()
+    motionChanged = Signal()
+    frameChanged = Signal(int)
+    pathChanged = Signal(object)
+
+    def __init__(self, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.undo_stack = QUndoStack(self)
+        self._clear()
+
+    def _clear(self) -> None:
+        self.project: Project | None = None
+        self.path: Path | None = None
+        self.sheets: list[SheetImage] = []
+        self.joints: dict[str, ViewJoints] = {}
+        self.layers: dict[str, dict[str, list[Stroke]]] = {k: {} for k in STROKE_LAYERS}
+        self.colours: dict[str, np.ndarray] = {}
+        self.style = DRAWN_STYLE
+        self.registration: RegistrationState | None = None
+        self.motion_state: MotionState | None = None
+        self.frame = 0
+        self._template: RiggedMesh | None = None
+
+    # ------------------------------------------------------------------ opening, saving
+
+    def set_project(self, project: Project, path: str | Path | None = None,
+                    sheets: list[SheetImage] | None = None) -> None:
+        """Open ``project`` (clears the undo history). ``sheets`` are read when omitted."""
+        from sheetanim.joint_placement import place_joints
+
+        self._clear()
+        self.project = project
+        self.path = None if path is None else Path(path)
+        self.sheets = read_sheets(project) if sheets is None else sheets
+        self.joints = {name: place_joints(view, known=project.joints.get(name))
+                       for name, view in project.views.items()}
+        extras = dict(project.extras)
+        for layer in STROKE_LAYERS:
+            self.layers[layer] = strokes_by_view(extras.get(layer), layer)
+        for sheet in self.sheets:
+            layer = extras.get(f"colours_{sheet.key}")
+            ok = isinstance(layer, np.ndarray) and layer.shape == (sheet.height, sheet.width, 4)
+            self.colours[sheet.key] = layer.copy() if ok else blank_layer(sheet.width,
+                                                                          sheet.height)
+        self.style = str(extras.get("style", DRAWN_STYLE))
+        if project.registration is not None and project.registered_mesh is not None:
+            self.registration = RegistrationState(dict(project.registration),
+                                                  project.registered_mesh)
+        motion = extras.get("motion")
+        if isinstance(motion, dict) and motion.get("bvh"):
+            from sheetanim.io.bvh import read_bvh
+
+            try:
+                self.motion_state = MotionState(str(motion["bvh"]), read_bvh(motion["bvh"]),
+                                                dict(motion.get("mapping") or {}))
+                self.frame = int(np.clip(int(extras.get("frame", 0)), 0,
+                                         self.frame_count() - 1))
+            except InputError:
+                self.motion_state = None  # the motion file moved: the project still opens
+        self.undo_stack.clear()
+        self.undo_stack.setClean()
+        self.projectChanged.emit()
+        self.pathChanged.emit(self.path)
+
+    def snapshot(self) -> Project:
+        """The document as a :class:`Project` (what Save writes)."""
+        if self.project is None:
+            raise InputError("no project is open", argument="document")
+        extras = {k: v for k, v in self.project.extras.items() if not k.startswith("colours_")}
+        for layer in STROKE_LAYERS:
+            extras[layer] = {view: [stroke_record(s) for s in strokes]
+                             for view, strokes in self.layers[layer].items() if strokes}
+        extras["style"] = self.style
+        for key, layer in self.colours.items():
+            if layer[..., 3].any():
+                extras[f"colours_{key}"] = layer.copy()
+        extras.pop("motion", None)
+        if self.motion_state is not None:
+            extras["motion"] = {"bvh": self.motion_state.path,
+                                "mapping": dict(self.motion_state.overrides)}
+            extras["frame"] = self.frame
+        reg = self.registration
+        project = Project(name=self.project.name, views=dict(self.project.views),
+                          joints=dict(self.joints),
+                          source_images=dict(self.project.source_images), extras=extras)
+        return project.with_registration(None if reg is None else reg.record,
+                                          None if reg is None else reg.mesh)
+
+    def save(self, path: str | Path) -> Path:
+        """Save as the project folder ``path`` (``NAME.sheetanim``) and make it the document's."""
+        from sheetanim.io.project_file import PROJECT_SUFFIX, load_project, save_project
+
+        path = Path(path)
+        if path.suffix != PROJECT_SUFFIX:
+            path = path.with_name(path.name + PROJECT_SUFFIX)
+        project = self.snapshot()
+        from dataclasses import replace
+
+        project = replace(project, name=path.stem)
+        save_project(project, path)
+        # The saved project points at its own copies of the source images.
+        saved = load_project(path)
+        self.project = saved
+        self.sheets = [SheetImage(s.key, saved.source_images[s.views[0]], s.pixels, s.offset,
+                                  s.views) for s in self.sheets]
+        self.path = path
+        self.undo_stack.setClean()
+        self.pathChanged.emit(self.path)
+        return path
+
+    @property
+    def is_open(self) -> bool:
+        return self.project is not None
+
+    @property
+    def modified(self) -> bool:
+        return not self.undo_stack.isClean()
+
+    # ------------------------------------------------------------------ derived values
+
+    def sheet_of(self, view: str) -> SheetImage:
+        return next(s for s in self.sheets if view in s.views)
+
+    def sheet_by_key(self, key: str) -> SheetImage:
+        return next(s for s in self.sheets if s.key == key)
+
+    def mesh(self) -> RiggedMesh:
+        """The registered mesh, or the template until the sheet is registered."""
+        if self.registration is not None:
+            return self.registration.mesh
+        if self._template is None:
+            from sheetanim.template import load_template
+
+            self._template = load_template()
+        return self._template
+
+    def motion(self) -> Motion | None:
+        """The loaded motion retargeted onto :meth:`mesh`'s skeleton."""
+        return None if self.motion_state is None else self.motion_state.retargeted(self.mesh())
+
+    def frame_count(self) -> int:
+        motion = self.motion()
+        return 0 if motion is None else motion.frames
+
+    def view_strokes(self, layer: str, view: str) -> list[Stroke]:
+        return list(self.layers[layer].get(view, ()))
+
+    # ------------------------------------------------------------------ user actions
+
+    def move_joint(self, view: str, name: str, position) -> None:
+        """Move a joint of ``view`` to ``position`` (x, y)."""
+        old = self.joints[view].get(name)
+        if old is None or name not in self.joints[view].names:
+            raise InputError(f"the {view} view has no joint {name!r}", argument="name")
+        self.undo_stack.push(commands.MoveJoint(self, view, name, old, position))
+
+    def add_stroke(self, layer: str, view: str, stroke: Stroke) -> None:
+        """A stroke drawn over ``view``: a style stroke (``'strokes'``) or a detail."""
+        if layer not in STROKE_LAYERS or view not in self.joints:
+            raise InputError(f"expected a layer in {STROKE_LAYERS} and a view of the project",
+                             argument="layer")
+        self.undo_stack.push(commands.AddStroke(self, layer, view, stroke))
+
+    def erase(self, removed: list[tuple[str, str, int, Stroke]],
+              patches: list[tuple[str, Patch]]) -> None:
+        """Remove strokes (layer, view, index, stroke) and apply colour patches, as one action."""
+        if removed or patches:
+            self.undo_stack.push(commands.Erase(self, removed, patches))
+
+    def paint(self, key: str, patch: Patch | None, text: str = "Paint") -> None:
+        """Apply a brush or fill patch to the colour layer of sheet ``key``."""
+        if patch is not None:
+            self.undo_stack.push(commands.Paint(self, key, patch, text))
+
+    def set_style(self, name: str) -> None:
+        """Choose the stroke style the preview and export redraw curves with."""
+        if name != self.style:
+            self.undo_stack.push(commands.SetValue(f"Style {name}", self._apply_style,
+                                                   self.style, name))
+
+    def set_registration(self, state: RegistrationState) -> None:
+        self.undo_stack.push(commands.set_registration(self, self.registration, state))
+
+    def set_outlines(self, outlines: dict[str, list[np.ndarray]]) -> None:
+        """Attach the mesh outlines computed for the current registration (not an action)."""
+        if self.registration is not None:
+            self.registration = RegistrationState(self.registration.record,
+                                                  self.registration.mesh, outlines)
+            self.registrationChanged.emit()
+
+    def load_motion(self, path: str | Path, bvh: BvhData) -> None:
+        """Use a BVH motion; raises InputError when it cannot be retargeted."""
+        state = MotionState(str(path), bvh)
+        state.retargeted(self.mesh())  # fail before the action is recorded
+        self.undo_stack.push(commands.set_motion(self, f"Load {Path(path).name}",
+                                                 self.motion_state, state))
+
+    def set_joint_mapping(self, canonical: str, source: str | None) -> None:
+        """Fix which source joint plays ``canonical`` (None: none does)."""
+        if self.motion_state is None:
+            raise InputError("no motion is loaded", argument="document")
+        old = self.motion_state
+        state = MotionState(old.path, old.bvh, {**old.overrides, canonical: source})
+        state.retargeted(self.mesh())
+        self.undo_stack.push(commands.set_motion(self, f"Map {canonical}", old, state))
+
+    def set_frame(self, frame: int) -> None:
+        """Go to ``frame`` (clamped); navigation, not an undoable action."""
+        frame = int(np.clip(frame, 0, max(self.frame_count() - 1, 0)))
+        if frame != self.frame:
+            self.frame = frame
+            self.frameChanged.emit(frame)
+
+    # ------------------------------------------------------------------ applying changes
+
+    def _apply_joint(self, view: str, name: str, position: np.ndarray) -> None:
+        joints = self.joints[view]
+        positions = joints.positions.copy()
+        positions[joints.names.index(name)] = position
+        self.joints[view] = ViewJoints(view, joints.names, positions)
+        self.jointsChanged.emit(view)
+
+    def _apply_insert_stroke(self, layer: str, view: str, index: int | None,
+                             stroke: Stroke) -> None:
+        strokes = self.layers[layer].setdefault(view, [])
+        strokes.insert(len(strokes) if index is None else index, stroke)
+        self.strokesChanged.emit(layer, view)
+
+    def _apply_remove_stroke(self, layer: str, view: str, stroke: Stroke) -> None:
+        strokes = self.layers[layer][view]
+        del strokes[next(i for i, s in enumerate(strokes) if s is stroke)]
+        self.strokesChanged.emit(layer, view)
+
+    def _apply_patch(self, key: str, patch: Patch, undo: bool) -> None:
+        apply_patch(self.colours[key], patch, undo)
+        self.coloursChanged.emit(key, patch.box)
+
+    def _apply_style(self, name: str) -> None:
+        self.style = name
+        self.styleChanged.emit(name)
+
+    def _apply_registration(self, state: RegistrationState | None) -> None:
+        self.registration = state
+        self.registrationChanged.emit()
+        if self.motion_state is not None:
+            self.motionChanged.emit()  # retargeted onto the new skeleton
+
+    def _apply_motion(self, state: MotionState | None) -> None:
+        self.motion_state = state
+        self.frame = int(np.clip(self.frame, 0, max(self.frame_count() - 1, 0)))
+        self.motionChanged.emit()
+        self.frameChanged.emit(self.frame)
+
+
+def read_sheets(project: Project) -> list[SheetImage]:
+    """The project's source images, side by side in view order."""
+    from sheetanim.io.sheet_image import read_sheet_image
+
+    sheets: list[SheetImage] = []
+    by_path: dict[str, list[str]] = {}
+    for name, view in project.views.items():
+        path = project.source_images.get(name) or view.source
+        if path is None:
+            raise InputError(f"the {name} view has no source image", argument="project")
+        by_path.setdefault(str(Path(path).resolve()), []).append(name)
+    offset = 0.0
+    for path, views in by_path.items():
+        pixels = read_sheet_image(path)
+        sheets.append(SheetImage(views[0], path, pixels, offset, tuple(views)))
+        offset += pixels.shape[1] + 40.0
+    return sheets
+
+
+def new_project(front: str | Path, side: str | Path | None = None,
+                joints: str | Path | None = None,
+                boxes: Mapping[str, tuple[int, int, int, int]] | None = None) -> Project:
+    """A project traced from a model sheet (as ``sheetanim init`` does, without saving)."""
+    from sheetanim.io.sheet_image import read_sheet_image
+    from sheetanim.sheet_tracing import trace_views
+
+    views, sources = {}, {}
+    if side is not None:
+        for name, path in (("front", front), ("side", side)):
+            box = None if not boxes or name not in boxes else {name: boxes[name]}
+            views.update(trace_views(read_sheet_image(path), boxes=box, views=(name,),
+                                     source=str(path)))
+            sources[name] = str(path)
+    else:
+        views = trace_views(read_sheet_image(front), boxes=boxes or None,
+                            views=tuple(boxes) if boxes else None, source=str(front))
+        sources = {name: str(front) for name in views}
+    given = {}
+    if joints is not None:
+        from sheetanim.io.joints_file import read_joints_file
+
+        given = {k: v for k, v in read_joints_file(joints).items() if k in views}
+    return Project(name=Path(front).stem, views=views, joints=given, source_images=sources)

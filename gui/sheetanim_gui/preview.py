@@ -1,0 +1,300 @@
+"""The animation preview: a render thread with latest-request-wins, and its panel.
+
+:class:`PreviewRenderer` is one QThread that owns one FrameRenderer (created and closed on
+that thread). A request replaces any request not yet started, so scrubbing fast never queues
+stale frames: the thread always renders the newest one next.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from PySide6.QtCore import QPointF, QRectF, Qt, QThread, Signal
+from PySide6.QtGui import QColor, QFont, QImage, QPainter
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSlider,
+    QVBoxLayout,
+    QWidget,
+)
+
+from sheetanim_gui.document import Document
+from sheetanim_gui.frame_preview import (
+    FrameView,
+    PreviewScene,
+    StyleSpec,
+    draw_curves,
+    draw_strokes,
+    frame_curves,
+    styled_strokes,
+)
+from sheetanim_gui.jobs import error_message
+from sheetanim_gui.qt_images import qimage
+
+
+@dataclass(frozen=True, eq=False)
+class PreviewRequest:
+    """A frame to draw. ``requested`` is ``time.perf_counter()`` at the request."""
+
+    serial: int
+    scene: PreviewScene
+    frame: int
+    view: FrameView
+    style: StyleSpec | None
+    requested: float
+
+
+@dataclass(frozen=True, eq=False)
+class PreviewResult:
+    """A drawn frame: (size, size, 3) uint8 RGB ``image``; ``styled`` when drawn in strokes."""
+
+    request: PreviewRequest
+    image: np.ndarray
+    styled: bool
+    seconds: float
+
+
+class PreviewRenderer(QThread):
+    """Renders the newest requested frame; emits ``frameReady(PreviewResult)``."""
+
+    frameReady = Signal(object)
+    failed = Signal(str)
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self._wake = threading.Condition()
+        self._pending: PreviewRequest | None = None
+        self._stopping = False
+        self._styles: dict[int, object] = {}
+
+    def request(self, request: PreviewRequest) -> None:
+        with self._wake:
+            self._pending = request
+            self._wake.notify()
+
+    def stop(self) -> None:
+        with self._wake:
+            self._stopping = True
+            self._wake.notify()
+        self.wait()
+
+    def _next(self) -> PreviewRequest | None:
+        with self._wake:
+            while self._pending is None and not self._stopping:
+                self._wake.wait()
+            request, self._pending = self._pending, None
+            return None if self._stopping else request
+
+    def _superseded(self) -> bool:
+        with self._wake:
+            return self._pending is not None or self._stopping
+
+    def run(self) -> None:
+        from sheetanim.render import FrameRenderer
+
+        renderer = None
+        try:
+            while (request := self._next()) is not None:
+                try:
+                    if renderer is None:
+                        renderer = FrameRenderer()
+                    self._draw(request, renderer)
+                except Exception as error:  # shown in the panel; the thread keeps serving
+                    self.failed.emit(error_message(error))
+        finally:
+            if renderer is not None:
+                renderer.close()
+
+    def _draw(self, request: PreviewRequest, renderer) -> None:
+        start = time.perf_counter()
+        size = request.view.size
+        curves = frame_curves(request.scene, request.frame, request.view, renderer)
+        self.frameReady.emit(PreviewResult(request, draw_curves(curves, size), False,
+                                           time.perf_counter() - start))
+        if request.style is None or self._superseded():
+            return
+        key = id(request.style)
+        if key not in self._styles:
+            self._styles = {key: request.style.build()}
+        style = self._styles[key]
+        if style is None or self._superseded():
+            return
+        scene = PreviewScene(request.scene.mesh, request.scene.motion, style,
+                             request.style.height_px)
+        strokes = styled_strokes(scene, request.frame, request.view, renderer)
+        if not self._superseded():
+            self.frameReady.emit(PreviewResult(request, draw_strokes(strokes, size), True,
+                                               time.perf_counter() - start))
+
+
+class FrameDisplay(QWidget):
+    """Shows the latest frame, fitted and centred; horizontal drags orbit the camera."""
+
+    orbit = Signal(float)  # degrees of azimuth to add
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.image: QImage | None = None
+        self.message = "Load a motion (File > Load Motion or drop a .bvh here) to preview it"
+        self.caption = ""
+        self.setMinimumSize(260, 260)
+        self._drag: QPointF | None = None
+        self.setCursor(Qt.CursorShape.SizeHorCursor)
+
+    def paintEvent(self, event) -> None:
+        painter = QPainter(self)
+        painter.fillRect(self.rect(), QColor(74, 77, 82))
+        side = min(self.width(), self.height()) - 16
+        target = QRectF((self.width() - side) / 2, (self.height() - side) / 2, side, side)
+        painter.fillRect(target, QColor(255, 255, 255))
+        painter.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform)
+        if self.image is not None:
+            painter.drawImage(target, self.image)
+        else:
+            painter.setPen(QColor(120, 120, 128))
+            painter.drawText(target.adjusted(20, 20, -20, -20),
+                             Qt.AlignmentFlag.AlignCenter | Qt.TextFlag.TextWordWrap,
+                             self.message)
+        if self.caption:
+            painter.setPen(QColor(90, 90, 100))
+            painter.setFont(QFont(self.font().family(), 9))
+            painter.drawText(target.adjusted(8, 6, -8, -6),
+                             Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignTop,
+                             self.caption)
+
+    def mousePressEvent(self, event) -> None:
+        self._drag = event.position()
+
+    def mouseMoveEvent(self, event) -> None:
+        if self._drag is not None:
+            dx = event.position().x() - self._drag.x()
+            self._drag = event.position()
+            self.orbit.emit(dx * 0.5)
+
+    def mouseReleaseEvent(self, event) -> None:
+        self._drag = None
+
+
+class PreviewPanel(QWidget):
+    """The preview with its camera controls (front, side, orbit) and the stroke toggle."""
+
+    shown = Signal(object)  # PreviewResult, once displayed
+
+    def __init__(self, doc: Document, parent=None) -> None:
+        super().__init__(parent)
+        self.doc = doc
+        self.size_px = 512
+        self.latencies: list[float] = []
+        self._serial = 0
+        self._scene: PreviewScene | None = None
+        self._style: StyleSpec | None = None
+        self.renderer = PreviewRenderer(self)
+        self.renderer.frameReady.connect(self._show)
+        self.renderer.failed.connect(self._failed)
+        self.renderer.start()
+
+        self.display = FrameDisplay()
+        self.display.orbit.connect(lambda d: self.set_azimuth(self.azimuth.value() + d))
+        title = QLabel("Preview")
+        title.setObjectName("panelTitle")
+        self.front = QPushButton("Front")
+        self.side = QPushButton("Side")
+        self.front.clicked.connect(lambda: self.set_azimuth(0))
+        self.side.clicked.connect(lambda: self.set_azimuth(90))
+        self.azimuth = QSlider(Qt.Orientation.Horizontal)
+        self.azimuth.setRange(-180, 180)
+        self.azimuth.setValue(30)
+        self.azimuth.setToolTip("Orbit: camera azimuth (or drag the preview)")
+        self.azimuth.valueChanged.connect(lambda _: self.refresh())
+        self.angle = QLabel("30°")
+        self.angle.setMinimumWidth(36)
+        self.styled = QCheckBox("Draw with strokes")
+        self.styled.setToolTip("Redraw each frame with the chosen stroke style (slower)")
+        self.styled.toggled.connect(lambda _: self.refresh())
+        controls = QHBoxLayout()
+        for w in (self.front, self.side):
+            controls.addWidget(w)
+        controls.addWidget(QLabel("Orbit"))
+        controls.addWidget(self.azimuth, 1)
+        controls.addWidget(self.angle)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(6, 6, 6, 6)
+        layout.addWidget(title)
+        layout.addWidget(self.display, 1)
+        layout.addLayout(controls)
+        layout.addWidget(self.styled)
+
+        for signal in (doc.projectChanged, doc.motionChanged, doc.registrationChanged):
+            signal.connect(self._scene_changed)
+        doc.styleChanged.connect(lambda _: self._style_changed())
+        doc.strokesChanged.connect(lambda layer, view: self._style_changed())
+        doc.frameChanged.connect(lambda _: self.refresh())
+
+    def set_azimuth(self, degrees: float) -> None:
+        wrapped = (degrees + 180.0) % 360.0 - 180.0
+        self.azimuth.setValue(int(round(wrapped)))
+
+    def frame_view(self) -> FrameView:
+        return FrameView(float(self.azimuth.value()), 5.0, self.size_px)
+
+    def scene(self) -> PreviewScene | None:
+        if self._scene is None and self.doc.is_open and self.doc.motion_state is not None:
+            self._scene = PreviewScene(self.doc.mesh(), self.doc.motion())
+        return self._scene
+
+    def style_spec(self) -> StyleSpec | None:
+        if self._style is None and self.doc.is_open:
+            front = self.doc.project.views["front"]
+            sheet = self.doc.sheet_of("front")
+            x0, y0, x1, y1 = (int(v) for v in front.box)
+            self._style = StyleSpec(self.doc.style,
+                                    tuple(self.doc.view_strokes("strokes", "front")),
+                                    front.contour, (x0, y0, x1, y1), sheet.pixels)
+        return self._style
+
+    def _scene_changed(self) -> None:
+        self._scene = None
+        self._style = None
+        self.display.image = None
+        self.refresh()
+
+    def _style_changed(self) -> None:
+        self._style = None
+        if self.styled.isChecked():
+            self.refresh()
+
+    def refresh(self) -> None:
+        """Ask for the current frame (replacing any request not yet started)."""
+        self.angle.setText(f"{self.azimuth.value()}°")
+        scene = self.scene()
+        if scene is None:
+            self.display.image = None
+            self.display.update()
+            return
+        self._serial += 1
+        style = self.style_spec() if self.styled.isChecked() else None
+        frame = min(self.doc.frame, scene.motion.frames - 1)
+        self.renderer.request(PreviewRequest(self._serial, scene, frame, self.frame_view(),
+                                             style, time.perf_counter()))
+
+    def _show(self, result: PreviewResult) -> None:
+        self.latencies.append(time.perf_counter() - result.request.requested)
+        self.display.image = qimage(result.image)
+        self.display.caption = (f"frame {result.request.frame + 1}"
+                                + (" · strokes" if result.styled else ""))
+        self.display.update()
+        self.shown.emit(result)
+
+    def _failed(self, message: str) -> None:
+        self.display.image = None
+        self.display.message = f"Cannot draw this frame: {message}"
+        self.display.update()
+
+    def shutdown(self) -> None:
+        self.renderer.stop()
