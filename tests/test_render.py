@@ -166,3 +166,81 @@ def test_perspective_camera_inside_a_box_sees_the_walls(renderer):
     buf = renderer.render(room.vertices, room.faces, np.zeros(len(room.faces), int), cam)
     assert buf.mask.all()
     np.testing.assert_allclose(buf.depth[24, 32], 2.5, atol=1e-4)  # far wall at z = -2
+
+
+# ----------------------------------------------------------------- colours and face ids
+
+
+def test_vertex_colours_fill_exactly_the_mask_with_the_same_depth_test(renderer, sphere):
+    v, f, bones = sphere
+    colours = np.zeros((len(v), 4), np.float32)
+    colours[:, 3] = 1.0
+    colours[:, 0] = v[:, 0] > 0  # +X half red, the rest blue
+    colours[:, 2] = v[:, 0] <= 0
+    cam = Camera.orthographic_view(np.zeros(3), 1.25, 0, 0, 320, 240)
+    rgba = renderer.render_colours(v, f, colours, cam)
+    buf = renderer.render(v, f, bones, cam)
+    assert rgba.dtype == np.uint8 and rgba.shape == (240, 320, 4)
+    np.testing.assert_array_equal(rgba[..., 3] > 0, buf.mask)
+    assert np.all(rgba[~buf.mask] == 0)
+    assert tuple(rgba[120, 90]) == (0, 0, 255, 255) and tuple(rgba[120, 230]) == (255, 0, 0, 255)
+    # Interpolated: a band of blended pixels only along x = 0.
+    blended = (rgba[..., 0] > 10) & (rgba[..., 2] > 10)
+    cols = np.flatnonzero(blended.any(axis=0))
+    assert cols.size and abs(cols.mean() - 160) < 2 and np.ptp(cols) < 12
+    # Nearest surface wins: the back half in another colour never shows from the front.
+    back = colours.copy()
+    back[v[:, 2] < -0.2] = (0, 1, 0, 1)
+    assert renderer.render_colours(v, f, back, cam)[..., 1].max() < 10
+
+
+def test_face_ids_name_the_face_under_each_pixel(renderer, sphere):
+    v, f, bones = sphere
+    cam = Camera.orthographic_view(np.zeros(3), 1.25, 40, 15, 200, 200)
+    ids = renderer.render_face_ids(v, f, cam)
+    assert ids.dtype == np.int32
+    np.testing.assert_array_equal(ids >= 0, renderer.render(v, f, bones, cam).mask)
+    rows, cols = np.nonzero(ids >= 0)
+    pick = np.linspace(0, len(rows) - 1, 200).astype(int)
+    centres = np.column_stack([cols[pick] + 0.5, rows[pick] + 0.5])
+    corners = cam.project(v[f[ids[rows[pick], cols[pick]]]].reshape(-1, 3)).reshape(-1, 3, 2)
+    # The pixel centre lies in (or on the edge of) its face's projected triangle.
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+
+    def cross(o, p, q):
+        return (p[:, 0] - o[:, 0]) * (q[:, 1] - o[:, 1]) - (p[:, 1] - o[:, 1]) * (q[:, 0] - o[:, 0])
+
+    s1, s2, s3 = cross(a, b, centres), cross(b, c, centres), cross(c, a, centres)
+    inside = ((s1 >= -1e-3) & (s2 >= -1e-3) & (s3 >= -1e-3)) | (
+        (s1 <= 1e-3) & (s2 <= 1e-3) & (s3 <= 1e-3))
+    assert inside.all()
+    # The face seen is the front one: its centre faces the camera.
+    normals = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    seen = np.unique(ids[ids >= 0])
+    assert np.all(normals[seen] @ cam.pose[:3, 2] > -1e-6)
+
+
+def test_colour_pass_alternates_with_the_bone_pass(renderer, sphere):
+    v, f, bones = sphere
+    cam = Camera.orthographic_view(np.zeros(3), 1.25, 0, 0, 128, 128)
+    first = renderer.render(v, f, bones, cam)
+    colours = np.tile(np.float32([0.2, 0.4, 0.6, 1.0]), (len(v), 1))
+    for _ in range(2):
+        rgba = renderer.render_colours(v + [0.1, 0, 0], f, colours, cam)
+        again = renderer.render(v, f, bones, cam)
+        np.testing.assert_array_equal(again.depth, first.depth)
+        np.testing.assert_array_equal(again.bone_ids, first.bone_ids)
+    assert tuple(rgba[64, 70]) == (51, 102, 153, 255)
+
+
+def test_colour_pass_bad_input(renderer, sphere):
+    v, f, _ = sphere
+    cam = Camera.orthographic_view(np.zeros(3), 1.25, 0, 0, 64, 64)
+    with pytest.raises(InputError):
+        renderer.render_colours(v, f, np.ones((len(v), 3), np.float32), cam)
+    with pytest.raises(InputError):
+        renderer.render_colours(v, f, np.full((len(v), 4), np.nan, np.float32), cam)
+    with pytest.raises(InputError):
+        renderer.render_face_ids(v, f + len(v), cam)
+    empty = renderer.render_face_ids(np.zeros((0, 3)), np.zeros((0, 3), int), cam)
+    assert np.all(empty == -1)
