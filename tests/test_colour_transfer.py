@@ -1,0 +1,199 @@
+"""Colour from the example sheet onto the registered mesh and into frames (SheetAnim 5.3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sheetanim.camera import Camera
+from sheetanim.colour_transfer import (
+    VertexColours,
+    colour_from_sheet,
+    line_mask,
+    project_vertex_colours,
+    render_colour_layer,
+)
+from sheetanim.default_motions import default_motion
+from sheetanim.errors import InputError
+from sheetanim.examples.character_design import CharacterDesign
+from sheetanim.frame_geometry import iter_frame_geometry
+from sheetanim.io.joints_file import read_joints_file
+from sheetanim.io.sheet_image import read_sheet_image
+from sheetanim.motion import Motion
+from sheetanim.registration import register_sheet
+from sheetanim.render import FrameRenderer, RenderUnavailableError
+from sheetanim.sheet_tracing import trace_views
+from sheetanim.skinning import skin
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+PALETTE = dict(CharacterDesign.preset("hero").colours)
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    try:
+        r = FrameRenderer()
+    except RenderUnavailableError as exc:
+        pytest.skip(str(exc))
+    yield r
+    r.close()
+
+
+@pytest.fixture(scope="module")
+def hero(renderer):
+    image = read_sheet_image(EXAMPLES / "hero_sheet.png")
+    views = trace_views(image)
+    reg = register_sheet(views, read_joints_file(EXAMPLES / "hero_joints.json"),
+                         renderer=renderer)
+    layers = colour_from_sheet(image, views)
+    return image, views, reg, layers
+
+
+@pytest.fixture(scope="module")
+def both(hero, renderer):
+    _, _, reg, layers = hero
+    return project_vertex_colours(reg.mesh, reg.poses, layers, renderer)
+
+
+@pytest.fixture(scope="module")
+def front_only(hero, renderer):
+    _, _, reg, layers = hero
+    return project_vertex_colours(reg.mesh, reg.poses, {"front": layers["front"]}, renderer)
+
+
+def _region(rgb: np.ndarray) -> np.ndarray:
+    """Index into PALETTE's regions of the nearest design colour."""
+    names = list(PALETTE)
+    table = np.array([PALETTE[n] for n in names], np.float64)
+    d = np.linalg.norm(np.asarray(rgb, np.float64)[..., None, :] - table, axis=-1)
+    return np.array(names)[np.argmin(d, axis=-1)]
+
+
+def _rest(mesh) -> Motion:
+    sk = mesh.skeleton
+    return Motion(sk, sk.identity_rotations(1), sk.rest_positions[None, 0], 30.0)
+
+
+def test_sheet_fills_have_no_ink_lines(hero):
+    image, views, _, layers = hero
+    for name, view in views.items():
+        layer = layers[name]
+        assert layer.shape == image.shape[:2] + (4,) and layer.dtype == np.uint8
+        np.testing.assert_array_equal(layer[..., 3] > 0, view.full_mask)
+        inside = layer[view.full_mask][:, :3]
+        # The outline is ~(46, 40, 50); the darkest fill (hair) is (74, 48, 32).
+        assert np.mean(inside.max(axis=1) < 62) < 0.002
+        drawn_dark = np.mean(image[view.full_mask][:, :3].max(axis=1) < 62)
+        assert drawn_dark > 0.05  # the sheet itself has plenty of line inside the mask
+        d = np.linalg.norm(inside[:, None, :].astype(float)
+                           - np.array(list(PALETTE.values()), float), axis=2).min(axis=1)
+        assert np.mean(d < 40) > 0.99
+
+
+def test_line_mask_keeps_dark_fills(hero):
+    image, views, _, _ = hero
+    view = views["front"]
+    x0, y0, x1, y1 = view.box
+    lines = line_mask(image[y0:y1, x0:x1, :3], view.height_px)
+    crop = image[y0:y1, x0:x1, :3].astype(int)
+    hair = (np.abs(crop - PALETTE["hair"]).max(axis=2) < 12) & view.mask
+    assert hair.sum() > 500 and np.mean(lines[hair]) < 0.1
+
+
+@pytest.mark.parametrize("bone, region", [
+    ("chest", "shirt"), ("spine", "shirt"), ("left_hip", "trousers"), ("right_knee", "trousers"),
+    ("left_elbow", "skin"), ("right_wrist", "skin"), ("neck", "skin"), ("left_ankle", "shoes"),
+])
+def test_vertex_colours_stay_on_their_parts(hero, both, front_only, bone, region):
+    mesh = hero[2].mesh
+    vertices = mesh.vertex_bones == mesh.skeleton.index(bone)
+    for colours in (both, front_only):
+        regions = _region(colours.colours[vertices, :3] * 255)
+        assert np.mean(regions == region) > 0.9, (bone, np.unique(regions, return_counts=True))
+
+
+def test_head_has_hair_on_top_and_behind_and_skin_in_front(hero, both):
+    mesh = hero[2].mesh
+    sk = mesh.skeleton
+    head = mesh.vertex_bones == sk.index("head")
+    v = mesh.vertices
+    regions = _region(both.colours[:, :3] * 255)
+    top = head & (v[:, 1] > np.percentile(v[head, 1], 85))
+    face = head & (v[:, 2] > np.percentile(v[head, 2], 90)) & (v[:, 1] < np.median(v[head, 1]))
+    assert np.mean(regions[top] == "hair") > 0.9
+    assert np.mean(regions[face] == "skin") > 0.9
+
+
+def test_front_paint_shows_on_the_side_and_back_in_a_turn(hero, front_only, renderer):
+    mesh = hero[2].mesh
+    sk = mesh.skeleton
+    assert not front_only.seen.all()
+    rest = _rest(mesh)
+    posed = skin(mesh, rest.rotations[0], rest.root_positions[0])
+    expected = {"chest": "shirt", "left_hip": "trousers", "left_knee": "trousers"}
+    for azimuth in (90, 180, 225):
+        cam = Camera.framing(posed, azimuth, 0, 320, 320)
+        geometry = next(iter_frame_geometry(mesh, rest, cam, renderer=renderer))
+        layer = render_colour_layer(geometry, mesh, front_only, renderer)
+        np.testing.assert_array_equal(layer[..., 3] > 0, geometry.buffers.mask)
+        for bone, region in expected.items():
+            pixels = geometry.buffers.bone_ids == sk.index(bone)
+            assert pixels.sum() > 50
+            share = np.mean(_region(layer[pixels][:, :3]) == region)
+            assert share > 0.9, (azimuth, bone, share)
+
+
+def test_back_vertices_are_unseen_from_the_front_and_filled(hero, both, front_only):
+    mesh = hero[2].mesh
+    normals_back = mesh.vertices[:, 2] < np.percentile(mesh.vertices[:, 2], 10)
+    assert np.mean(front_only.seen[normals_back]) < 0.2
+    assert both.seen.mean() > front_only.seen.mean()
+    assert np.all(front_only.colours[:, 3] == 1.0)
+
+
+def test_unpainted_layers_leave_the_mesh_uncoloured(hero, renderer):
+    _, _, reg, layers = hero
+    blank = np.zeros_like(layers["front"])
+    colours = project_vertex_colours(reg.mesh, reg.poses, {"front": blank}, renderer)
+    assert not colours.seen.any() and np.all(colours.colours == 0)
+    # Painting only the shirt: every vertex still gets a painted colour (nearest part).
+    shirt = layers["front"].copy()
+    red = np.abs(shirt[..., :3].astype(int) - PALETTE["shirt"]).max(axis=2) < 30
+    shirt[~red, 3] = 0
+    painted = project_vertex_colours(reg.mesh, reg.poses, {"front": shirt}, renderer)
+    assert 0 < painted.seen.mean() < 0.5
+    assert np.mean(_region(painted.colours[:, :3] * 255) == "shirt") > 0.99
+
+
+def test_walk_frame_colour_layer_and_smoothing(hero, both, renderer):
+    mesh = hero[2].mesh
+    walk = default_motion("walk", mesh.skeleton)
+    posed = skin(mesh, walk.rotations[8], walk.root_positions[8])
+    cam = Camera.framing(posed, 30, 5, 256, 256)
+    geometry = next(iter_frame_geometry(mesh, walk, cam, frames=[8], renderer=renderer))
+    sharp = render_colour_layer(geometry, mesh, both, renderer, smoothing_px=0)
+    smooth = render_colour_layer(geometry, mesh, both, renderer)
+    mask = geometry.buffers.mask
+    np.testing.assert_array_equal(smooth[..., 3] > 0, mask)
+    np.testing.assert_array_equal(smooth[~mask], sharp[~mask])
+    assert np.any(smooth[mask] != sharp[mask])
+    sk = mesh.skeleton
+    for bone, region in (("chest", "shirt"), ("right_hip", "trousers")):
+        pixels = geometry.buffers.bone_ids == sk.index(bone)
+        assert np.mean(_region(smooth[pixels][:, :3]) == region) > 0.9
+
+
+def test_bad_input(hero, both, renderer):
+    image, views, reg, layers = hero
+    with pytest.raises(InputError):
+        colour_from_sheet(image[:100], views)
+    with pytest.raises(InputError):
+        colour_from_sheet(image.astype(np.float32), views)
+    with pytest.raises(InputError):
+        project_vertex_colours(reg.mesh, reg.poses, {"front": layers["front"][:10]}, renderer)
+    with pytest.raises(InputError):
+        project_vertex_colours(reg.mesh, {"front": reg.poses["front"]}, layers, renderer)
+    with pytest.raises(InputError):
+        VertexColours(np.full((3, 4), 2.0), np.ones(3, bool))
