@@ -25,6 +25,9 @@ from sheetanim.strokes import CapturedStroke, Stroke, StrokeStyle
 MAX_DISTANCE_PX = 8.0
 #: Default gap between two strokes' segments within which they count as neighbours for O_avg.
 OVERLAP_RANGE_PX = 8.0
+#: Finest spacing strokes are resampled at: a coarse contour (synthesis) spacing must not
+#: coarsen the drawn strokes themselves.
+STROKE_SPACING_PX = 2.0
 
 
 def covering_arc(indices: np.ndarray, count: int, closed: bool = True) -> tuple[int, int]:
@@ -126,6 +129,25 @@ def _tied_indices(points: np.ndarray, tree: cKDTree, count: int,
     return idx
 
 
+def _fractional_positions(points: np.ndarray, idx: np.ndarray, contour: np.ndarray
+                          ) -> np.ndarray:
+    """Each point's projection onto the contour polyline next to its closest sample
+    ``idx``, as ``idx + u`` with u in [-1/2, 1/2] (the nearer of the two adjoining edges)."""
+    count = len(contour)
+    best_u = np.zeros(len(points))
+    best_d = np.full(len(points), np.inf)
+    for step in (-1, 1):
+        other = contour[(idx + step) % count]
+        edge = other - contour[idx]
+        length2 = np.maximum(np.sum(edge * edge, axis=1), 1e-12)
+        u = np.clip(np.sum((points - contour[idx]) * edge, axis=1) / length2, 0.0, 0.5)
+        d = np.linalg.norm(contour[idx] + u[:, None] * edge - points, axis=1)
+        better = d < best_d
+        best_d[better] = d[better]
+        best_u[better] = step * u[better]
+    return idx + best_u
+
+
 def capture_strokes(strokes: Sequence[Stroke], contour: np.ndarray, *, spacing: float = 2.0,
                     max_distance_px: float = MAX_DISTANCE_PX,
                     overlap_range_px: float = OVERLAP_RANGE_PX,
@@ -140,7 +162,9 @@ def capture_strokes(strokes: Sequence[Stroke], contour: np.ndarray, *, spacing: 
         The view's closed contour (e.g. ``SheetView.contour``), any sampling; resampled at
         ``spacing`` to give the style's contour samples.
     spacing : float
-        Sample spacing along the contour and along each stroke, pixels.
+        Sample spacing along the contour, pixels: the rate synthesis samples boundary curves
+        at (SheetAnim: "at the same rate"). Strokes are resampled at the finer of this and
+        :data:`STROKE_SPACING_PX`, so a coarse rate keeps the strokes' own detail.
     max_distance_px : float
         A stroke whose samples lie farther than this from the contour (median) is a detail.
     overlap_range_px : float
@@ -148,8 +172,8 @@ def capture_strokes(strokes: Sequence[Stroke], contour: np.ndarray, *, spacing: 
         when the gap between the two segments is at most this; overlapping segments always
         count.
     resample : bool
-        Resample each stroke at ``spacing`` first (so every stretch of its segment has
-        samples); off keeps the drawn samples as they are.
+        Resample each stroke first (so every stretch of its segment has samples); off keeps
+        the drawn samples as they are.
 
     Returns
     -------
@@ -178,7 +202,7 @@ def capture_strokes(strokes: Sequence[Stroke], contour: np.ndarray, *, spacing: 
     previous: tuple[int, int] | None = None
     average, counted = 0.0, 0
     for stroke in strokes:
-        drawn = resample_stroke(stroke, spacing) if resample else stroke
+        drawn = resample_stroke(stroke, min(spacing, STROKE_SPACING_PX)) if resample else stroke
         distance, _ = tree.query(drawn.points)
         if np.median(distance) > max_distance_px:
             details.append(stroke)
@@ -195,7 +219,9 @@ def capture_strokes(strokes: Sequence[Stroke], contour: np.ndarray, *, spacing: 
                 overlap = shared
                 counted += 1
                 average = ((counted - 1) * average + overlap) / counted
-        captured.append(CapturedStroke(drawn, start, length, (idx - start) % count,
-                                       float(overlap)))
+        local = (idx - start) % count
+        positions = local + (_fractional_positions(drawn.points, idx, samples) - idx)
+        captured.append(CapturedStroke(drawn, start, length, local, float(overlap),
+                                       np.clip(positions, 0.0, length - 1)))
         previous = (start, length)
     return StrokeStyle(samples, float(spacing), tuple(captured), float(average), tuple(details))

@@ -147,7 +147,8 @@ class StyleDistance:
         Mean overlap with the previous neighbouring stroke, pixels (0 when no stroke has
         a neighbour).
     overlap_difference : float
-        ``|output - captured| / captured`` of the mean overlaps (0 when both are 0).
+        ``|output - captured| / max(captured, spacing)`` of the mean overlaps: strokes that
+        do not overlap (line art) compare on the scale of one measuring sample.
     """
 
     median_length_difference: float
@@ -159,15 +160,22 @@ class StyleDistance:
     overlap_difference: float
 
 
-def _relative(output: float, captured: float) -> float:
-    if captured == 0:
+def _relative(output: float, captured: float, floor: float = 0.0) -> float:
+    """``|output - captured| / max(|captured|, floor)`` (inf when both scales are 0)."""
+    scale = max(abs(captured), floor)
+    if scale == 0:
         return 0.0 if output == 0 else float("inf")
-    return abs(output - captured) / abs(captured)
+    return abs(output - captured) / scale
 
 
 def style_distance(output: Sequence[Stroke], curves, style: StrokeStyle, *,
-                   overlap_range_px: float = OVERLAP_RANGE_PX) -> StyleDistance:
-    """Compare synthesised strokes on a frame's ``curves`` with the captured ``style``."""
+                   overlap_range_px: float = OVERLAP_RANGE_PX,
+                   spacing: float = 2.0) -> StyleDistance:
+    """Compare synthesised strokes on a frame's ``curves`` with the captured ``style``.
+
+    Overlaps on both sides are measured at ``spacing`` (pixels), not at the style's
+    synthesis rate, so styles synthesized at different rates compare on one scale.
+    """
     if not isinstance(style, StrokeStyle):
         raise InputError(f"expected a StrokeStyle, got {type(style).__name__}",
                          argument="style")
@@ -177,9 +185,9 @@ def style_distance(output: Sequence[Stroke], curves, style: StrokeStyle, *,
     cap_strokes = [c.stroke for c in style.strokes]
     cap_lengths = np.array([s.length for s in cap_strokes])
     ks = ks_2samp(out_lengths, cap_lengths)
-    out_overlap = stroke_overlaps(output, curves, spacing=style.spacing,
+    out_overlap = stroke_overlaps(output, curves, spacing=spacing,
                                   overlap_range_px=overlap_range_px)
-    cap_overlap = stroke_overlaps(cap_strokes, [_Closed(style.contour)], spacing=style.spacing,
+    cap_overlap = stroke_overlaps(cap_strokes, [_Closed(style.contour)], spacing=spacing,
                                   overlap_range_px=overlap_range_px)
     mean_out = float(np.nanmean(out_overlap)) if np.isfinite(out_overlap).any() else 0.0
     mean_cap = float(np.nanmean(cap_overlap)) if np.isfinite(cap_overlap).any() else 0.0
@@ -187,7 +195,7 @@ def style_distance(output: Sequence[Stroke], curves, style: StrokeStyle, *,
         _relative(float(np.median(out_lengths)), float(np.median(cap_lengths))),
         _relative(float(out_lengths.mean()), float(cap_lengths.mean())),
         float(ks.statistic), float(ks.pvalue), mean_out, mean_cap,
-        _relative(mean_out, mean_cap))
+        _relative(mean_out, mean_cap, floor=spacing))
 
 
 @dataclass(frozen=True)

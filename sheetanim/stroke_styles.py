@@ -19,14 +19,19 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+from scipy.spatial import cKDTree
 
 from sheetanim.errors import InputError
 from sheetanim.line_art_strokes import line_art_strokes, line_ink_mask
 from sheetanim.polyline_sampling import resample_polyline
-from sheetanim.stroke_capture import capture_strokes
+from sheetanim.stroke_capture import MAX_DISTANCE_PX, capture_strokes
 from sheetanim.strokes import Stroke, StrokeStyle
 
 STYLE_NAMES = ("long", "short", "sketchy", "line_art")
+
+DEFAULT_SPACING_PX = 6.0
+"""Synthesis rate of the bundled styles, pixels (see benchmarks/bench_stroke_synthesis.py for
+the quality and speed at 2 to 8 px)."""
 
 
 @dataclass(frozen=True)
@@ -76,11 +81,13 @@ class GeneratedStyle:
 GENERATED_STYLES = {
     "long": GeneratedStyle(length=(220.0, 380.0), overlap=(6.0, 14.0), wobble=0.7,
                            wobble_wavelength=60.0, width=3.2, taper=0.12),
-    "short": GeneratedStyle(length=(24.0, 44.0), overlap=(9.0, 15.0), pass_offset=0.8,
-                            wobble=0.5, wobble_wavelength=20.0, width=2.6, taper=0.3),
+    # Offsets stay within about a pixel of the outline: frames are judged (and look drawn
+    # on the body) by how closely the strokes follow the boundary, at 2 px.
+    "short": GeneratedStyle(length=(24.0, 44.0), overlap=(9.0, 15.0), pass_offset=0.35,
+                            wobble=0.35, wobble_wavelength=20.0, width=2.6, taper=0.3),
     "sketchy": GeneratedStyle(length=(50.0, 100.0), overlap=(4.0, 10.0), passes=(2, 3),
-                              pass_offset=1.4, pass_jitter=5.0, wobble=0.9,
-                              wobble_wavelength=25.0, width=1.7, taper=0.25,
+                              pass_offset=0.55, pass_jitter=6.0, wobble=0.4,
+                              wobble_wavelength=25.0, width=1.4, taper=0.25,
                               colour=(0.2, 0.19, 0.22, 0.85)),
 }
 
@@ -217,9 +224,51 @@ def style_strokes(name: str, contour: np.ndarray, *, seed: int = 0, scale: float
     return generated_strokes(name, contour, seed=seed, scale=scale)
 
 
-def bundled_style(name: str, contour: np.ndarray, *, seed: int = 0, spacing: float = 2.0,
-                  scale: float | None = None, ink: np.ndarray | None = None,
-                  image: np.ndarray | None = None) -> StrokeStyle:
-    """A bundled style's strokes captured against ``contour`` (details split off)."""
+def line_centre_contour(strokes, contour: np.ndarray,
+                        max_distance_px: float = MAX_DISTANCE_PX) -> np.ndarray:
+    """The contour moved inward onto the centre of the sheet's outline strokes.
+
+    The traced contour bounds the figure's mask, which includes the ink line and a pixel or
+    two of growth, so the line art's centre lines run a few pixels inside it. Capturing them
+    against the contour as it is would carry that inset into every frame (strokes inside the
+    mesh silhouette); the median inset of the strokes near the contour is taken off first.
+
+    Returns
+    -------
+    (k, 2) float64
+        The closed contour, resampled at 1 px and offset along its normals.
+    """
+    loop = resample_polyline(np.asarray(contour, dtype=np.float64), 1.0, closed=True)
+    points = [s.points for s in strokes]
+    if not points:
+        return loop
+    distance, _ = cKDTree(loop).query(np.vstack(points))
+    near = distance[distance <= max_distance_px]
+    if len(near) < 10:
+        return loop
+    inset = float(np.median(near))
+    smooth = gaussian_filter1d(loop, 3.0, axis=0, mode="wrap")
+    tangent = np.roll(smooth, -1, axis=0) - np.roll(smooth, 1, axis=0)
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-9)
+    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+    candidates = [loop + inset * normal, loop - inset * normal]
+    return min(candidates, key=lambda c: abs(_area(c)))
+
+
+def _area(points: np.ndarray) -> float:
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def bundled_style(name: str, contour: np.ndarray, *, seed: int = 0,
+                  spacing: float = DEFAULT_SPACING_PX, scale: float | None = None,
+                  ink: np.ndarray | None = None, image: np.ndarray | None = None) -> StrokeStyle:
+    """A bundled style's strokes captured against ``contour`` (details split off).
+
+    ``spacing`` is the synthesis rate (:func:`sheetanim.stroke_capture.capture_strokes`); the
+    line art is captured against :func:`line_centre_contour`.
+    """
     strokes = style_strokes(name, contour, seed=seed, scale=scale, ink=ink, image=image)
+    if name == "line_art":
+        contour = line_centre_contour(strokes, contour)
     return capture_strokes(strokes, contour, spacing=spacing)

@@ -47,27 +47,29 @@ the pruning saves less than on random curves; the benchmark reports the time.
 
 from __future__ import annotations
 
+import math
+import os
+from concurrent.futures import Executor, ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass
+from functools import cached_property
 
 import numba
 import numpy as np
 
 from sheetanim.bone_curves import FrameCurves
 from sheetanim.errors import InputError, SheetanimError
-from sheetanim.rigid_fit import fit_rigid
 from sheetanim.strokes import Stroke, StrokeStyle
 
 MIN_PART_SAMPLES = 3
 """Fewest boundary samples one stroke may replace (two points always fit rigidly, ~0 cost)."""
 
-DEFAULT_BREAK_PENALTY = 60.0
-"""b_p in px^2 (the unit of the summed squared residual)."""
+DEFAULT_BREAK_PENALTY = 120.0
+"""b_p as a squared distance integrated along the curve, px^3 (see :func:`sample_penalty`)."""
 
 DEFAULT_PUSH_WEIGHT_BOUNDARY = 0.5
 """w_b of equation (8)."""
 
-_PRUNE_MARGIN = 1e-9  # relative: never discard a placement over a rounding-level difference
-_FIRST_PART_SPAN = 8  # first-part lengths tried when bounding a two-part cover
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,7 +85,8 @@ class SynthesisResult:
         curve's length for a closed curve), the captured stroke index and the start of its
         contour window.
     cost : float
-        ``d^{0n}``: summed residuals (px^2) plus ``b_p`` per split.
+        ``d^{0n}`` times the spacing: summed residuals (px^2) times the spacing, plus ``b_p``
+        per split (px^3, see :func:`sample_penalty`).
     """
 
     strokes: tuple[Stroke, ...]
@@ -136,6 +139,31 @@ class SynthesisTables:
                    np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
                    np.concatenate(counts).astype(np.int64), overlap, int(lengths.max()))
 
+    @cached_property
+    def stroke_of(self) -> np.ndarray:
+        """(P,) int64: the captured stroke each segment sample belongs to."""
+        return np.repeat(np.arange(len(self.segment_offsets) - 1),
+                         np.diff(self.segment_offsets))
+
+    @cached_property
+    def window_moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Window-only sums for the kernel, built once: segment points relative to their
+        segment's first point ``(P + longest, 2)``, and per length L (rows 0 .. longest) and
+        start g the window's coordinate sums ``(longest + 1, P)`` x 2 and centred second
+        moment (``inf`` for windows that leave their segment or hold < 2 stroke samples)."""
+        return _window_moments(self.segment_points, self.segment_offsets, self.sample_counts,
+                               self.longest)
+
+
+def sample_penalty(break_penalty: float, spacing: float) -> float:
+    """b_p in the unit of (3)'s residual, a sum of squared distances over samples (px^2).
+
+    The residual times the spacing approximates the squared distance integrated along the
+    curve, so b_p is given in px^3 and divided by the spacing here: a split then costs the same
+    misfit at every sampling rate, and the chosen strokes do not depend on the rate.
+    """
+    return float(break_penalty) / float(spacing)
+
 
 def min_part_samples(overlap: int) -> int:
     """Fewest samples of one part: at least :data:`MIN_PART_SAMPLES`, and more than O."""
@@ -157,7 +185,11 @@ def check_options(boundary, style: StrokeStyle, break_penalty: float,
     if not np.all(np.isfinite(b)):
         raise InputError("expected finite boundary samples, found NaN or infinity",
                          argument="boundary")
-    tables = tables if tables is not None else SynthesisTables.from_style(style)
+    if tables is None:
+        if not isinstance(style, StrokeStyle):
+            raise InputError(f"expected a StrokeStyle, got {type(style).__name__}",
+                             argument="style")
+        tables = style.synthesis_tables
     if not (np.isfinite(break_penalty) and break_penalty >= 0):
         raise InputError(f"expected a non-negative break penalty, got {break_penalty}",
                          argument="break_penalty")
@@ -192,167 +224,138 @@ def open_at_sharpest_turn(boundary: np.ndarray, overlap: int) -> tuple[np.ndarra
 
 def piece_stroke(boundary: np.ndarray, style: StrokeStyle, a: int, b: int, i: int, j: int,
                  push_weight_boundary: float, smoothing: bool) -> Stroke:
-    """Equations (6) to (8): stroke i moved onto ``boundary[a:b]`` via its window at j."""
+    """Equations (6) to (8): stroke i moved onto ``boundary[a:b]`` via its window at j.
+
+    The rigid fit is :func:`sheetanim.rigid_fit.fit_rigid`'s closed form, inlined: this runs
+    once per output stroke and its validation would cost more than the fit.
+    """
     captured = style.strokes[i]
-    window = style.segment(captured)[j:j + b - a]
+    tables = style.synthesis_tables
+    start = int(tables.segment_offsets[i]) + j
+    window = tables.segment_points[start:start + b - a]
     target = boundary[a:b]
-    fit = fit_rigid(window, target)
+    pm, qm = window.mean(axis=0), target.mean(axis=0)
+    pc, qc = window - pm, target - qm
+    angle = math.atan2(float(np.sum(pc[:, 0] * qc[:, 1] - pc[:, 1] * qc[:, 0])),
+                       float(np.sum(pc * qc)))
+    cos, sin = math.cos(angle), math.sin(angle)
+    rotation_t = np.array([[cos, sin], [-sin, cos]])  # R transposed, for row vectors
+    translation = qm - pm @ rotation_t
     keep = (captured.sample_indices >= j) & (captured.sample_indices < j + b - a)
-    points = fit.apply(captured.stroke.points[keep])
+    points = captured.stroke.points[keep] @ rotation_t + translation
     if smoothing and push_weight_boundary > 0:
-        m = captured.sample_indices[keep] - j
-        points = points + push_weight_boundary * (target[m] - fit.apply(window[m]))
+        # The displacement of the contour sample each stroke sample was captured against,
+        # interpolated at its fractional position (exactly C^ab[m] at whole positions).
+        shift = target - (window @ rotation_t + translation)
+        m = np.clip(captured.sample_positions[keep] - j, 0.0, b - a - 1)
+        m0 = np.minimum(m.astype(np.int64), b - a - 2)
+        f = (m - m0)[:, None]
+        points = points + push_weight_boundary * ((1.0 - f) * shift[m0] + f * shift[m0 + 1])
     source = captured.stroke
     return Stroke(points, source.pressure[keep], source.width, source.colour)
 
 
 def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
                  push_weight_boundary: float, smoothing: bool, cut: int | None) -> SynthesisResult:
-    """Strokes for chosen pieces (indices into ``boundary``), re-indexed past a cut."""
+    """Strokes for chosen pieces (indices into ``boundary``), re-indexed past a cut; ``cost``
+    in the residual's unit (px^2), reported times the spacing."""
     strokes = tuple(piece_stroke(boundary, style, a, b, i, j, push_weight_boundary, smoothing)
                     for a, b, i, j in pieces)
     if cut is not None:
         pieces = [(a + cut, b + cut, i, j) for a, b, i, j in pieces]
-    return SynthesisResult(strokes, [tuple(int(v) for v in p) for p in pieces], float(cost))
-
-
-@numba.njit(cache=True, nogil=True, inline="always")
-def _grow(b, s, seg, g0, g1, counts, c0, lmax, lmin, best, arg, reached, dropped, need):
-    """Residuals of one placement (its window starts at segment sample g0; the segment ends
-    before g1; its sample counts start at c0) for every length from boundary start s.
-
-    Keeps the best valid window per length in ``best``/``arg`` and the least residual of any
-    window per length in ``reached``. Stops once the residual exceeds ``need[length]`` (no
-    longer window of this placement can be useful), noting the residual in ``dropped``.
-    """
-    sbx = sby = scx = scy = sq = dot = cross = 0.0
-    top = min(lmax, g1 - g0)
-    # Coordinates relative to each window's first point: the residual is translation
-    # invariant, and small numbers keep the raw-sum formula's cancellation harmless.
-    obx, oby, ocx, ocy = b[s, 0], b[s, 1], seg[g0, 0], seg[g0, 1]
-    for length in range(1, top + 1):
-        bx, by = b[s + length - 1, 0] - obx, b[s + length - 1, 1] - oby
-        cx, cy = seg[g0 + length - 1, 0] - ocx, seg[g0 + length - 1, 1] - ocy
-        sbx += bx
-        sby += by
-        scx += cx
-        scy += cy
-        sq += bx * bx + by * by + cx * cx + cy * cy
-        dot += cx * bx + cy * by
-        cross += cx * by - cy * bx
-        if length < lmin:
-            continue
-        inv = 1.0 / length
-        d = dot - (scx * sbx + scy * sby) * inv
-        x = cross - (scx * sby - scy * sbx) * inv
-        r = (sq - (sbx * sbx + sby * sby + scx * scx + scy * scy) * inv
-             - 2.0 * np.sqrt(d * d + x * x))
-        if r < 0.0:
-            r = 0.0
-        if r < reached[length]:
-            reached[length] = r
-        if counts[c0 + length] - counts[c0] >= 2:
-            old = best[s, length]
-            if r < old or (r == old and g0 < arg[s, length]):
-                best[s, length] = r
-                arg[s, length] = g0
-        if r > need[length]:
-            if r < dropped[length]:
-                dropped[length] = r
-            return
+    return SynthesisResult(strokes, [tuple(int(v) for v in p) for p in pieces],
+                           float(cost) * style.spacing)
 
 
 @numba.njit(cache=True, nogil=True)
-def _window_costs(b, seg, offsets, counts, window, lmin, overlap, penalty, prune):
-    """d1 of equation (3) for every part ``b[s:s+length]``: ``best[s, length]`` and the
-    segment sample ``arg[s, length]`` its best window starts at.
+def _window_moments(seg, offsets, counts, window):
+    """Per window length L and start g: the window's coordinate sums, centred second moment
+    (``inf`` where the window leaves its segment or holds < 2 stroke samples), with each
+    segment's points taken relative to its first point (small numbers: the raw-sum formula's
+    cancellation stays harmless)."""
+    p = seg.shape[0]
+    rel = np.zeros((p + window, 2))
+    sx = np.zeros((window + 1, p))
+    sy = np.zeros((window + 1, p))
+    moment = np.full((window + 1, p), np.inf)
+    for i in range(offsets.shape[0] - 1):
+        g0, g1 = offsets[i], offsets[i + 1]
+        for g in range(g0, g1):
+            rel[g, 0] = seg[g, 0] - seg[g0, 0]
+            rel[g, 1] = seg[g, 1] - seg[g0, 1]
+        for g in range(g0, g1):
+            ax = ay = sq = 0.0
+            for length in range(1, min(window, g1 - g) + 1):
+                cx, cy = rel[g + length - 1, 0], rel[g + length - 1, 1]
+                ax += cx
+                ay += cy
+                sq += cx * cx + cy * cy
+                sx[length, g] = ax
+                sy[length, g] = ay
+                c0 = g + i
+                if counts[c0 + length] - counts[c0] >= 2:
+                    moment[length, g] = sq - (ax * ax + ay * ay) / length
+    return rel, sx, sy, moment
 
-    Exact pruning (hand-written; see the module docstring). Starts run from the end. For a
-    placement grown to length L with residual r, any longer window L' has residual at least
-    ``r + low[s + L, L' - L]`` (one motion for the whole window is no better than the best
-    motion of each half), where ``low`` bounds every window's residual from below. A part
-    is useless when it costs more than ``split[L']``: a first part (from a few seed
-    placements), b_p and the cheapest known chain ``chain`` over the rest of its samples. So
-    the placement stops when ``r > max_{L'} split[L'] - low[s + L, L' - L]``. Entries of
-    ``best`` then may keep a larger value only for useless parts, which the chain never
-    picks (the cheaper cover is available to it), so the chain and its cost are exact.
+
+@numba.njit(cache=True, nogil=True)
+def _window_costs(b, offsets, rel, sx, sy, moment, window, lmin, s0, s1, best, arg):
+    """d1 of equation (3) for every part ``b[s:s+length]`` with ``s0 <= s < s1``, written
+    to ``best[s, length]``, and the segment sample ``arg[s, length]`` its best window starts
+    at (the first on ties).
+
+    Hand-written. For one boundary start s the dot and cross sums of every placement grow
+    by one term per extra sample (running sums along the diagonals of the boundary x contour
+    grid), so each length costs one contiguous, vectorisable pass over the segment starts
+    that still fit; the window-only sums come from :func:`_window_moments`. Disjoint ranges
+    of s may run on separate threads (no GIL).
     """
     n = b.shape[0]
+    p = sx.shape[1]
     strokes = offsets.shape[0] - 1
-    best = np.full((n, window + 1), np.inf)
-    arg = np.full((n, window + 1), -1, np.int64)
-    low = np.zeros((n + 1, window + 1))
-    chain = np.full((n + 1, window + 1), np.inf)
-    stroke_of = np.empty(seg.shape[0], np.int64)
-    for i in range(strokes):
-        stroke_of[offsets[i]:offsets[i + 1]] = i
-    unlimited = np.full(window + 1, np.inf)
-    need = np.empty(window + 1)
-    split = np.empty(window + 1)
-    reached = np.empty(window + 1)
-    dropped = np.empty(window + 1)
-    for s in range(n - 1, -1, -1):
+    relx = np.ascontiguousarray(rel[:, 0])
+    rely = np.ascontiguousarray(rel[:, 1])
+    dot = np.empty(p)
+    cross = np.empty(p)
+    r = np.empty(p)
+    for s in range(s0, s1):
         lmax = min(window, n - s)
         if lmax < lmin:
             continue
-        reached[:] = np.inf
-        dropped[:] = np.inf
-        limit = unlimited
-        if prune and s + 1 < n:
-            last = -1
-            for length in range(lmin, window + 1):
-                g = arg[s + 1, length] - 1
-                if g < 0 or g == last or stroke_of[g] != stroke_of[g + 1]:
+        dot[:] = 0.0
+        cross[:] = 0.0
+        sbx = sby = sq = 0.0
+        for length in range(1, lmax + 1):
+            bx = b[s + length - 1, 0] - b[s, 0]
+            by = b[s + length - 1, 1] - b[s, 1]
+            sbx += bx
+            sby += by
+            sq += bx * bx + by * by
+            inv = 1.0 / length
+            spread = sq - (sbx * sbx + sby * sby) * inv
+            cx = relx[length - 1:]
+            cy = rely[length - 1:]
+            wx = sx[length]
+            wy = sy[length]
+            wm = moment[length]
+            low, at = np.inf, -1
+            for i in range(strokes):
+                g0, g1 = offsets[i], offsets[i + 1] - length + 1
+                for g in range(g0, g1):
+                    dot[g] += cx[g] * bx + cy[g] * by
+                    cross[g] += cx[g] * by - cy[g] * bx
+                if length < lmin:
                     continue
-                last = g
-                i = stroke_of[g]
-                _grow(b, s, seg, g, offsets[i + 1], counts, g + i, lmax, lmin, best, arg,
-                      reached, dropped, unlimited)
-            split[:] = np.inf
-            for first in range(lmin, min(lmax - 1, lmin + _FIRST_PART_SPAN) + 1):
-                c1 = best[s, first]
-                if c1 == np.inf:
-                    continue
-                s2 = s + first - overlap
-                for length in range(first + 1, lmax + 1):
-                    second = length - first + overlap
-                    if second < lmin:
-                        continue
-                    c = c1 + chain[s2, second] + penalty
-                    if c < split[length]:
-                        split[length] = c
-            for length in range(lmin, lmax):
-                m = -np.inf
-                for longer in range(length + 1, lmax + 1):
-                    v = split[longer] - low[s + length, longer - length]
-                    if v > m:
-                        m = v
-                need[length] = m + _PRUNE_MARGIN * (1.0 + abs(m))
-            need[lmax] = np.inf
-            limit = need
-        for i in range(strokes):
-            g1 = offsets[i + 1]
-            for g0 in range(offsets[i], g1 - lmin + 1):
-                _grow(b, s, seg, g0, g1, counts, g0 + i, lmax, lmin, best, arg, reached,
-                      dropped, limit)
-        # A placement dropped at L0 with residual r0 reaches at least r0 + low[s + L0, .].
-        for length in range(lmin, lmax + 1):
-            v = reached[length]
-            for at in range(lmin, length):
-                if dropped[at] < np.inf:
-                    v = min(v, dropped[at] + low[s + at, length - at])
-            low[s, length] = v
-        # chain[s, length]: an upper bound on the cheapest chain covering b[s:s+length].
-        for length in range(lmin, lmax + 1):
-            v = best[s, length]
-            for first in range(lmin, length):
-                if best[s, first] < np.inf:
-                    v = min(v, best[s, first] + penalty
-                            + chain[s + first - overlap, length - first + overlap])
-            chain[s, length] = v
-        for length in range(lmax + 1, window + 1):
-            low[s, length] = np.inf  # no such window starts here
-    return best, arg, stroke_of
+                for g in range(g0, g1):
+                    d = dot[g] - (wx[g] * sbx + wy[g] * sby) * inv
+                    x = cross[g] - (wx[g] * sby - wy[g] * sbx) * inv
+                    r[g] = max(spread + wm[g] - 2.0 * np.sqrt(d * d + x * x), 0.0)
+                for g in range(g0, g1):
+                    if r[g] < low:
+                        low, at = r[g], g
+            if at >= 0:
+                best[s, length] = low
+                arg[s, length] = at
 
 
 @numba.njit(cache=True, nogil=True)
@@ -378,18 +381,30 @@ def _chain(best, window, lmin, overlap, penalty):
 
 
 def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
-                break_penalty: float, *, prune: bool = True
+                break_penalty: float, *, executor: Executor | None = None, workers: int = 1
                 ) -> tuple[list[tuple[int, int, int, int]], float]:
-    """The optimal chain of parts of an open ``boundary`` and its cost (equations 3 to 5, 9).
+    """The optimal chain of parts of an open ``boundary`` and its cost (equations 3 to 5, 9);
+    ``break_penalty`` in the residual's unit (:func:`sample_penalty`). With an ``executor``
+    the window costs are computed in ``workers`` ranges of starts on its threads.
 
     Raises SheetanimError when no chain covers the boundary (no window holds two samples).
     """
     lmin = min_part_samples(tables.overlap)
-    best, arg, stroke_of = _window_costs(boundary, tables.segment_points,
-                                         tables.segment_offsets, tables.sample_counts, window,
-                                         lmin, tables.overlap, float(break_penalty), prune)
-    cost, start = _chain(best, window, lmin, tables.overlap, float(break_penalty))
+    rel, sx, sy, moment = tables.window_moments
     n = len(boundary)
+    best = np.full((n, window + 1), np.inf)
+    arg = np.full((n, window + 1), -1, np.int64)
+    args = (boundary, tables.segment_offsets, rel, sx, sy, moment, window, lmin)
+    chunks = 1 if executor is None else max(1, min(int(workers), n // 64))
+    if chunks == 1:
+        _window_costs(*args, 0, n, best, arg)
+    else:
+        # Later starts have shorter parts left: equal shares of the start range suffice.
+        cuts = np.linspace(0, n, chunks + 1).astype(np.int64)
+        for done in [executor.submit(_window_costs, *args, int(a), int(b), best, arg)
+                     for a, b in zip(cuts[:-1], cuts[1:], strict=True)]:
+            done.result()
+    cost, start = _chain(best, window, lmin, tables.overlap, float(break_penalty))
     if not np.isfinite(cost[n]):
         raise SheetanimError(f"no chain of captured strokes covers this {n}-sample boundary")
     pieces = []
@@ -397,7 +412,7 @@ def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
     while True:
         s = int(start[e])
         g = int(arg[s, e - s])
-        i = int(stroke_of[g])
+        i = int(tables.stroke_of[g])
         pieces.append((s, e, i, g - int(tables.segment_offsets[i])))
         if s == 0:
             break
@@ -410,7 +425,8 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
                      push_weight_boundary: float = DEFAULT_PUSH_WEIGHT_BOUNDARY,
                      smoothing: bool = True, closed: bool = False,
                      max_window: int | None = None,
-                     tables: SynthesisTables | None = None) -> SynthesisResult:
+                     tables: SynthesisTables | None = None,
+                     executor: Executor | None = None, workers: int = 1) -> SynthesisResult:
     """Redraw one boundary curve with the style's strokes (equations 3 to 9).
 
     Parameters
@@ -420,7 +436,7 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
         contour (the body on the same side).
     style : StrokeStyle
     break_penalty : float
-        b_p of equation (5), px^2.
+        b_p of equation (5), px^3 (:func:`sample_penalty`).
     push_weight_boundary : float
         w_b of equation (8) in [0, 1]; w_c = 1 - w_b.
     smoothing : bool
@@ -430,7 +446,10 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
     max_window : int, optional
         Longest part, samples; default and upper bound the longest captured segment.
     tables : SynthesisTables, optional
-        ``SynthesisTables.from_style(style)``, to reuse across curves.
+        Default ``style.synthesis_tables`` (built once per style).
+    executor : concurrent.futures.Executor, optional
+        Threads to compute the window costs on, in ``workers`` ranges.
+    workers : int
 
     Returns
     -------
@@ -441,7 +460,8 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
     cut = None
     if closed:
         b, cut = open_at_sharpest_turn(b, tables.overlap)
-    pieces, cost = best_pieces(b, tables, window, break_penalty)
+    pieces, cost = best_pieces(b, tables, window, sample_penalty(break_penalty, style.spacing),
+                               executor=executor, workers=workers)
     return build_result(b, style, pieces, cost, push_weight_boundary, smoothing, cut)
 
 
@@ -465,34 +485,69 @@ def _counter_clockwise_on_screen(points: np.ndarray) -> bool:
     return float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) < 0  # y-down shoelace
 
 
-def frame_boundaries(curves: FrameCurves, style: StrokeStyle) -> list[tuple[np.ndarray, bool]]:
-    """``(boundary, closed)`` per curve of the frame that one part can cover, ready for
+def sampled_boundaries(curves, style: StrokeStyle) -> list[tuple[np.ndarray, bool]]:
+    """``(boundary, closed)`` per curve that one part can cover, ready for
     :func:`synthesize_curve`: resampled at ``style.spacing`` and oriented like the contour.
 
-    :func:`~sheetanim.bone_curves.extract_bone_curves` traces each bone's region on the
-    curve's left as seen on screen (counter-clockwise), so curves are reversed when the
-    style's contour runs the other way.
+    Parameters
+    ----------
+    curves : iterable of BoneCurve or of ``(points (n, 2), closed)``
+        Traced like :func:`~sheetanim.bone_curves.extract_bone_curves` does, with each bone's
+        region on the curve's left as seen on screen (counter-clockwise); curves are
+        reversed when the style's contour runs the other way.
+    style : StrokeStyle
     """
+    if not isinstance(style, StrokeStyle):
+        raise InputError(f"expected a StrokeStyle, got {type(style).__name__}",
+                         argument="style")
+    reverse = not _counter_clockwise_on_screen(style.contour)
+    lmin = min_part_samples(style.synthesis_tables.overlap)
+    out = []
+    for n, curve in enumerate(curves):
+        points, closed = (curve.points, curve.closed) if hasattr(curve, "points") else curve
+        points = np.asarray(points, dtype=np.float64)
+        if points.ndim != 2 or points.shape[1:] != (2,) or not np.all(np.isfinite(points)):
+            raise InputError(f"curve {n}: expected finite (n, 2) points", argument="curves")
+        if len(points) < 2:
+            continue
+        b = resample_curve(points, style.spacing, bool(closed))
+        if len(b) >= lmin:
+            out.append((np.ascontiguousarray(b[::-1]) if reverse else b, bool(closed)))
+    return out
+
+
+def frame_boundaries(curves: FrameCurves, style: StrokeStyle) -> list[tuple[np.ndarray, bool]]:
+    """:func:`sampled_boundaries` of every curve of a frame."""
     if not isinstance(curves, FrameCurves):
         raise InputError(f"expected FrameCurves, got {type(curves).__name__}",
                          argument="curves")
-    reverse = not _counter_clockwise_on_screen(style.contour)
-    lmin = min_part_samples(int(round(style.average_overlap)))
-    out = []
-    for curve in curves:
-        b = resample_curve(curve.points, style.spacing, curve.closed)
-        if len(b) >= lmin:
-            out.append((np.ascontiguousarray(b[::-1]) if reverse else b, curve.closed))
-    return out
+    return sampled_boundaries(curves, style)
+
+
+def synthesize_curves(boundaries, style: StrokeStyle, *, workers: int | None = None,
+                      **options) -> tuple[Stroke, ...]:
+    """Strokes for many boundaries (from :func:`sampled_boundaries`), in their order.
+
+    The kernels release the GIL, so each curve's window costs are split over ``workers``
+    threads (default the CPU count; 1 runs everything in this thread). ``options`` go to
+    :func:`synthesize_curve`.
+    """
+    boundaries = list(boundaries)
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise InputError(f"expected at least one worker, got {workers}", argument="workers")
+    if isinstance(style, StrokeStyle) and style.strokes:
+        options.setdefault("tables", style.synthesis_tables)
+    out: list[Stroke] = []
+    with ThreadPoolExecutor(max_workers=workers) if workers > 1 else nullcontext() as pool:
+        for boundary, closed in boundaries:
+            out.extend(synthesize_curve(boundary, style, closed=closed, executor=pool,
+                                        workers=workers, **options).strokes)
+    return tuple(out)
 
 
 def synthesize_frame(curves: FrameCurves, style: StrokeStyle, **options) -> tuple[Stroke, ...]:
     """Strokes for every boundary curve of a frame (see :func:`frame_boundaries`), in curve
     order; curves too short for one part are skipped. ``options`` go to
-    :func:`synthesize_curve`."""
-    tables = options.pop("tables", None) or SynthesisTables.from_style(style)
-    out: list[Stroke] = []
-    for boundary, closed in frame_boundaries(curves, style):
-        out.extend(synthesize_curve(boundary, style, closed=closed, tables=tables,
-                                    **options).strokes)
-    return tuple(out)
+    :func:`synthesize_curves`."""
+    return synthesize_curves(frame_boundaries(curves, style), style, **options)

@@ -23,6 +23,7 @@ from sheetanim.stroke_synthesis import (
     check_options,
     min_part_samples,
     open_at_sharpest_turn,
+    sample_penalty,
 )
 from sheetanim.strokes import StrokeStyle
 
@@ -102,7 +103,9 @@ def synthesize_curve_reference(boundary: np.ndarray, style: StrokeStyle, *,
     cut = None
     if closed:
         b, cut = open_at_sharpest_turn(b, tables.overlap)
-    pieces, cost = best_pieces_reference(b, style, window, break_penalty, tables.overlap)
+    pieces, cost = best_pieces_reference(b, style, window,
+                                         sample_penalty(break_penalty, style.spacing),
+                                         tables.overlap)
     if not pieces:
         raise SheetanimError(f"no chain of captured strokes covers this {len(b)}-sample "
                              f"boundary")

@@ -97,6 +97,11 @@ class CapturedStroke:
         contour sample it lies closest to.
     overlap : float
         O_i: contour samples shared with the previously drawn stroke, 0 when none.
+    sample_positions : (n,) float64, optional
+        Where each stroke sample projects onto C_i, in fractional segment samples
+        (0 .. segment_length - 1, within half a sample of n_ij); default ``sample_indices``.
+        At a coarse contour spacing many stroke samples share one n_ij, and equation (8)'s
+        push is interpolated at these positions so a stroke stays smooth.
     """
 
     stroke: Stroke
@@ -104,6 +109,7 @@ class CapturedStroke:
     segment_length: int
     sample_indices: np.ndarray
     overlap: float = 0.0
+    sample_positions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         idx = _frozen(self.sample_indices, np.int64)
@@ -114,6 +120,13 @@ class CapturedStroke:
             raise InputError("expected indices within a segment of at least 2 samples",
                              argument="sample_indices")
         object.__setattr__(self, "sample_indices", idx)
+        positions = idx if self.sample_positions is None else self.sample_positions
+        positions = _frozen(positions)
+        if positions.shape != idx.shape or not np.all(np.abs(positions - idx) <= 1.0):
+            raise InputError("expected one position per sample, within a sample of its index",
+                             argument="sample_positions")
+        object.__setattr__(self, "sample_positions",
+                           _frozen(np.clip(positions, 0.0, self.segment_length - 1)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +162,13 @@ class StrokeStyle:
         object.__setattr__(self, "contour", contour)
         object.__setattr__(self, "strokes", tuple(self.strokes))
         object.__setattr__(self, "details", tuple(self.details))
+
+    @cached_property
+    def synthesis_tables(self):
+        """:class:`sheetanim.stroke_synthesis.SynthesisTables` of this style, built once."""
+        from sheetanim.stroke_synthesis import SynthesisTables  # synthesis depends on strokes
+
+        return SynthesisTables.from_style(self)
 
     def segment(self, stroke: CapturedStroke) -> np.ndarray:
         """(segment_length, 2) float64: the contour samples C_i of a captured stroke."""

@@ -77,7 +77,7 @@ def test_split_at_a_seam_depends_on_the_break_penalty():
     n = len(boundary)
     # Parts must overlap by 3 samples, so one of them straddles the kink and pays for it;
     # a penalty well above that, and far below the kink's cost, buys exactly one split.
-    cheap = synthesize_curve(boundary, style, break_penalty=20.0)
+    cheap = synthesize_curve(boundary, style, break_penalty=40.0)
     check_chain(cheap, n, overlap)
     assert len(cheap.pieces) == 2  # (which windows: any part of the blob bending alike)
     seam_end = cheap.pieces[0][1]
@@ -85,7 +85,7 @@ def test_split_at_a_seam_depends_on_the_break_penalty():
     assert cheap.pieces[1][0] == seam_end - overlap
     costly = synthesize_curve(boundary, style, break_penalty=1e9)
     assert len(costly.pieces) == 1 and costly.cost > cheap.cost
-    reference = synthesize_curve_reference(boundary, style, break_penalty=20.0)
+    reference = synthesize_curve_reference(boundary, style, break_penalty=40.0)
     assert reference.pieces == cheap.pieces
 
 
