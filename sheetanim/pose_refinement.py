@@ -52,6 +52,7 @@ _GIRDLE_PRIOR = 10.0      # per metre of girdle offset change (or left/right asy
 # measures bone lengths either (a front-only sheet), weak when another view does.
 _DEPTH_PRIOR = (10.0, 1.0)
 _STEP = 1e-6
+_TOLERANCE = 1e-6  # relative cost change at which to stop: far below a pixel's worth
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,7 +235,8 @@ def refine_poses(template: Skeleton, bone_scale: np.ndarray, views: Mapping[str,
     upper = np.concatenate([np.full(ns, np.log(hi)), np.full(len(x0) - ns, np.inf)])
     # lsmr, not the dense SVD: LAPACK's threads make small SVDs erratic on a busy machine.
     result = least_squares(fun, x0, jac=jac, bounds=(lower, upper), method="trf",
-                           tr_solver="lsmr", max_nfev=max_evaluations, x_scale="jac")
+                           tr_solver="lsmr", max_nfev=max_evaluations, x_scale="jac",
+                           ftol=_TOLERANCE, xtol=_TOLERANCE, gtol=_TOLERANCE)
     x = result.x
     cost_before = 0.5 * float(np.sum(fun(x0) ** 2))
     offsets = offsets_of(x[None])[0]
