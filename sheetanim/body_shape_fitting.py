@@ -1,6 +1,7 @@
 """Fit the parametric body shape of the template to the drawn views of a model sheet.
 
-Bone lengths come from the views' skeletons (pose matching measured them). Girths come from
+Bone lengths come from the views' skeletons (pose matching measured them); the reshaped mesh
+is then moved onto that skeleton exactly (:func:`onto_skeleton`). Girths come from
 contour widths: at a few stations along each bone the drawn mask's half-widths perpendicular to
 the projected bone are compared with those of the posed template rendered in the same view.
 

@@ -6,7 +6,8 @@
    to the drawn contour by dynamic programming (:mod:`sheetanim.silhouette_matching`).
 3. One detail-preserving Laplacian solve in the rest pose moves every matched vertex so that,
    skinned into its view's pose, it projects onto its contour point; each constraint acts only
-   in its view's image plane (:mod:`sheetanim.mesh_deformation`).
+   in its view's image plane (:mod:`sheetanim.mesh_deformation`). Rim vertices hidden on the
+   outline behind their partner limb (the far leg in a side view) share its targets.
 4. Steps 2-3 repeat a few times, since silhouettes slide over the surface as it deforms.
 
 The result stays in the rest pose (T-pose) of the drawing's skeleton, so any motion drives it.

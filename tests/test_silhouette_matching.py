@@ -12,6 +12,7 @@ from sheetanim.render import FrameRenderer
 from sheetanim.silhouette_matching import (
     MeshEdges,
     SilhouetteVertices,
+    hidden_partner_targets,
     mask_edge_outline,
     match_contour,
     outer_outline,
@@ -113,3 +114,39 @@ def test_bad_samples_raise():
     sil = SilhouetteVertices(np.arange(3), np.zeros((3, 2)), np.zeros(3), 1.0)
     with pytest.raises(InputError, match="samples"):
         match_contour(np.zeros((2, 2)), sil, np.zeros((3, 3)))
+
+
+def test_far_leg_behind_the_near_one_takes_its_targets(renderer):
+    """Side view of the T-posed template: the right (far) leg hides exactly behind the left."""
+    from sheetanim.template import load_template
+
+    mesh = load_template()
+    sk = mesh.skeleton
+    cam = Camera.framing(mesh.vertices, 90.0, 0.0, 300, 400, 0.05)
+    buffers = renderer.render(mesh.vertices, mesh.faces, mesh.face_bones, cam)
+    sil = silhouette_vertices(mesh.vertices, MeshEdges(mesh.faces), cam, buffers, mesh.weights)
+    px = cam.project(mesh.vertices)
+    bones = mesh.vertex_bones
+    legs = {sk.index(f"{s}_{p}") for s in ("left", "right") for p in ("hip", "knee")}
+    hidden_legs = [b for b in bones[sil.hidden] if b in legs]
+    assert hidden_legs, "the far leg's rim is hidden on the outline"
+    outline = mask_edge_outline(buffers.mask)
+    samples = resample_closed(outline, 600)
+    scaled = np.column_stack([px, cam.view_depth(mesh.vertices) * 200.0])
+    match = match_contour(samples, sil, scaled)
+    mirror = np.arange(len(sk))
+    for j, name in enumerate(sk.names):
+        for a, b in (("left_", "right_"), ("right_", "left_")):
+            if name.startswith(a):
+                mirror[j] = sk.index(b + name[len(a):])
+    vertices, targets = hidden_partner_targets(sil, match, px, bones, mirror, max_distance=2.0)
+    assert len(vertices) > 20
+    # Each takes a target on the contour beside it, and belongs to the partner of a bone the
+    # match used.
+    assert np.all(np.linalg.norm(targets - px[vertices], axis=1) <= 4.0)
+    matched_bones = set(bones[match.vertices])
+    assert all(mirror[b] in matched_bones and mirror[b] != b for b in bones[vertices])
+    assert not set(vertices) & set(match.vertices)
+    # Without partners nothing is added.
+    none, _ = hidden_partner_targets(sil, match, px, bones, np.arange(len(sk)), 2.0)
+    assert len(none) == 0
