@@ -172,14 +172,13 @@ def crude_front_pose(skeleton, sheet: SheetView, joints) -> ViewPose:
     return ViewPose("front", drawn, Rotation.from_matrix(local).as_quat(), world[0], cam)
 
 
-# Reached with the crude pose above; the issue's >= 0.9 is for the integrated pipeline.
-_DRAWING_FLOORS = {"char1": 0.92, "char2": 0.9, "char3": 0.85, "char4": 0.7}
-
-
-@pytest.mark.parametrize("name", sorted(_DRAWING_FLOORS))
+@pytest.mark.parametrize("name", ["char1", "char2", "char3", "char4"])
 def test_front_only_drawings(template, renderer, shared_data, name):
+    """AnimatedDrawings' masks with their joints, posed by pose matching (its refinement puts
+    the hips and clavicles on the drawing) and shaped; the mesh lands on the pose's skeleton."""
     from sheetanim.io.joints_file import read_joints_file
     from sheetanim.joint_placement import place_joints
+    from sheetanim.pose_matching import match_pose
 
     folder = shared_data / "drawings" / "animateddrawings" / name
     mask = cv2.imread(str(folder / "mask.png"), cv2.IMREAD_GRAYSCALE) > 127
@@ -188,10 +187,15 @@ def test_front_only_drawings(template, renderer, shared_data, name):
     h, w = mask.shape
     sheet = SheetView("front", (w, h), (0, 0, w, h), mask, outer_outline(mask))
     known = read_joints_file(folder / "char_cfg.yaml", fix_swaps=True)["front"]
-    pose = crude_front_pose(template.skeleton, sheet, place_joints(sheet, known=known))
+    pose = match_pose(place_joints(sheet, known=known), None,
+                      image_sizes={"front": (w, h)}).views["front"]
     start = fit_shape(template, {"front": (sheet, pose)}, renderer=renderer, iterations=0)
     fit = fit_shape(template, {"front": (sheet, pose)}, renderer=renderer)
     print(name, f"parametric {start.iou['front']:.3f} fitted {fit.iou['front']:.3f}",
           f"flipped {fit.flipped_faces}", f"{fit.seconds:.2f} s")
-    assert fit.iou["front"] >= _DRAWING_FLOORS[name]
-    assert fit.iou["front"] > start.iou["front"]
+    np.testing.assert_allclose(fit.mesh.skeleton.rest_positions, pose.skeleton.rest_positions,
+                               atol=1e-12)
+    # The parametric start already stands on the drawing: arms on the drawn arms.
+    assert start.iou["front"] >= 0.7
+    assert fit.iou["front"] >= 0.92
+    assert fit.flipped_faces <= 10
