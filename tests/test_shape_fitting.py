@@ -141,37 +141,6 @@ def test_side_view_in_another_pose(template, renderer):
     assert fit.iou["side"] >= 0.9 and fit.iou["front"] >= 0.95
 
 
-def crude_front_pose(skeleton, sheet: SheetView, joints) -> ViewPose:
-    """A stand-in for pose matching on a front-only drawing (development only): bones in the
-    image plane (z = 0) through the given 2D joints, the drawing's bone lengths."""
-    ppm = sheet.height_px / 1.75
-    w, h = (int(v) for v in sheet.image_size)
-    p = joints.positions
-    world = np.column_stack([(p[:, 0] - w / 2) / ppm, (h / 2 - p[:, 1]) / ppm,
-                             np.zeros(len(p))])
-    scale = np.ones(len(skeleton))
-    for j, kids in enumerate(skeleton.children):
-        if kids:
-            scale[j] = np.clip(np.mean([np.linalg.norm(world[k] - world[j])
-                                        / np.linalg.norm(skeleton.offsets[k]) for k in kids]),
-                               0.2, 5.0)
-    base = BodyShape.default()
-    drawn = BodyShape(scale, base.front_radii, base.side_radii).skeleton()
-    child = drawn.primary_child
-    glob = np.tile(np.eye(3), (len(drawn), 1, 1))
-    for j in range(len(drawn)):
-        parent = drawn.parents[j]
-        glob[j] = glob[parent] if parent >= 0 else np.eye(3)
-        c = child[j]
-        if c >= 0 and np.linalg.norm(world[c] - world[j]) > 1e-6:
-            glob[j] = Rotation.align_vectors([world[c] - world[j]],
-                                             [drawn.offsets[c]])[0].as_matrix()
-    local = np.array([glob[j] if drawn.parents[j] < 0 else glob[drawn.parents[j]].T @ glob[j]
-                      for j in range(len(drawn))])
-    cam = Camera.orthographic_view(np.zeros(3), h / (2 * ppm), 0.0, width=w, height=h)
-    return ViewPose("front", drawn, Rotation.from_matrix(local).as_quat(), world[0], cam)
-
-
 @pytest.mark.parametrize("name", ["char1", "char2", "char3", "char4"])
 def test_front_only_drawings(template, renderer, shared_data, name):
     """AnimatedDrawings' masks with their joints, posed by pose matching (its refinement puts
