@@ -1,12 +1,15 @@
 """Stroke synthesis (SheetAnim 5.2, equations 3 to 9) of every boundary curve of a 1024 px frame.
 
-Run from the repository root: ``.venv/bin/python benchmarks/bench_stroke_synthesis.py``.
-The style is the template's own front-view contour (T-pose, rendered at the frames' scale)
-cut into strokes of 40-120 px with 6 px overlaps (``tests/handmade_style.py``); frames are the
-walk loop seen from 30 degrees azimuth. Times the fast synthesis on every frame (after a
-warm-up that also compiles the numba kernels) and the plain reference
-(``sheetanim.stroke_synthesis_reference``) on the first frame, checks that both choose the same
-pieces there, prints a table and writes ``benchmarks/results/stroke_synthesis.json``.
+Run from the repository root: ``.venv/bin/python benchmarks/bench_stroke_synthesis.py
+[--study]``. The bundled example sheet is registered; each bundled style is captured over its
+front contour at the default synthesis rate; frames of the walk, seen from 25 degrees azimuth,
+are drawn at the sheet's pixel scale (1024 px). Times the fast synthesis of each frame's curves
+(joined as :func:`sheetanim.frame_strokes.frame_strokes` does; after a warm-up that compiles the
+numba kernels) per style, and the plain reference (``sheetanim.stroke_synthesis_reference``) of
+the same curves of the first frame with the ``short`` style, checks both choose the same
+pieces, and prints the ratio. ``--study`` adds fidelity, coverage, style distance and time per
+style at 2, 3, 4, 5, 6 and 8 px (slow at 2 px). Writes
+``benchmarks/results/stroke_synthesis.json``.
 """
 
 from __future__ import annotations
@@ -22,94 +25,124 @@ import numpy as np
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-from sheetanim.bone_curves import extract_bone_curves  # noqa: E402
-from sheetanim.camera import Camera  # noqa: E402
 from sheetanim.default_motions import default_motion  # noqa: E402
-from sheetanim.io.atomic import atomic_path  # noqa: E402
-from sheetanim.render import FrameRenderer  # noqa: E402
-from sheetanim.skinning import skin  # noqa: E402
-from sheetanim.stroke_synthesis import (  # noqa: E402
-    SynthesisTables,
-    frame_boundaries,
-    synthesize_curve,
-    synthesize_frame,
+from sheetanim.frame_geometry import iter_frame_geometry  # noqa: E402
+from sheetanim.frame_strokes import (  # noqa: E402
+    MAX_PART_PX,
+    frame_strokes,
+    joined_curves,
+    sheet_scale_camera,
 )
+from sheetanim.io.atomic import atomic_path  # noqa: E402
+from sheetanim.io.joints_file import read_joints_file  # noqa: E402
+from sheetanim.io.sheet_image import read_sheet_image  # noqa: E402
+from sheetanim.registration import register_sheet  # noqa: E402
+from sheetanim.sheet_tracing import trace_views  # noqa: E402
+from sheetanim.stroke_metrics import coverage, fidelity, style_distance  # noqa: E402
+from sheetanim.stroke_styles import DEFAULT_SPACING_PX, STYLE_NAMES, bundled_style  # noqa: E402
+from sheetanim.stroke_synthesis import sampled_boundaries, synthesize_curve  # noqa: E402
 from sheetanim.stroke_synthesis_reference import synthesize_curve_reference  # noqa: E402
-from sheetanim.template import load_template  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
-from handmade_style import contour_style, mask_contour  # noqa: E402
-
 SIZE = 1024
-SPACING = 2.0
 FRAMES = 6
-WARMUP = 2
+STUDY_SPACINGS = (2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
+STUDY_FRAMES = {"walk": 5, "run": 10, "jump": 30, "dance": 40}
 
 
 def scene():
-    """(style, list of FrameCurves) for the benchmark."""
-    mesh = load_template()
-    motion = default_motion("walk")
-    frames = np.arange(FRAMES) * max(motion.frames // FRAMES, 1) % motion.frames
-    posed = skin(mesh, motion.rotations[frames], motion.root_positions[frames])
-    camera = Camera.framing(posed.reshape(-1, 3), 30.0, 10.0, SIZE, SIZE, 0.05)
-    rest = mesh.vertices
-    centre = 0.5 * (rest.min(axis=0) + rest.max(axis=0))
-    front = Camera.orthographic_view(centre, camera.ymag, 0.0, 0.0, SIZE, SIZE)
-    with FrameRenderer() as renderer:
-        sheet = renderer.render(rest, mesh.faces, mesh.face_bones, front)
-        curves = [extract_bone_curves(renderer.render(v, mesh.faces, mesh.face_bones, camera))
-                  for v in posed]
-    style = contour_style(mask_contour(sheet.mask, SPACING), SPACING, lengths=(20, 60), overlap=3,
-                          wobble=0.6, stroke_spacing=1.5, seed=4)
-    return style, curves
+    image = read_sheet_image(ROOT / "examples" / "hero_sheet.png")
+    views = trace_views(image)
+    reg = register_sheet(views, read_joints_file(ROOT / "examples" / "hero_joints.json"))
+    sheet_camera = reg.poses["front"].camera
+
+    def camera(frame, vertices):
+        centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+        return sheet_scale_camera(sheet_camera, centre, SIZE, SIZE, azimuth_deg=25.0)
+
+    walk = default_motion("walk", reg.mesh.skeleton)
+    picks = np.arange(FRAMES) * max(walk.frames // FRAMES, 1) % walk.frames
+    frames = list(iter_frame_geometry(reg.mesh, walk, camera, frames=picks))
+    study = []
+    if "--study" in sys.argv:
+        for name, frame in STUDY_FRAMES.items():
+            motion = default_motion(name, reg.mesh.skeleton)
+            study += list(iter_frame_geometry(reg.mesh, motion, camera, frames=[frame]))
+    return image, views["front"].contour, frames, study
+
+
+def timed(fn, *args, **kwargs):
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, 1e3 * (time.perf_counter() - t0)
 
 
 def main() -> None:
-    style, frames = scene()
-    tables = SynthesisTables.from_style(style)
-    for curves in frames[:WARMUP]:
-        synthesize_frame(curves, style, tables=tables)
-    fast_ms = []
-    for curves in frames:
-        t0 = time.perf_counter()
-        synthesize_frame(curves, style, tables=tables)
-        fast_ms.append(1e3 * (time.perf_counter() - t0))
-    boundaries = frame_boundaries(frames[0], style)
-    t0 = time.perf_counter()
-    fast = [synthesize_curve(b, style, closed=c, tables=tables) for b, c in boundaries]
-    first_fast_ms = 1e3 * (time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    reference = [synthesize_curve_reference(b, style, closed=c) for b, c in boundaries]
-    reference_ms = 1e3 * (time.perf_counter() - t0)
+    image, contour, frames, study_frames = scene()
+    results = {"size_px": SIZE, "frames": len(frames), "spacing_px": DEFAULT_SPACING_PX,
+               "max_part_px": MAX_PART_PX, "cpus": os.cpu_count(), "styles": {}}
+    print(f"{'style':9s} {'strokes':>7s} {'segment samples':>15s} {'fast ms median':>14s} "
+          f"{'1 thread ms':>11s} {'strokes/frame':>13s}")
+    for name in STYLE_NAMES:
+        style = bundled_style(name, contour, image=image)
+        tables = style.synthesis_tables
+        for g in frames[:2]:
+            frame_strokes(g, style)
+        fast = [timed(frame_strokes, g, style)[1] for g in frames]
+        single = [timed(frame_strokes, g, style, workers=1)[1] for g in frames]
+        count = np.mean([len(frame_strokes(g, style)) for g in frames])
+        results["styles"][name] = {
+            "captured_strokes": len(style.strokes), "segment_samples":
+            int(tables.segment_offsets[-1]), "longest_segment": tables.longest,
+            "fast_ms_median": float(np.median(fast)), "fast_ms_max": float(np.max(fast)),
+            "one_thread_ms_median": float(np.median(single)), "strokes_per_frame": count}
+        print(f"{name:9s} {len(style.strokes):7d} {tables.segment_offsets[-1]:15d} "
+              f"{np.median(fast):14.1f} {np.median(single):11.1f} {count:13.1f}")
+    style = bundled_style("short", contour, image=image)
+    window = int(round(MAX_PART_PX / style.spacing))
+    boundaries = sampled_boundaries(joined_curves(frames[0].curves), style)
+    fast, fast_ms = timed(lambda: [synthesize_curve(b, style, closed=c, max_window=window)
+                                   for b, c in boundaries])
+    reference, reference_ms = timed(lambda: [synthesize_curve_reference(
+        b, style, closed=c, max_window=window) for b, c in boundaries])
     same = all(f.pieces == r.pieces and abs(f.cost - r.cost) <= 1e-9 * (1 + r.cost)
                for f, r in zip(fast, reference, strict=True))
-    row = {
-        "size_px": SIZE,
-        "frames": len(frames),
-        "curves_per_frame": float(np.mean([len(frame_boundaries(c, style)) for c in frames])),
-        "boundary_samples_per_frame": float(np.mean(
-            [sum(len(b) for b, _ in frame_boundaries(c, style)) for c in frames])),
-        "style_strokes": len(style.strokes),
-        "style_segment_samples": int(tables.segment_offsets[-1]),
-        "longest_segment_samples": tables.longest,
-        "fast_ms_median": float(np.median(fast_ms)),
-        "fast_ms_mean": float(np.mean(fast_ms)),
-        "fast_ms_first_frame": first_fast_ms,
-        "reference_ms_first_frame": reference_ms,
-        "reference_over_fast": reference_ms / first_fast_ms,
-        "same_pieces_and_cost": bool(same),
-        "strokes_first_frame": sum(len(f.strokes) for f in fast),
-    }
-    print(f"{'quantity':32s} value")
-    for key, value in row.items():
-        print(f"{key:32s} {value:.2f}" if isinstance(value, float) else f"{key:32s} {value}")
+    results["reference"] = {"style": "short", "fast_ms_one_thread": fast_ms,
+                            "reference_ms": reference_ms, "ratio": reference_ms / fast_ms,
+                            "same_pieces_and_cost": bool(same)}
+    print(f"first frame, short style, one thread: fast {fast_ms:.1f} ms, reference "
+          f"{reference_ms:.0f} ms, ratio {reference_ms / fast_ms:.0f}x, same pieces: {same}")
+    if study_frames:
+        results["study"] = []
+        print(f"{'px':>3s} {'style':9s} {'fid min':>7s} {'cov min':>7s} {'median L':>8s} "
+              f"{'mean L':>7s} {'overlap':>7s} {'ms':>6s}")
+        for spacing in STUDY_SPACINGS:
+            for name in STYLE_NAMES:
+                style = bundled_style(name, contour, image=image, spacing=spacing)
+                frame_strokes(study_frames[0], style)
+                rows = []
+                for g in study_frames:
+                    out, ms = timed(frame_strokes, g, style)
+                    d = style_distance(out, g.curves, style)
+                    rows.append((fidelity(out, g.curves), coverage(out, g.curves),
+                                 d.median_length_difference, d.mean_length_difference,
+                                 d.overlap_difference, ms))
+                r = np.array(rows)
+                row = {"spacing_px": spacing, "style": name, "fidelity_min": r[:, 0].min(),
+                       "coverage_min": r[:, 1].min(), "median_length_diff": r[:, 2].mean(),
+                       "mean_length_diff": r[:, 3].mean(), "overlap_diff": r[:, 4].mean(),
+                       "ms_median": float(np.median(r[:, 5]))}
+                results["study"].append(row)
+                print(f"{spacing:3.0f} {name:9s} {row['fidelity_min']:7.3f} "
+                      f"{row['coverage_min']:7.3f} {row['median_length_diff']:8.2f} "
+                      f"{row['mean_length_diff']:7.2f} {row['overlap_diff']:7.2f} "
+                      f"{row['ms_median']:6.1f}", flush=True)
     out = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
-                       "python": platform.python_version()}, "results": row}
+                       "python": platform.python_version(),
+                       "load_average": os.getloadavg()}, "results": results}
     path = ROOT / "benchmarks" / "results" / "stroke_synthesis.json"
     with atomic_path(path, ".json") as tmp:
-        Path(tmp).write_text(json.dumps(out, indent=2) + "\n")
+        Path(tmp).write_text(json.dumps(out, indent=2, default=float) + "\n")
 
 
 if __name__ == "__main__":

@@ -29,7 +29,10 @@ from sheetanim.strokes import Stroke, StrokeStyle
 
 STYLE_NAMES = ("long", "short", "sketchy", "line_art")
 
-DEFAULT_SPACING_PX = 6.0
+LINE_ART_DISTANCE_PX = 2.5
+"""Median distance from the centre-line contour beyond which a line-art stroke is a detail."""
+
+DEFAULT_SPACING_PX = 5.0
 """Synthesis rate of the bundled styles, pixels (see benchmarks/bench_stroke_synthesis.py for
 the quality and speed at 2 to 8 px)."""
 
@@ -255,6 +258,24 @@ def line_centre_contour(strokes, contour: np.ndarray,
     return min(candidates, key=lambda c: abs(_area(c)))
 
 
+def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5) -> list[Stroke]:
+    """Strokes cut to their runs within :data:`LINE_ART_DISTANCE_PX` of ``contour``; strokes
+    with no such run are kept whole (capture files them as details)."""
+    tree = cKDTree(resample_polyline(contour, 1.0, closed=True))
+    out: list[Stroke] = []
+    for stroke in strokes:
+        near = tree.query(stroke.points)[0] <= LINE_ART_DISTANCE_PX
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], near.view(np.int8), [0]])))
+        runs = [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True)
+                if b - a >= min_samples]
+        if not runs:
+            out.append(stroke)
+        for a, b in runs:
+            out.append(Stroke(stroke.points[a:b], stroke.pressure[a:b], stroke.width,
+                              stroke.colour))
+    return out
+
+
 def _area(points: np.ndarray) -> float:
     x, y = points[:, 0], points[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
@@ -271,4 +292,9 @@ def bundled_style(name: str, contour: np.ndarray, *, seed: int = 0,
     strokes = style_strokes(name, contour, seed=seed, scale=scale, ink=ink, image=image)
     if name == "line_art":
         contour = line_centre_contour(strokes, contour)
+        # Inner lines that touch the outline (a collar, a sleeve) are details, not style:
+        # outline strokes lie within a pixel or two of the centre-line contour, and a line
+        # that runs on into the figure keeps only its stretch along the outline.
+        return capture_strokes(_outline_runs(strokes, contour), contour, spacing=spacing,
+                               max_distance_px=LINE_ART_DISTANCE_PX)
     return capture_strokes(strokes, contour, spacing=spacing)

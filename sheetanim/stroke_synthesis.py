@@ -13,10 +13,12 @@ Interpretations of the paper (its plain text lost some formatting):
 * (3) reads "arg min" but d is the minimum value (the residual) and (R, T) its arg min; the
   residual is the plain sum of squared point distances (not normalised by length), which keeps
   costs additive over the split in (5). Rotation only: reflections are not rigid motions.
-* A window must lie inside one segment and hold at least two of the stroke's samples (else (7)
-  yields no drawable stroke); parts have at least :data:`MIN_PART_SAMPLES` samples and more
-  than O (so the chain moves forward: ``k - O > a`` in (4)); window lengths are bounded by the
-  longest segment (or ``max_window``).
+* A window must lie inside one segment, hold at least two of the stroke's samples (else (7)
+  yields no drawable stroke) and have stroke samples at its first and last contour sample
+  (else the stroke (7) is shorter than the part it replaces and leaves a gap); parts have at
+  least :data:`MIN_PART_SAMPLES` samples and more than O (so the chain moves forward:
+  ``k - O > a`` in (4)); window lengths are bounded by the longest segment (or
+  ``max_window``).
 * Ties: (9) prefers the single stroke when ``d1 <= d2``; equal residuals go to the first
   stroke, then the first start j, in drawing order.
 * (8) pushes each stroke sample by ``w_b (B[a + m] - C^ab[m])`` with ``m = n_ik - j*``, i.e.
@@ -165,6 +167,14 @@ def sample_penalty(break_penalty: float, spacing: float) -> float:
     return float(break_penalty) / float(spacing)
 
 
+def window_usable(sample_indices: np.ndarray, j: int, length: int) -> bool:
+    """Whether window ``C_i[j : j + length]`` may replace a part: it holds at least two of the
+    stroke's samples, some of them at its first and at its last contour sample."""
+    inside = (sample_indices >= j) & (sample_indices < j + length)
+    return bool(np.count_nonzero(inside) >= 2 and np.any(sample_indices == j)
+                and np.any(sample_indices == j + length - 1))
+
+
 def min_part_samples(overlap: int) -> int:
     """Fewest samples of one part: at least :data:`MIN_PART_SAMPLES`, and more than O."""
     return max(MIN_PART_SAMPLES, overlap + 1)
@@ -270,7 +280,7 @@ def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
 @numba.njit(cache=True, nogil=True)
 def _window_moments(seg, offsets, counts, window):
     """Per window length L and start g: the window's coordinate sums, centred second moment
-    (``inf`` where the window leaves its segment or holds < 2 stroke samples), with each
+    (``inf`` where the window is not usable, see :func:`window_usable`), with each
     segment's points taken relative to its first point (small numbers: the raw-sum formula's
     cancellation stays harmless)."""
     p = seg.shape[0]
@@ -293,7 +303,8 @@ def _window_moments(seg, offsets, counts, window):
                 sx[length, g] = ax
                 sy[length, g] = ay
                 c0 = g + i
-                if counts[c0 + length] - counts[c0] >= 2:
+                if (counts[c0 + length] - counts[c0] >= 2 and counts[c0 + 1] > counts[c0]
+                        and counts[c0 + length] > counts[c0 + length - 1]):
                     moment[length, g] = sq - (ax * ax + ay * ay) / length
     return rel, sx, sy, moment
 

@@ -24,6 +24,7 @@ from sheetanim.stroke_synthesis import (
     min_part_samples,
     open_at_sharpest_turn,
     sample_penalty,
+    window_usable,
 )
 from sheetanim.strokes import StrokeStyle
 
@@ -31,15 +32,14 @@ from sheetanim.strokes import StrokeStyle
 def part_costs_reference(boundary: np.ndarray, style: StrokeStyle, window: int,
                          lmin: int) -> dict[tuple[int, int], tuple[float, int, int]]:
     """``{(a, b): (d1, i*, j*)}`` for every part of ``lmin .. window`` samples that some
-    window (inside one segment, holding >= 2 of its stroke's samples) can replace."""
+    usable window (inside one segment, :func:`window_usable`) can replace."""
     segments = [style.segment(s) for s in style.strokes]
     out: dict[tuple[int, int], tuple[float, int, int]] = {}
     n = len(boundary)
     for length in range(lmin, min(window, n) + 1):
         placements = [(i, j) for i, s in enumerate(style.strokes)
                       for j in range(len(segments[i]) - length + 1)
-                      if np.count_nonzero((s.sample_indices >= j)
-                                          & (s.sample_indices < j + length)) >= 2]
+                      if window_usable(s.sample_indices, j, length)]
         if not placements:
             continue
         windows = np.stack([segments[i][j:j + length] for i, j in placements])
