@@ -1,0 +1,333 @@
+"""Animation frames end to end: geometry, strokes, colour and details per frame, as layers.
+
+One :class:`AnimationJob` holds everything a frame needs (the registered mesh, the motion, the
+camera path, the stroke style at the frames' pixel scale, vertex colours, bound details) and
+is plain picklable data, so worker processes rebuild nothing but their own GL renderer.
+:func:`iter_animation_frames` streams a contiguous run of frames as :class:`FrameLayers`: only
+the current frame and the smoothing's per-bone reference strokes are held, so memory stays
+flat over any number of frames. Export (writers, parallel workers, resume) is
+:mod:`sheetanim.animation_export`.
+
+Stages are plain functions of the frame's geometry, each optional:
+
+* lines: the style's strokes synthesized per bone (:mod:`sheetanim.stroke_synthesis`) with
+  temporal smoothing (:mod:`sheetanim.temporal_smoothing`), or without a style the bone curves
+  themselves as plain strokes;
+* colour: the posed figure filled from the vertex colours
+  (:func:`sheetanim.colour_transfer.render_colour_layer`);
+* details: bound detail strokes placed and depth-tested
+  (:func:`sheetanim.details.place_details`).
+
+Determinism: smoothing state restarts at every multiple of ``chunk_frames`` from the range's
+first frame (a chunk is the unit of parallel work and of resuming), so any split of the range
+over workers renders the very same frames as one worker.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from sheetanim.bone_curves import BoneCurve
+from sheetanim.camera import Camera
+from sheetanim.camera_paths import CameraPath, camera_for_frame
+from sheetanim.colour_transfer import VertexColours, render_colour_layer
+from sheetanim.details import BoundDetails, place_details
+from sheetanim.errors import InputError
+from sheetanim.frame_geometry import FrameGeometry, iter_frame_geometry
+from sheetanim.motion import Motion
+from sheetanim.render import FrameRenderer
+from sheetanim.rigged_mesh import RiggedMesh
+from sheetanim.stroke_raster import render_strokes
+from sheetanim.stroke_synthesis import sampled_boundaries, synthesize_curves
+from sheetanim.strokes import CapturedStroke, Stroke, StrokeStyle
+from sheetanim.temporal_smoothing import FramePose, SmoothingOptions, smooth_frame
+
+LAYERS = ("lines", "colour", "details")
+DEFAULT_CHUNK_FRAMES = 24
+CURVE_LINE_COLOUR = (0.1, 0.1, 0.12, 1.0)
+
+
+def scaled_style(style: StrokeStyle, factor: float) -> StrokeStyle:
+    """A captured style moved to another pixel scale (capture is scale-covariant: the contour,
+    spacing, stroke samples and widths scale; indices into the contour stay)."""
+    if not (np.isfinite(factor) and factor > 0):
+        raise InputError(f"expected a positive scale factor, got {factor!r}",
+                         argument="factor")
+
+    def scale(stroke: Stroke) -> Stroke:
+        return Stroke(stroke.points * factor, stroke.pressure, stroke.width * factor,
+                      stroke.colour)
+
+    captured = tuple(CapturedStroke(scale(c.stroke), c.segment_start, c.segment_length,
+                                    c.sample_indices, c.overlap, c.sample_positions)
+                     for c in style.strokes)
+    return StrokeStyle(style.contour * factor, style.spacing * factor, captured,
+                       style.average_overlap, tuple(scale(s) for s in style.details))
+
+
+@dataclass(frozen=True, eq=False)
+class AnimationJob:
+    """What to render: every input of every frame, as picklable data.
+
+    Parameters
+    ----------
+    mesh : RiggedMesh
+        Registered mesh in its rest pose.
+    motion : Motion
+        On the mesh's skeleton.
+    camera : CameraPath
+        With its pixel scale fixed (``metres_per_pixel`` set), so frames agree on it.
+    size : (2,) int
+        (width, height) of the frames, pixels.
+    frame_range : (2,) int
+        ``[start, stop)`` of the motion's frames this job renders (orbit timing and chunk
+        boundaries count from ``start``).
+    style : StrokeStyle, optional
+        Captured strokes at the frames' pixel scale (:func:`scaled_style`); None draws the
+        bone curves as plain lines.
+    smoothing : SmoothingOptions, optional
+        None turns temporal smoothing off.
+    colours : VertexColours, optional
+        None: no colour layer.
+    details : BoundDetails, optional
+        None: no details layer.
+    line_width : float
+        Width of plain curve lines (no style), pixels.
+    chunk_frames : int
+        Smoothing restarts every this many frames (the unit of parallel work and resume).
+    synthesis_options : dict
+        Passed to :func:`sheetanim.stroke_synthesis.synthesize_curve`.
+    """
+
+    mesh: RiggedMesh
+    motion: Motion
+    camera: CameraPath
+    size: tuple[int, int]
+    frame_range: tuple[int, int]
+    style: StrokeStyle | None = None
+    smoothing: SmoothingOptions | None = field(default_factory=SmoothingOptions)
+    colours: VertexColours | None = None
+    details: BoundDetails | None = None
+    line_width: float = 2.0
+    chunk_frames: int = DEFAULT_CHUNK_FRAMES
+    synthesis_options: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if len(self.mesh.skeleton) != len(self.motion.skeleton):
+            raise InputError("the mesh and the motion must share one skeleton",
+                             argument="motion")
+        try:
+            width, height = (int(v) for v in self.size)
+            start, stop = (int(v) for v in self.frame_range)
+        except (TypeError, ValueError) as exc:
+            raise InputError("expected (width, height) and (start, stop) integers",
+                             argument="size/frame_range") from exc
+        if not (1 <= width <= 16384 and 1 <= height <= 16384):
+            raise InputError(f"expected 1..16384 px a side, got {width}x{height}",
+                             argument="size")
+        if not 0 <= start < stop <= self.motion.frames:
+            raise InputError(f"expected frames within 0:{self.motion.frames} (start < end), "
+                             f"got {start}:{stop}", argument="frames")
+        if self.camera.metres_per_pixel is None:
+            raise InputError("expected a camera path with a fixed pixel scale "
+                             "(CameraPath.fitted)", argument="camera")
+        if int(self.chunk_frames) < 1:
+            raise InputError(f"expected chunks of at least one frame, got {self.chunk_frames}",
+                             argument="chunk_frames")
+        if self.colours is not None and len(self.colours.colours) != len(self.mesh.vertices):
+            raise InputError("expected one colour per mesh vertex", argument="colours")
+        object.__setattr__(self, "size", (width, height))
+        object.__setattr__(self, "frame_range", (start, stop))
+
+    @property
+    def frame_count(self) -> int:
+        return self.frame_range[1] - self.frame_range[0]
+
+    def chunks(self) -> list[range]:
+        """The range cut at every ``chunk_frames`` from its start."""
+        start, stop = self.frame_range
+        step = int(self.chunk_frames)
+        return [range(a, min(a + step, stop)) for a in range(start, stop, step)]
+
+    def camera_at(self, frame: int, vertices: np.ndarray) -> Camera:
+        """The camera of motion frame ``frame`` given its posed vertices."""
+        return camera_for_frame(self.camera, frame - self.frame_range[0], self.frame_count,
+                                vertices, self.size[0], self.size[1])
+
+
+@dataclass(frozen=True, eq=False)
+class FrameLayers:
+    """One rendered frame, layer by layer.
+
+    Parameters
+    ----------
+    frame : int
+        Motion frame.
+    lines : (H, W, 4) uint8
+        Straight RGBA; alpha 0 where nothing is drawn (also for the other layers).
+    colour : (H, W, 4) uint8 or None
+    details : (H, W, 4) uint8 or None
+    strokes : tuple of Stroke
+        The line strokes, frame pixels.
+    detail_strokes : tuple of Stroke
+    reused_bones : int
+        Bones drawn with strokes reused by the temporal smoothing.
+    drawn_bones : int
+        Bones with curves in the frame.
+    geometry : FrameGeometry
+        Kept for measurements (flicker); not needed to write the frame.
+    """
+
+    frame: int
+    lines: np.ndarray
+    colour: np.ndarray | None
+    details: np.ndarray | None
+    strokes: tuple[Stroke, ...]
+    detail_strokes: tuple[Stroke, ...]
+    reused_bones: int
+    drawn_bones: int
+    geometry: FrameGeometry = field(repr=False)
+
+    @cached_property
+    def composite(self) -> np.ndarray:
+        """(H, W, 4) uint8: colour, then details, then lines, alpha-composited."""
+        return composite_layers([self.colour, self.details, self.lines])
+
+    def layers(self) -> dict[str, np.ndarray | None]:
+        return {"lines": self.lines, "colour": self.colour, "details": self.details}
+
+
+def composite_layers(layers: Sequence[np.ndarray | None]) -> np.ndarray:
+    """Straight-alpha RGBA layers composited bottom to top ("over"); None layers skipped."""
+    present = [np.asarray(layer) for layer in layers if layer is not None]
+    if not present:
+        raise InputError("expected at least one layer", argument="layers")
+    shape = present[0].shape
+    rgb = np.zeros(shape[:2] + (3,), np.float32)  # premultiplied
+    alpha = np.zeros(shape[:2], np.float32)
+    for layer in present:
+        if layer.shape != shape or layer.dtype != np.uint8:
+            raise InputError(f"expected uint8 layers of shape {shape}, got {layer.dtype} "
+                             f"{layer.shape}", argument="layers")
+        a = layer[..., 3].astype(np.float32) / 255.0
+        keep = 1.0 - a
+        rgb = rgb * keep[..., None] + layer[..., :3].astype(np.float32) * a[..., None]
+        alpha = alpha * keep + a
+    out = np.zeros(shape[:2] + (4,), np.uint8)
+    seen = alpha > 1e-6
+    out[..., :3][seen] = np.clip(np.rint(rgb[seen] / alpha[seen, None]), 0, 255)
+    out[..., 3] = np.clip(np.rint(alpha * 255.0), 0, 255).astype(np.uint8)
+    return out
+
+
+def curve_strokes(curves: Sequence[BoneCurve], width: float = 2.0,
+                  colour=CURVE_LINE_COLOUR) -> tuple[Stroke, ...]:
+    """Bone curves as plain strokes (closed curves repeat their first point)."""
+    out = []
+    for curve in curves:
+        points = np.vstack([curve.points, curve.points[:1]]) if curve.closed else curve.points
+        if len(points) >= 2:
+            out.append(Stroke.from_points(points, width, colour))
+    return tuple(out)
+
+
+def _bone_synthesis(style: StrokeStyle, options: Mapping):
+    def synthesize(curves: Sequence[BoneCurve]) -> tuple[Stroke, ...]:
+        boundaries = sampled_boundaries(curves, style)
+        if not boundaries:
+            return ()
+        return synthesize_curves(boundaries, style, workers=1, **options)
+
+    return synthesize
+
+
+def iter_animation_frames(job: AnimationJob, frames: range, *,
+                          renderer: FrameRenderer | None = None,
+                          timings: dict[str, float] | None = None) -> Iterator[FrameLayers]:
+    """Render a contiguous run of frames, in order.
+
+    Parameters
+    ----------
+    job : AnimationJob
+    frames : range
+        Consecutive motion frames (step 1) inside ``job.frame_range``. Smoothing starts
+        afresh at its first frame and at every chunk boundary of the job.
+    renderer : FrameRenderer, optional
+        Reused when given; else one is made and closed.
+    timings : dict, optional
+        Seconds per stage are added to it: ``geometry`` (skin, render, curves), ``strokes``,
+        ``colour``, ``details``, ``raster``.
+
+    Yields
+    ------
+    FrameLayers
+    """
+    if not isinstance(frames, range) or frames.step != 1:
+        raise InputError("expected a range of consecutive frames", argument="frames")
+    if len(frames) and (frames.start < job.frame_range[0] or frames.stop > job.frame_range[1]):
+        raise InputError(f"expected frames within {job.frame_range[0]}:{job.frame_range[1]}",
+                         argument="frames")
+    timings = {} if timings is None else timings
+    for key in ("geometry", "strokes", "colour", "details", "raster"):
+        timings.setdefault(key, 0.0)
+    own = renderer is None
+    renderer = FrameRenderer() if own else renderer
+    synthesize = _bone_synthesis(job.style, job.synthesis_options) if job.style else None
+    vertex_bones = job.mesh.vertex_bones
+    size = job.size
+    state = None
+    stream = None
+    try:
+        stream = iter_frame_geometry(job.mesh, job.motion, job.camera_at, frames=frames,
+                                     renderer=renderer)
+        while True:
+            t0 = time.perf_counter()
+            geometry = next(stream, None)
+            t1 = time.perf_counter()
+            timings["geometry"] += t1 - t0
+            if geometry is None:
+                break
+            f = geometry.frame
+            if (f - job.frame_range[0]) % job.chunk_frames == 0:
+                state = None
+            reused = 0
+            if synthesize is None:
+                strokes = curve_strokes(geometry.curves, job.line_width)
+            else:
+                pose = FramePose.from_frame(f, job.motion.rotations[f],
+                                            job.motion.global_rotations[f], geometry.vertices,
+                                            vertex_bones, geometry.camera)
+                smoothed = smooth_frame(geometry.curves, pose, state, synthesize,
+                                        job.smoothing)
+                state = smoothed.state
+                strokes = smoothed.strokes
+                reused = len(smoothed.reused)
+            t2 = time.perf_counter()
+            timings["strokes"] += t2 - t1
+            colour = None
+            if job.colours is not None:
+                colour = render_colour_layer(geometry, job.mesh, job.colours, renderer)
+            t3 = time.perf_counter()
+            timings["colour"] += t3 - t2
+            detail_strokes: tuple[Stroke, ...] = ()
+            if job.details is not None:
+                detail_strokes = place_details(job.details, geometry, job.mesh)
+            t4 = time.perf_counter()
+            timings["details"] += t4 - t3
+            lines = render_strokes(strokes, size)
+            details = render_strokes(detail_strokes, size) if job.details is not None else None
+            layers = FrameLayers(f, lines, colour, details, strokes, detail_strokes, reused,
+                                 len(geometry.curves.by_bone()), geometry)
+            _ = layers.composite
+            timings["raster"] += time.perf_counter() - t4
+            yield layers
+    finally:
+        if stream is not None:
+            stream.close()
+        if own:
+            renderer.close()

@@ -1,0 +1,342 @@
+"""Animation frames on disk (serialisation only): PNG and SVG sequences, MP4, GIF, sprite sheets,
+and the export's progress manifest.
+
+Layout of an export folder ``DIR``::
+
+    DIR/frames/frame_000012.png    composited frame, RGBA with alpha (always written: the
+                                   videos and the sprite sheet are assembled from these)
+    DIR/lines/frame_000012.png     each layer on its own, RGBA (``--layers``)
+    DIR/colour/...  DIR/details/...
+    DIR/svg/frame_000012.svg       colour regions as filled paths under the strokes as paths
+    DIR/animation.mp4, DIR/animation.gif, DIR/sprite_sheet.png
+    DIR/manifest.json              what the export is and which frames are complete
+
+Every file is written to a hidden temporary beside its target and renamed into place
+(:mod:`sheetanim.io.atomic`), so no half-written frame ever appears under its name. MP4 and GIF
+go through ffmpeg (the binary shipped in the ``imageio-ffmpeg`` wheel), one frame at a time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import cv2
+import imageio.v3 as iio
+import numpy as np
+
+from sheetanim.errors import InputError
+from sheetanim.io.atomic import atomic_path, write_atomically
+from sheetanim.io.images import write_png
+from sheetanim.io.svg_writer import format_strokes_svg
+from sheetanim.strokes import Stroke
+
+FRAME_FOLDERS = {"composite": "frames", "lines": "lines", "colour": "colour",
+                 "details": "details", "svg": "svg"}
+MANIFEST = "manifest.json"
+VIDEO_FORMATS = ("mp4", "gif")
+FORMATS = ("png", "svg", "mp4", "gif", "sprite")
+MANIFEST_VERSION = 1
+
+
+def frame_path(folder: str | os.PathLike, layer: str, frame: int) -> Path:
+    """Where frame ``frame`` of ``layer`` (a key of :data:`FRAME_FOLDERS`) is written."""
+    if layer not in FRAME_FOLDERS:
+        raise InputError(f"expected one of {sorted(FRAME_FOLDERS)}, got {layer!r}",
+                         argument="layer")
+    suffix = ".svg" if layer == "svg" else ".png"
+    return Path(folder) / FRAME_FOLDERS[layer] / f"frame_{int(frame):06d}{suffix}"
+
+
+def remove_stale_temporaries(folder: str | os.PathLike) -> int:
+    """Delete temporaries an interrupted export left (hidden ``.frame_*`` files); returns how
+    many."""
+    removed = 0
+    root = Path(folder)
+    for sub in [root, *(root / name for name in FRAME_FOLDERS.values())]:
+        if sub.is_dir():
+            for path in sub.glob(".*"):
+                if path.is_file() and (path.name.startswith(".frame_")
+                                       or path.name.startswith(".animation")
+                                       or path.name.startswith(f".{MANIFEST}")
+                                       or path.name.startswith(".sprite_sheet")):
+                    path.unlink(missing_ok=True)
+                    removed += 1
+    return removed
+
+
+# ----------------------------------------------------------------------------- SVG
+
+
+def colour_regions(colour: np.ndarray, *, levels: int = 16, min_share: float = 0.002,
+                   simplify_px: float = 0.7) -> list[tuple[np.ndarray, list[np.ndarray]]]:
+    """A colour layer as flat-coloured regions, for vector output.
+
+    The layer's opaque pixels are quantised (``levels`` steps a channel); colours covering at
+    least ``min_share`` of them form the palette and every opaque pixel joins its nearest
+    palette colour, so the smoothing's soft part boundaries do not make slivers. Each
+    colour's pixels are traced with ``cv2.findContours`` (outer outlines and holes) and
+    simplified by ``cv2.approxPolyDP``.
+
+    Parameters
+    ----------
+    colour : (H, W, 4) uint8
+        Straight RGBA; alpha below 128 is outside.
+    levels : int
+    min_share : float
+    simplify_px : float
+
+    Returns
+    -------
+    list of ((4,) float64 RGBA, list of (n, 2) float64 polygons)
+        Largest region first; polygons in pixel corners' frame (x right, y down), outlines
+        and holes together (fill them with the even-odd rule).
+    """
+    layer = np.asarray(colour)
+    if layer.dtype != np.uint8 or layer.ndim != 3 or layer.shape[2] != 4:
+        raise InputError(f"expected an (H, W, 4) uint8 layer, got {layer.dtype} {layer.shape}",
+                         argument="colour")
+    inside = layer[..., 3] >= 128
+    if not inside.any():
+        return []
+    step = 256 // max(2, int(levels))
+    rgb = layer[..., :3][inside].astype(np.int32)
+    quantised = (rgb // step) * step + step // 2
+    keys, counts = np.unique(quantised, axis=0, return_counts=True)
+    palette = keys[counts >= max(1, min_share * len(rgb))]
+    if not len(palette):
+        palette = keys[[int(np.argmax(counts))]]
+    nearest = np.argmin(((rgb[:, None, :] - palette[None, :, :]) ** 2).sum(axis=2), axis=1)
+    labels = np.full(inside.shape, -1, np.int32)
+    labels[inside] = nearest
+    out = []
+    for k in np.argsort(-np.bincount(nearest, minlength=len(palette))):
+        mask = (labels == k).astype(np.uint8)
+        if not mask.any():
+            continue
+        contours, _ = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+        polygons = []
+        for contour in contours:
+            simple = cv2.approxPolyDP(contour, simplify_px, True).reshape(-1, 2)
+            if len(simple) >= 3:
+                polygons.append(simple.astype(np.float64) + 0.5)  # pixel centres
+        if polygons:
+            mean = layer[..., :3][labels == k].mean(axis=0) / 255.0
+            out.append((np.concatenate([mean, [1.0]]), polygons))
+    return out
+
+
+def _polygon_data(polygons: Sequence[np.ndarray]) -> str:
+    parts = []
+    for poly in polygons:
+        pts = " L ".join(f"{x:.1f} {y:.1f}" for x, y in poly)
+        parts.append(f"M {pts} Z")
+    return " ".join(parts)
+
+
+def format_frame_svg(strokes: Sequence[Stroke], size: tuple[int, int],
+                     colour: np.ndarray | None = None) -> str:
+    """One frame as SVG: colour regions (filled paths) under the strokes (paths)."""
+    text = format_strokes_svg(strokes, size)
+    if colour is None:
+        return text
+    lines = ['  <g id="colour">']
+    for n, (rgba, polygons) in enumerate(colour_regions(colour)):
+        r, g, b = (int(round(c * 255)) for c in rgba[:3])
+        lines.append(f'    <path id="region{n}" d="{_polygon_data(polygons)}" '
+                     f'fill="#{r:02x}{g:02x}{b:02x}" fill-rule="evenodd" stroke="none"/>')
+    lines.append("  </g>")
+    marker = '  <g id="strokes">'
+    return text.replace(marker, "\n".join(lines) + "\n" + marker, 1)
+
+
+def write_frame_svg(path: str | os.PathLike, strokes: Sequence[Stroke], size: tuple[int, int],
+                    colour: np.ndarray | None = None) -> None:
+    """Write :func:`format_frame_svg`'s document atomically."""
+    text = format_frame_svg(strokes, size, colour)
+    with atomic_path(path, suffix=".svg") as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+# ----------------------------------------------------------------------------- raster
+
+
+def write_frame_layers(folder: str | os.PathLike, frame: int, composite: np.ndarray,
+                       layers: dict[str, np.ndarray | None] | None = None) -> list[Path]:
+    """Write a frame's composite PNG and, when given, each layer's PNG; returns the paths.
+
+    The composite is written last, so its presence means the frame's layers are there too.
+    """
+    written = []
+    for name, image in (layers or {}).items():
+        if image is None:
+            continue
+        path = frame_path(folder, name, frame)
+        write_png(path, image)
+        written.append(path)
+    path = frame_path(folder, "composite", frame)
+    write_png(path, composite)
+    written.append(path)
+    return written
+
+
+def over_background(image: np.ndarray, background=(255, 255, 255)) -> np.ndarray:
+    """(H, W, 3) uint8: an RGBA image composited over an opaque colour."""
+    image = np.asarray(image)
+    if image.ndim == 3 and image.shape[2] == 3:
+        return image
+    alpha = image[..., 3:4].astype(np.float32) / 255.0
+    back = np.asarray(background, np.float32)
+    return np.rint(image[..., :3] * alpha + back * (1.0 - alpha)).astype(np.uint8)
+
+
+def read_frames(paths: Iterable[str | os.PathLike]) -> Iterator[np.ndarray]:
+    """The images at ``paths``, read one at a time."""
+    for path in paths:
+        yield iio.imread(path)
+
+
+def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float, *,
+                background=(255, 255, 255), quality: int = 8) -> int:
+    """Stream frames into an MP4 (H.264) or GIF by the path's suffix; returns the count.
+
+    Frames are composited over ``background`` (neither format keeps alpha well); odd sizes
+    are padded by one pixel for H.264's 4:2:0 sampling.
+    """
+    import imageio.v2 as iio2
+
+    target = Path(path)
+    kind = target.suffix.lower().lstrip(".")
+    if kind not in VIDEO_FORMATS:
+        raise InputError(f"expected a .mp4 or .gif path, got {target.name!r}", path=target)
+    if not (np.isfinite(fps) and fps > 0):
+        raise InputError(f"expected a positive frame rate, got {fps!r}", argument="fps")
+    count = 0
+    with atomic_path(target, suffix=target.suffix) as tmp:
+        options: dict[str, Any] = {"fps": float(fps), "format": "FFMPEG",
+                                   "macro_block_size": 1, "ffmpeg_log_level": "error"}
+        if kind == "mp4":
+            options.update(codec="libx264", quality=quality, pixelformat="yuv420p")
+        writer = iio2.get_writer(str(tmp), **options)
+        try:
+            for image in frames:
+                rgb = over_background(image, background)
+                if kind == "mp4" and (rgb.shape[0] % 2 or rgb.shape[1] % 2):
+                    rgb = np.pad(rgb, ((0, rgb.shape[0] % 2), (0, rgb.shape[1] % 2), (0, 0)),
+                                 mode="edge")
+                writer.append_data(rgb)
+                count += 1
+        finally:
+            writer.close()
+        if count == 0:
+            raise InputError("no frames to write", argument="frames")
+    return count
+
+
+def sprite_sheet(frames: Iterable[np.ndarray], count: int, *, columns: int | None = None,
+                 max_side: int = 8192, labels: Sequence[str] | None = None) -> np.ndarray:
+    """Frames tiled row by row into one RGBA image (filled one frame at a time).
+
+    Parameters
+    ----------
+    frames : iterable of (H, W, 4) or (H, W, 3) uint8
+        ``count`` images of one size.
+    count : int
+    columns : int, optional
+        Default: about square.
+    max_side : int
+        Cells shrink (``cv2.INTER_AREA``) so the sheet stays within this many pixels a side.
+    labels : sequence of str, optional
+        Drawn in each cell's top-left corner (e.g. frame numbers).
+
+    Returns
+    -------
+    (rows * h, columns * w, 4) uint8
+        Transparent where no frame is.
+    """
+    if count < 1:
+        raise InputError("expected at least one frame", argument="count")
+    columns = int(columns or int(np.ceil(np.sqrt(count))))
+    rows = int(np.ceil(count / columns))
+    sheet = None
+    cell = None
+    n = 0
+    for n, image in enumerate(frames):
+        if n >= count:
+            break
+        image = np.asarray(image)
+        if image.ndim == 3 and image.shape[2] == 3:
+            image = np.concatenate([image, np.full(image.shape[:2] + (1,), 255, np.uint8)], 2)
+        if sheet is None:
+            h, w = image.shape[:2]
+            scale = min(1.0, max_side / (columns * w), max_side / (rows * h))
+            cell = (max(1, int(w * scale)), max(1, int(h * scale)))
+            sheet = np.zeros((rows * cell[1], columns * cell[0], 4), np.uint8)
+        tile = image if image.shape[1::-1] == cell else cv2.resize(
+            image, cell, interpolation=cv2.INTER_AREA)
+        r, c = divmod(n, columns)
+        y, x = r * cell[1], c * cell[0]
+        sheet[y:y + cell[1], x:x + cell[0]] = tile
+        if labels is not None and n < len(labels):
+            cv2.putText(sheet, str(labels[n]), (x + 4, y + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
+                        (60, 60, 60, 255), 1, cv2.LINE_AA)
+    if sheet is None:
+        raise InputError("expected at least one frame", argument="frames")
+    return sheet
+
+
+# ----------------------------------------------------------------------------- manifest
+
+
+def _ranges(frames: Iterable[int]) -> list[list[int]]:
+    out: list[list[int]] = []
+    for f in sorted(set(int(v) for v in frames)):
+        if out and out[-1][1] == f:
+            out[-1][1] = f + 1
+        else:
+            out.append([f, f + 1])
+    return out
+
+
+def write_manifest(folder: str | os.PathLike, fingerprint: str, frames: Sequence[int],
+                   done: Iterable[int], outputs: Sequence[str] = (), *,
+                   extra: dict[str, Any] | None = None) -> None:
+    """Write ``DIR/manifest.json`` atomically.
+
+    Parameters
+    ----------
+    fingerprint : str
+        Identifies what the export renders; a rerun with another fingerprint starts over.
+    frames : (2,) int
+        ``[start, stop)`` of the frame range.
+    done : iterable of int
+        Frames whose files are all complete.
+    outputs : sequence of str
+        Finished whole-animation files (``animation.mp4``...), relative to the folder.
+    """
+    record = {"version": MANIFEST_VERSION, "fingerprint": fingerprint,
+              "frames": [int(frames[0]), int(frames[1])], "done": _ranges(done),
+              "outputs": list(outputs), **(extra or {})}
+    text = json.dumps(record, indent=1).encode("utf-8")
+    write_atomically(Path(folder) / MANIFEST, lambda handle: handle.write(text))
+
+
+def read_manifest(folder: str | os.PathLike) -> dict[str, Any] | None:
+    """The manifest as written, with ``done`` expanded to a set of frames; None when absent or
+    unreadable (an export then starts over)."""
+    path = Path(folder) / MANIFEST
+    if not path.is_file():
+        return None
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+        done = {f for a, b in record["done"] for f in range(int(a), int(b))}
+        record["done"] = done
+        record["frames"] = [int(v) for v in record["frames"]]
+        if not isinstance(record.get("fingerprint"), str):
+            return None
+        return record
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
