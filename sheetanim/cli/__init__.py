@@ -13,14 +13,20 @@ from sheetanim.errors import SheetanimError
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
-    from sheetanim.cli import demo_command, init_command, motion_command, register_command
+    from sheetanim.cli import (
+        demo_command,
+        init_command,
+        motion_command,
+        register_command,
+        render_command,
+    )
 
     parser = argparse.ArgumentParser(
         prog="sheetanim",
         description="Turn a character model sheet and a motion into hand-drawn 2D animation.")
     parser.add_argument("--version", action="version", version=f"sheetanim {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (init_command, register_command, motion_command, demo_command):
+    for module in (init_command, register_command, motion_command, render_command, demo_command):
         module.register(commands)
     return parser
 

@@ -200,13 +200,14 @@ def read_frames(paths: Iterable[str | os.PathLike]) -> Iterator[np.ndarray]:
 
 
 def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float, *,
-                background=(255, 255, 255), quality: int = 8) -> int:
+                background=(255, 255, 255), quality: int = 23) -> int:
     """Stream frames into an MP4 (H.264) or GIF by the path's suffix; returns the count.
 
-    Frames are composited over ``background`` (neither format keeps alpha well); odd sizes
-    are padded by one pixel for H.264's 4:2:0 sampling.
+    Frames are composited over ``background`` (neither format keeps alpha well) and piped to
+    ffmpeg one at a time. MP4: ``quality`` is x264's CRF, odd sizes are padded by one pixel for
+    4:2:0 sampling. GIF: one palette made for the whole animation (``palettegen``), looping.
     """
-    import imageio.v2 as iio2
+    import imageio_ffmpeg
 
     target = Path(path)
     kind = target.suffix.lower().lstrip(".")
@@ -216,21 +217,33 @@ def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: floa
         raise InputError(f"expected a positive frame rate, got {fps!r}", argument="fps")
     count = 0
     with atomic_path(target, suffix=target.suffix) as tmp:
-        options: dict[str, Any] = {"fps": float(fps), "format": "FFMPEG",
-                                   "macro_block_size": 1, "ffmpeg_log_level": "error"}
-        if kind == "mp4":
-            options.update(codec="libx264", quality=quality, pixelformat="yuv420p")
-        writer = iio2.get_writer(str(tmp), **options)
+        writer = None
         try:
             for image in frames:
                 rgb = over_background(image, background)
                 if kind == "mp4" and (rgb.shape[0] % 2 or rgb.shape[1] % 2):
                     rgb = np.pad(rgb, ((0, rgb.shape[0] % 2), (0, rgb.shape[1] % 2), (0, 0)),
                                  mode="edge")
-                writer.append_data(rgb)
+                if writer is None:
+                    size = (rgb.shape[1], rgb.shape[0])
+                    if kind == "mp4":
+                        writer = imageio_ffmpeg.write_frames(
+                            str(tmp), size, fps=float(fps), codec="libx264",
+                            pix_fmt_out="yuv420p", quality=None, macro_block_size=1,
+                            output_params=["-crf", str(int(quality))], ffmpeg_log_level="error")
+                    else:
+                        writer = imageio_ffmpeg.write_frames(
+                            str(tmp), size, fps=float(fps), codec="gif", pix_fmt_out=None,
+                            quality=None, macro_block_size=1, ffmpeg_log_level="error",
+                            output_params=["-filter_complex",
+                                           "split[a][b];[a]palettegen[p];[b][p]paletteuse",
+                                           "-loop", "0"])
+                    writer.send(None)  # start the generator
+                writer.send(np.ascontiguousarray(rgb))
                 count += 1
         finally:
-            writer.close()
+            if writer is not None:
+                writer.close()
         if count == 0:
             raise InputError("no frames to write", argument="frames")
     return count

@@ -1,0 +1,125 @@
+"""``sheetanim render NAME.sheetanim --motion FILE.bvh --out DIR``: animation frames and videos."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+
+def register(commands: argparse._SubParsersAction) -> None:
+    p = commands.add_parser(
+        "render", help="render a motion in the sheet's strokes, colours and details",
+        description="Render a BVH motion with the registered character: PNG frames (with "
+                    "alpha) in DIR/frames/, and on request SVG frames, an MP4, a GIF, a sprite "
+                    "sheet and per-layer PNGs. Rerunning an interrupted render resumes it.")
+    p.add_argument("project", type=Path, metavar="NAME.sheetanim")
+    p.add_argument("--motion", type=Path, required=True, metavar="FILE.bvh",
+                   help="BVH motion, retargeted onto the character")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="export folder")
+    p.add_argument("--frames", metavar="START:END", help="frame range, END exclusive")
+    p.add_argument("--size", type=int, default=512, metavar="PX",
+                   help="frame width and height, pixels (default 512)")
+    p.add_argument("--format", default="png", metavar="LIST",
+                   help="comma-separated: png, svg, mp4, gif, sprite (default png)")
+    p.add_argument("--camera", default="front", metavar="VIEW",
+                   help="front, side, back, an azimuth in degrees, orbit or orbit:FROM:TO, "
+                        "optionally @ELEVATION")
+    p.add_argument("--style", default=None, metavar="NAME",
+                   help="bundled stroke style (long, short, sketchy, line_art); default the "
+                        "project's own strokes, else long")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="render in N processes (frames identical to one)")
+    p.add_argument("--no-smoothing", action="store_true",
+                   help="synthesize every frame's strokes anew (no temporal smoothing)")
+    p.add_argument("--threshold", type=float, default=None, metavar="DEG",
+                   help="temporal smoothing's joint-angle threshold (default 5)")
+    p.add_argument("--layers", action="store_true",
+                   help="also write DIR/lines/, DIR/colour/, DIR/details/ PNG sequences")
+    p.add_argument("--fps", type=float, default=None, help="video frame rate (default the "
+                   "motion's)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--json", action="store_true",
+                   help='print {"frames", "seconds", "fps", "stages"} as the last line')
+    p.set_defaults(run=run)
+
+
+class _ProgressBar:
+    """A one-line text bar on stderr, redrawn at most every 0.1 s."""
+
+    def __init__(self, stream=sys.stderr, width: int = 30) -> None:
+        self.stream, self.width = stream, width
+        self.start = time.perf_counter()
+        self.last = 0.0
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.perf_counter()
+        if done < total and now - self.last < 0.1:
+            return
+        self.last = now
+        filled = int(self.width * done / max(total, 1))
+        rate = done / max(now - self.start, 1e-9)
+        self.stream.write(f"\r[{'#' * filled}{'.' * (self.width - filled)}] {done}/{total} "
+                          f"frames {rate:5.1f}/s")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    from sheetanim.animation_export import (
+        ExportOptions,
+        export_animation,
+        formats_from_text,
+        parse_frame_range,
+    )
+    from sheetanim.animation_setup import job_from_project, registered_poses
+    from sheetanim.camera_paths import parse_camera_spec
+    from sheetanim.errors import InputError
+    from sheetanim.io.bvh import read_bvh
+    from sheetanim.io.project_file import load_project
+    from sheetanim.io.sheet_image import read_sheet_image
+    from sheetanim.render import FrameRenderer
+    from sheetanim.retarget import retarget
+    from sheetanim.temporal_smoothing import SmoothingOptions
+
+    started = time.perf_counter()
+    if not 16 <= args.size <= 8192:
+        raise InputError(f"expected 16..8192 pixels, got {args.size}", argument="--size")
+    formats = formats_from_text(args.format)
+    camera = parse_camera_spec(args.camera)
+    project = load_project(args.project)
+    registered_poses(project)  # fails early, naming `sheetanim register`
+    motion = retarget(read_bvh(args.motion), project.registered_mesh.skeleton).motion
+    frames = parse_frame_range(args.frames, motion.frames)
+    smoothing = None
+    if not args.no_smoothing:
+        smoothing = SmoothingOptions() if args.threshold is None else SmoothingOptions(
+            threshold_deg=args.threshold)
+    image = None
+    source = project.source_images.get("front")
+    if source:
+        image = read_sheet_image(source)
+    with FrameRenderer() as renderer:
+        job = job_from_project(project, motion, size=(args.size, args.size), frames=frames,
+                               camera=camera, style=args.style, smoothing=smoothing,
+                               sheet_image=image, renderer=renderer)
+        setup = time.perf_counter() - started
+        progress = None if args.no_progress else _ProgressBar()
+        report = export_animation(job, args.out,
+                                  ExportOptions(formats, args.layers, args.fps),
+                                  workers=args.workers, progress=progress, renderer=renderer)
+    stages = {"setup": round(setup, 4), **report.stages}
+    summary = {"frames": report.frames, "seconds": round(report.seconds, 4),
+               "fps": round(report.fps, 3), "stages": stages}
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    note = "" if report.rendered == report.frames else (
+        f" ({report.frames - report.rendered} already complete)")
+    print(f"rendered {report.rendered} of {report.frames} frames{note} in "
+          f"{report.seconds:.1f} s ({report.fps:.1f} frames/s); strokes reused for "
+          f"{100 * report.reused_share:.0f}% of bones; wrote {args.out}")
+    return 0
