@@ -1,4 +1,11 @@
-"""``sheetanim demo --out DIR``: register the bundled example character and animate it."""
+"""``sheetanim demo --out DIR``: register the bundled example character and animate it.
+
+Writes the registration overlays, bone-curve contact sheets of the bundled motions, and the
+example walking while the camera turns around it, drawn in a bundled stroke style with the
+sheet's colours and a detail (glasses drawn on the front view): frames in ``DIR/animation/``
+(``frames/`` composited, ``lines/``, ``colour/``, ``details/``), ``animation.mp4``,
+``animation.gif`` and ``DIR/animation_contact_sheet.png``.
+"""
 
 from __future__ import annotations
 
@@ -12,10 +19,15 @@ _EXAMPLES = Path(sheetanim.__file__).resolve().parents[1] / "examples"
 
 def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("demo", help="register and animate the bundled example",
-                            description="Register the bundled example sheet (examples/) and "
-                            "render its bone curves for the bundled motions into DIR.")
+                            description="Register the bundled example sheet (examples/), render "
+                            "its bone curves for the bundled motions and animate it walking "
+                            "while the camera turns, with strokes, colours and a detail, into "
+                            "DIR.")
     p.add_argument("--out", type=Path, default=Path("out/demo"), metavar="DIR")
     p.add_argument("--size", type=int, default=512, help="frame size in pixels")
+    p.add_argument("--style", default="long", help="bundled stroke style of the animation")
+    p.add_argument("--cycles", type=int, default=2, help="walk cycles to animate")
+    p.add_argument("--workers", type=int, default=1, help="render processes")
     p.set_defaults(run=run)
 
 
@@ -37,11 +49,8 @@ def _example_sheet(renderer):
 
 
 def run(args: argparse.Namespace) -> int:
-    from sheetanim.camera import Camera
     from sheetanim.contact_sheet import motion_contact_sheet
-    from sheetanim.curve_drawing import draw_bone_curves
     from sheetanim.default_motions import DEFAULT_MOTIONS, default_motion
-    from sheetanim.frame_geometry import iter_frame_geometry
     from sheetanim.io.images import write_png
     from sheetanim.registration import register_sheet
     from sheetanim.registration_overlay import registration_overlay
@@ -63,16 +72,72 @@ def run(args: argparse.Namespace) -> int:
             motion = default_motion(name, mesh.skeleton)
             write_png(out / f"{name}_contact_sheet.png",
                       motion_contact_sheet(mesh, motion, renderer=renderer))
-        walk = default_motion("walk", mesh.skeleton)
-        height = float(mesh.vertices[:, 1].max() - mesh.vertices[:, 1].min())
-
-        def follow(frame, vertices):
-            return Camera.orthographic_view(walk.root_positions[frame], 0.6 * height, 30.0, 5.0,
-                                            args.size, args.size)
-
-        for geometry in iter_frame_geometry(mesh, walk, follow, renderer=renderer):
-            write_png(out / "walk" / f"frame_{geometry.frame:04d}.png",
-                      draw_bone_curves(geometry.curves, thickness=2))
+        walk = _cycles(default_motion("walk", mesh.skeleton), args.cycles)
+        report = _animate(args, out, image, views, joints, reg, walk, renderer)
     print(f"wrote {len(DEFAULT_MOTIONS)} contact sheets, the registration overlays and "
-          f"{walk.frames} walk frames to {out}")
+          f"{report.frames} animation frames ({report.fps:.1f} frames/s) with an MP4, a GIF "
+          f"and a contact sheet to {out}")
     return 0
+
+
+def glasses_strokes(joints) -> list:
+    """A detail for the demo: round glasses over the front view's eyes (sheet pixels)."""
+    import numpy as np
+
+    from sheetanim.strokes import Stroke
+
+    head = np.asarray(joints["front"].get("head"), float)
+    top = np.asarray(joints["front"].get("head_top"), float)
+    size = float(np.linalg.norm(head - top))  # head centre to crown
+    eyes = head + [0.0, -0.36 * size]
+    radius, apart = 0.085 * size, 0.16 * size
+    t = np.linspace(0.0, 2.0 * np.pi, 33)
+    ring = np.column_stack([np.cos(t), np.sin(t)]) * radius
+    colour = (0.12, 0.16, 0.45, 1.0)
+    strokes = [Stroke.from_points(eyes + [side * apart, 0.0] + ring, 2.5, colour)
+               for side in (-1.0, 1.0)]
+    bridge = eyes + np.column_stack([np.linspace(-apart + radius, apart - radius, 6),
+                                     np.zeros(6) - 0.2 * radius])
+    strokes.append(Stroke.from_points(bridge, 2.5, colour))
+    return strokes
+
+
+def _cycles(motion, cycles: int):
+    """The motion repeated ``cycles`` times, each repeat starting where the last ended."""
+    import numpy as np
+
+    from sheetanim.motion import Motion
+
+    cycles = max(1, int(cycles))
+    step = motion.root_positions[-1] - motion.root_positions[0]
+    step = step + (motion.root_positions[1] - motion.root_positions[0])
+    roots = np.concatenate([motion.root_positions + k * step * [1, 0, 1]
+                            for k in range(cycles)])
+    return Motion(motion.skeleton, np.concatenate([motion.rotations] * cycles), roots,
+                  motion.fps)
+
+
+def _animate(args, out: Path, image, views, joints, reg, walk, renderer):
+    from sheetanim.animation_export import ExportOptions, export_animation
+    from sheetanim.animation_setup import job_from_project
+    from sheetanim.camera_paths import CameraPath
+    from sheetanim.contact_sheet import contact_sheet_frames
+    from sheetanim.io.frame_writers import frame_path, read_frames, sprite_sheet
+    from sheetanim.io.images import write_png
+    from sheetanim.project import Project
+
+    project = Project("hero", dict(views), dict(joints),
+                      registration=reg.to_record(), registered_mesh=reg.mesh)
+    job = job_from_project(project, walk, size=(args.size, args.size),
+                           camera=CameraPath.orbit(0.0, 360.0, 8.0), style=args.style,
+                           sheet_image=image, details=[("front", glasses_strokes(reg.joints))],
+                           renderer=renderer)
+    report = export_animation(job, out / "animation",
+                              ExportOptions(("png", "mp4", "gif"), layers=True),
+                              workers=args.workers, renderer=renderer)
+    picks = [int(f) for f in contact_sheet_frames(walk.frames, 24)]
+    paths = [frame_path(out / "animation", "composite", f) for f in picks]
+    sheet = sprite_sheet(read_frames(paths), len(paths), columns=8,
+                         labels=[str(f) for f in picks])
+    write_png(out / "animation_contact_sheet.png", sheet)
+    return report
