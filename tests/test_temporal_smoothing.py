@@ -1,0 +1,155 @@
+import numpy as np
+import pytest
+from animation_fixtures import registered_example
+
+from sheetanim.bone_curves import BoneCurve, FrameCurves
+from sheetanim.errors import InputError
+from sheetanim.rigid_fit import rotation_matrix
+from sheetanim.strokes import Stroke
+from sheetanim.temporal_smoothing import (
+    FramePose,
+    SmoothingOptions,
+    bone_rigid_motion,
+    joint_angle_change,
+    smooth_frame,
+)
+
+
+def _quat(axis, degrees):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    half = np.radians(degrees) / 2
+    return np.concatenate([axis * np.sin(half), [np.cos(half)]])
+
+
+def _rot(axis, degrees):
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(_quat(axis, degrees)).as_matrix()
+
+
+def _pose(frame, pixels, local=None, view=None):
+    j = 2
+    local = np.tile([0.0, 0.0, 0.0, 1.0], (j, 1)) if local is None else local
+    view = np.tile(np.eye(3), (j, 1, 1)) if view is None else view
+    bones = np.array([0] * (len(pixels) // 2) + [1] * (len(pixels) - len(pixels) // 2))
+    return FramePose(frame, local, view, np.asarray(pixels, float), bones)
+
+
+def test_joint_angle_change_is_the_local_angle_or_the_swing_off_the_image_plane():
+    pixels = np.zeros((4, 2))
+    rest = _pose(0, pixels)
+    local = np.array([_quat([1, 0, 0], 7.0), [0, 0, 0, 1]])
+    assert joint_angle_change(rest, _pose(1, pixels, local=local)) == pytest.approx([7, 0])
+    # A turn in the image plane (about the view axis) is what the 2D motion reproduces.
+    in_plane = np.stack([_rot([0, 0, 1], 30.0), np.eye(3)])
+    assert joint_angle_change(rest, _pose(1, pixels, view=in_plane)) == pytest.approx(
+        [0, 0], abs=1e-6)
+    out_of_plane = np.stack([_rot([0, 1, 0], 12.0), np.eye(3)])
+    assert joint_angle_change(rest, _pose(1, pixels, view=out_of_plane)) == pytest.approx(
+        [12, 0])
+
+
+def test_bone_rigid_motion_recovers_the_projected_motion():
+    rng = np.random.default_rng(1)
+    pixels = rng.uniform(0, 100, (40, 2))
+    rot, shift = rotation_matrix(0.3), np.array([4.0, -2.5])
+    moved = pixels.copy()
+    moved[20:] = pixels[20:] @ rot.T + shift
+    r, t = bone_rigid_motion(_pose(0, pixels), _pose(1, moved), 1)
+    assert np.allclose(r, rot) and np.allclose(t, shift)
+    r0, t0 = bone_rigid_motion(_pose(0, pixels), _pose(1, moved), 0)
+    assert np.allclose(r0, np.eye(2)) and np.allclose(t0, 0)
+
+
+def _curves(offset=0.0):
+    line = np.column_stack([np.linspace(10, 90, 81), np.full(81, 50.0 + offset)])
+    return FrameCurves((BoneCurve(1, "silhouette", line, False),), 100, 100)
+
+
+def test_strokes_are_reused_moved_while_the_pose_stays_close():
+    calls = []
+
+    def synthesize(curves):
+        calls.append(curves[0].bone)
+        p = curves[0].points
+        return (Stroke.from_points(p[: len(p) // 2 + 2]), Stroke.from_points(p[len(p) // 2:]))
+
+    pixels = np.column_stack([np.linspace(10, 90, 20), np.full(20, 50.0)])
+    first = smooth_frame(_curves(), _pose(0, pixels), None, synthesize, SmoothingOptions())
+    assert calls == [1] and not first.reused
+    # The bone moves 1.5 px down: its strokes follow without a new synthesis.
+    second = smooth_frame(_curves(1.5), _pose(1, pixels + [0, 1.5]), first.state, synthesize,
+                          SmoothingOptions())
+    assert calls == [1] and second.reused == {1}
+    assert np.allclose(second.strokes[0].points, first.strokes[0].points + [0, 1.5])
+    # Past the threshold (local angle 8 degrees) the bone is synthesized anew.
+    bent = np.array([[0, 0, 0, 1], _quat([1, 0, 0], 8.0)])
+    third = smooth_frame(_curves(1.5), _pose(2, pixels + [0, 1.5], local=bent), second.state,
+                         synthesize, SmoothingOptions())
+    assert calls == [1, 1] and not third.reused
+    # Smoothing off: always anew.
+    smooth_frame(_curves(1.5), _pose(1, pixels + [0, 1.5]), first.state, synthesize, None)
+    assert calls == [1, 1, 1]
+
+
+def test_uncovered_curve_is_filled_and_strokes_off_the_curve_dropped():
+    def synthesize(curves):
+        return tuple(Stroke.from_points(c.points) for c in curves)
+
+    pixels = np.column_stack([np.linspace(10, 90, 20), np.full(20, 50.0)])
+    short = FrameCurves((BoneCurve(1, "silhouette", _curves().curves[0].points[:60], False),),
+                        100, 100)
+    first = smooth_frame(short, _pose(0, pixels), None, synthesize, SmoothingOptions())
+    # The curve grew by 20 px: the old stroke stays and a new one covers the rest.
+    second = smooth_frame(_curves(), _pose(1, pixels), first.state, synthesize,
+                          SmoothingOptions())
+    assert second.reused == {1} and len(second.strokes) == 2
+    assert np.array_equal(second.strokes[0].points, first.strokes[0].points)
+    assert second.strokes[1].points[:, 0].max() == pytest.approx(90, abs=1)
+
+
+def test_options_are_checked():
+    with pytest.raises(InputError):
+        SmoothingOptions(threshold_deg=-1)
+    with pytest.raises(InputError):
+        SmoothingOptions(min_fidelity=2)
+    with pytest.raises(InputError):
+        smooth_frame("curves", None, None, None)
+
+
+@pytest.fixture(scope="module")
+def example():
+    from sheetanim.render import FrameRenderer
+
+    with FrameRenderer() as renderer:
+        project, image = registered_example(renderer)
+        yield project, image, renderer
+
+
+def test_smoothing_cuts_flicker_on_the_default_walk_and_keeps_fidelity(example):
+    from sheetanim.animation import iter_animation_frames
+    from sheetanim.animation_setup import job_from_project
+    from sheetanim.camera_paths import CameraPath
+    from sheetanim.default_motions import default_motion
+    from sheetanim.flicker import mean_flicker
+    from sheetanim.stroke_metrics import fidelity
+
+    project, _, renderer = example
+    walk = default_motion("walk", project.registered_mesh.skeleton)
+    results = {}
+    for name, smoothing in (("off", None), ("on", SmoothingOptions())):
+        job = job_from_project(project, walk, size=(512, 512), camera=CameraPath.fixed(30.0),
+                               smoothing=smoothing, colour=False, renderer=renderer,
+                               chunk_frames=walk.frames)
+        fids, frames = [], []
+        for layers in iter_animation_frames(job, range(walk.frames), renderer=renderer):
+            g = layers.geometry
+            fids.append(fidelity(layers.strokes, g.curves))
+            pose = FramePose.from_frame(g.frame, walk.rotations[g.frame],
+                                        walk.global_rotations[g.frame], g.vertices,
+                                        job.mesh.vertex_bones, g.camera)
+            frames.append((layers.lines, g.buffers.bone_ids, pose, g.curves))
+        results[name] = (mean_flicker(frames), float(np.mean(fids)), min(fids))
+    print(results)
+    assert results["on"][1] >= 0.95 and results["on"][2] >= 0.9
+    assert results["on"][0] < results["off"][0]
