@@ -49,8 +49,8 @@ def register(commands: argparse._SubParsersAction) -> None:
 class _ProgressBar:
     """A one-line text bar on stderr, redrawn at most every 0.1 s."""
 
-    def __init__(self, stream=sys.stderr, width: int = 30) -> None:
-        self.stream, self.width = stream, width
+    def __init__(self, stream=None, width: int = 30) -> None:
+        self.stream, self.width = stream or sys.stderr, width
         self.start = time.perf_counter()
         self.last = 0.0
 
