@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import shared_bvh_files
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -26,6 +25,7 @@ from sheetanim.bvh_kinematics import (
 )
 from sheetanim.errors import InputError
 from sheetanim.io.bvh import BvhData, read_bvh
+from tests.conftest import shared_bvh_files
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
 
