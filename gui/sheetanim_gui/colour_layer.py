@@ -73,7 +73,8 @@ def fill_patch(sheet: np.ndarray, layer: np.ndarray, point: tuple[float, float],
     """Fill the region of the drawing around ``point`` that the lines enclose.
 
     The region is the sheet pixels connected to ``point`` whose colour stays within
-    ``tolerance`` of it (OpenCV flood fill), grown by a pixel so the fill meets the
+    ``tolerance`` of the colour there (OpenCV flood fill with a fixed range, so it cannot
+    creep across a line's soft edge step by step), grown by a pixel so the fill meets the
     anti-aliased line edges.
     """
     x, y = int(point[0]), int(point[1])
@@ -82,7 +83,7 @@ def fill_patch(sheet: np.ndarray, layer: np.ndarray, point: tuple[float, float],
         return None
     rgb = np.ascontiguousarray(sheet[..., :3])
     mask = np.zeros((h + 2, w + 2), np.uint8)
-    flags = 4 | cv2.FLOODFILL_MASK_ONLY | (1 << 8)
+    flags = 4 | cv2.FLOODFILL_MASK_ONLY | cv2.FLOODFILL_FIXED_RANGE | (1 << 8)
     diff = (tolerance,) * 3
     cv2.floodFill(rgb, mask, (x, y), (0, 0, 0), diff, diff, flags)
     region = cv2.dilate(mask[1:-1, 1:-1], np.ones((3, 3), np.uint8)).astype(bool)

@@ -2,7 +2,7 @@
 
 Until the animation pipeline lands, a frame is the registered mesh's bone curves in the
 motion's pose; with a stroke style, the curves are redrawn with that style's strokes
-(:func:`sheetanim.stroke_synthesis.synthesize_frame`, ~1 s a frame, so the preview shows the
+(:func:`sheetanim.frame_strokes.frame_strokes`, ~1 s a frame, so the preview shows the
 curves first).
 """
 
@@ -117,13 +117,16 @@ def styled_strokes(scene: PreviewScene, frame: int, view: FrameView,
     """
     if scene.style is None:
         raise InputError("the scene has no stroke style", argument="scene")
-    from sheetanim.stroke_synthesis import synthesize_frame
+    try:  # the animation pipeline's per-frame step, once it is there
+        from sheetanim.frame_strokes import frame_strokes as redraw
+    except ImportError:
+        from sheetanim.stroke_synthesis import synthesize_frame as redraw
 
     work = max(64, int(round(scene.style_height_px / 0.8)))
     curves = frame_curves(scene, frame, view, renderer, size=work)
     scale = view.size / work
     return tuple(Stroke(s.points * scale, s.pressure, max(s.width * scale, 0.5), s.colour)
-                 for s in synthesize_frame(curves, scene.style))
+                 for s in redraw(curves, scene.style))
 
 
 def draw_strokes(strokes: tuple[Stroke, ...], size: int) -> np.ndarray:

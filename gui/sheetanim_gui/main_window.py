@@ -69,6 +69,7 @@ class MainWindow(QMainWindow):
         self._revision = 0
         self._autosaved_revision = 0
         self._recovered = False
+        self._recovered_entry: RecoveryEntry | None = None
         self.export_dialog: ExportDialog | None = None
         self.setWindowTitle("sheetanim")
         self.setAcceptDrops(True)
@@ -449,9 +450,15 @@ class MainWindow(QMainWindow):
 
         return self.run_job("Opening the project", work, done, "Cannot open the project")
 
+    def _forget_recovered(self) -> None:
+        self._recovered = False
+        if self._recovered_entry is not None:
+            self.recovery.forget(self._recovered_entry)
+            self._recovered_entry = None
+
     def _open_document(self, project, path, sheets) -> None:
         self.recovery.discard()
-        self._recovered = False
+        self._forget_recovered()
         self.doc.set_project(project, path, sheets)
         self._revision = self._autosaved_revision = 0
 
@@ -474,7 +481,7 @@ class MainWindow(QMainWindow):
         """Save into the project folder ``path``; errors are dialogs. True when saved."""
         saved = []
         if self.guarded("Cannot save the project", lambda: saved.append(self.doc.save(path))):
-            self._recovered = False
+            self._forget_recovered()
             self.recovery.discard()
             self._autosaved_revision = self._revision
             self._add_recent(saved[0])
@@ -607,7 +614,8 @@ class MainWindow(QMainWindow):
         project = result[0]
         self.guarded("Cannot recover the autosave",
                      lambda: self.doc.set_project(project, entry.project))
-        self.recovery.forget(entry)
+        # The recovered project's images live in the autosave: it goes once this is saved.
+        self._recovered_entry = entry
         self._recovered = True
         self._revision, self._autosaved_revision = 1, 0
         self._update_title()
@@ -638,6 +646,7 @@ class MainWindow(QMainWindow):
         self.autosave_timer.stop()
         self.preview.shutdown()
         self.recovery.discard()
+        self._forget_recovered()
         event.accept()
 
     def dragEnterEvent(self, event) -> None:
