@@ -29,7 +29,6 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 import numpy as np  # noqa: E402
 from PySide6.QtCore import QSettings  # noqa: E402
-
 from sheetanim_gui.app import _wait, make_application  # noqa: E402
 from sheetanim_gui.main_window import MainWindow  # noqa: E402
 from sheetanim_gui.recovery import Recovery  # noqa: E402
