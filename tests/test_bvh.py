@@ -10,7 +10,7 @@ import pytest
 from sheetanim.bvh_kinematics import rest_world_positions, world_positions
 from sheetanim.errors import InputError
 from sheetanim.io.bvh import BvhData, format_bvh, parse_bvh, read_bvh, write_bvh
-from tests.conftest import shared_bvh_files
+from tests.shared_files import shared_bvh_files
 
 # A humanoid is assumed about 1.75 m tall, which turns the 1e-6 m round-trip tolerance into
 # file units whatever the file's unit (CMU's odd unit, cm, dm).

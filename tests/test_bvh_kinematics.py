@@ -25,7 +25,7 @@ from sheetanim.bvh_kinematics import (
 )
 from sheetanim.errors import InputError
 from sheetanim.io.bvh import BvhData, read_bvh
-from tests.conftest import shared_bvh_files
+from tests.shared_files import shared_bvh_files
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
 

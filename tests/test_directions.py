@@ -14,7 +14,7 @@ from sheetanim.io.bvh import BvhData, read_bvh
 from sheetanim.retarget.directions import Retargeted, retarget
 from sheetanim.retarget.joint_names import map_joint_names
 from sheetanim.skeleton import canonical_skeleton
-from tests.conftest import shared_bvh_files
+from tests.shared_files import shared_bvh_files
 
 # Canonical joint -> a Mixamo name, to build synthetic BVH rigs from the canonical skeleton.
 _MIXAMO = {

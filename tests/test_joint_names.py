@@ -12,7 +12,7 @@ from sheetanim.io.bvh import read_bvh
 from sheetanim.io.joint_mapping import parse_joint_mapping
 from sheetanim.retarget.joint_names import map_joint_names
 from sheetanim.skeleton import CANONICAL_JOINTS
-from tests.conftest import shared_bvh_files
+from tests.shared_files import shared_bvh_files
 
 LIMBS = ("shoulder", "elbow", "wrist", "hip", "knee", "ankle")
 

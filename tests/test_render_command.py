@@ -7,11 +7,11 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import shared_bvh_files
 
 from sheetanim.cli import main
 from sheetanim.io.bvh import read_bvh
 from sheetanim.io.frame_writers import read_manifest
+from tests.shared_files import shared_bvh_files
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 REPO = Path(__file__).resolve().parents[1]

@@ -7,10 +7,10 @@ import sys
 import imageio.v3 as iio
 import numpy as np
 import pytest
-from conftest import WALK, close_window, make_window
 from PySide6.QtWidgets import QApplication
 
 from sheetanim.io.project_file import load_project
+from tests.gui.gui_helpers import WALK, close_window, make_window
 
 
 def _shown_frames(window):

@@ -4,13 +4,13 @@ into the project."""
 from __future__ import annotations
 
 import numpy as np
-from conftest import drag, widget_point
 from PySide6.QtCore import QPointF, Qt
 from PySide6.QtGui import QPointingDevice, QTabletEvent
 from PySide6.QtWidgets import QApplication
 
 from sheetanim.io.project_file import load_project
 from sheetanim.stroke_capture import capture_strokes
+from tests.gui.gui_helpers import drag, widget_point
 
 
 def _contour_run(doc, view="front", start=0, count=40):

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from conftest import SHEET, drag, widget_point
 
 from sheetanim.skeleton import CANONICAL_JOINTS
+from tests.gui.gui_helpers import SHEET, drag, widget_point
 
 
 def test_example_sheet_opens_with_the_skeleton_on_both_views(example):
