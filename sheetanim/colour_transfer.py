@@ -82,6 +82,10 @@ class VertexColours:
 # ----------------------------------------------------------------------------- colour layers
 
 
+#: Band along part borders, as a fraction of the figure's height, where paint is not sampled.
+BORDER_MARGIN = 0.008
+
+
 def _rgb_over_white(image: np.ndarray) -> np.ndarray:
     image = np.asarray(image)
     if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] not in (3, 4):
@@ -264,6 +268,25 @@ def _nearest_seen(graph, seen: np.ndarray) -> np.ndarray:
     return np.asarray(sources, dtype=np.int64)
 
 
+def _part_interior(bone_ids: np.ndarray, margin_px: float) -> np.ndarray:
+    """(H, W) bool: pixels farther than ``margin_px`` from any change of bone or background.
+
+    The registered mesh never sits exactly on the drawing, so next to an outline or where one
+    part crosses another (an arm over the trousers in a side view) its pixels may sample the
+    neighbouring part's paint. Vertices there take their colour from another view or from
+    their own bone's interior instead.
+    """
+    ids = bone_ids.astype(np.int32)
+    edge = np.zeros(ids.shape, bool)
+    edge[:, 1:] |= ids[:, 1:] != ids[:, :-1]
+    edge[:, :-1] |= ids[:, 1:] != ids[:, :-1]
+    edge[1:] |= ids[1:] != ids[:-1]
+    edge[:-1] |= ids[1:] != ids[:-1]
+    edge |= ids < 0
+    distance = cv2.distanceTransform((~edge).astype(np.uint8), cv2.DIST_L2, 3)
+    return distance > margin_px
+
+
 def project_vertex_colours(mesh: RiggedMesh, poses: Mapping[str, ViewPose],
                            layers: Mapping[str, np.ndarray], renderer: FrameRenderer, *,
                            depth_tolerance: float = 0.01,
@@ -305,13 +328,15 @@ def project_vertex_colours(mesh: RiggedMesh, poses: Mapping[str, ViewPose],
         layer = _check_layer(name, layer, pose.camera)
         linear, translation = blended_transforms(mesh, pose)
         posed = np.einsum("vab,vb->va", linear, mesh.vertices) + translation
-        depth = renderer.render(posed, mesh.faces, mesh.face_bones, pose.camera).depth
-        visible = visible_points(posed, pose.camera, depth, depth_tolerance)
+        buffers = renderer.render(posed, mesh.faces, mesh.face_bones, pose.camera)
+        visible = visible_points(posed, pose.camera, buffers.depth, depth_tolerance)
         rgb, available = _reachable_layer(layer, reach_px)
         px = pose.camera.project(posed)
         cols = np.clip(np.floor(px[:, 0]).astype(np.int64), 0, pose.camera.width - 1)
         rows = np.clip(np.floor(px[:, 1]).astype(np.int64), 0, pose.camera.height - 1)
-        use = visible & available[rows, cols]
+        height_px = float(np.ptp(px[:, 1])) if len(px) else 0.0
+        interior = _part_interior(buffers.bone_ids, max(2.0, BORDER_MARGIN * height_px))
+        use = visible & available[rows, cols] & interior[rows, cols]
         facing = np.einsum("va,va->v", vertex_normals(posed, mesh.faces),
                            towards_camera(pose.camera, posed))
         # Squarely seen surface wins; grazing (even slightly back-facing silhouette) vertices

@@ -197,3 +197,12 @@ def test_bad_input(hero, both, renderer):
         project_vertex_colours(reg.mesh, {"front": reg.poses["front"]}, layers, renderer)
     with pytest.raises(InputError):
         VertexColours(np.full((3, 4), 2.0), np.ones(3, bool))
+
+
+@pytest.mark.parametrize("bone", ["left_elbow", "right_elbow", "left_wrist", "right_wrist"])
+def test_forearms_take_no_paint_from_the_parts_they_cross(hero, both, bone):
+    """In the side view the arm lies over the trousers; its border band must not sample them."""
+    mesh = hero[2].mesh
+    vertices = mesh.vertex_bones == mesh.skeleton.index(bone)
+    regions = _region(both.colours[vertices, :3] * 255)
+    assert np.mean(regions == "skin") > 0.99, np.unique(regions, return_counts=True)
