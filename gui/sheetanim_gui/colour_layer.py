@@ -101,3 +101,13 @@ def composite(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
     alpha = layer[..., 3:4].astype(np.float32) / 255.0
     tint = layer[..., :3].astype(np.float32) * alpha + 255.0 * (1.0 - alpha)
     return np.clip(sheet[..., :3].astype(np.float32) * tint / 255.0, 0, 255).astype(np.uint8)
+
+
+def painted_sheet(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8: the sheet over white with the colour layer multiplied in, as the
+    canvas shows it (what an export takes its colours from)."""
+    if sheet.shape[-1] == 4:
+        alpha = sheet[..., 3:4].astype(np.float32) / 255.0
+        rgb = sheet[..., :3].astype(np.float32) * alpha + 255.0 * (1.0 - alpha)
+        sheet = np.clip(rgb + 0.5, 0, 255).astype(np.uint8)
+    return composite(sheet, layer)

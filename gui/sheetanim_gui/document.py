@@ -24,6 +24,12 @@ from sheetanim.motion import Motion
 from sheetanim.project import Project
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import ViewJoints
+from sheetanim.skeleton_edits import (
+    SkeletonEdit,
+    apply_skeleton_edits,
+    edits_from_record,
+    edits_to_record,
+)
 from sheetanim.strokes import Stroke
 from sheetanim_gui import commands
 from sheetanim_gui.colour_layer import Patch, apply_patch, blank_layer
@@ -126,6 +132,7 @@ class Document(QObject):
     registrationChanged = Signal()
     motionChanged = Signal()
     frameChanged = Signal(int)
+    editsChanged = Signal()             # a pose correction was added or undone
     pathChanged = Signal(object)
 
     def __init__(self, parent: QObject | None = None) -> None:
@@ -144,7 +151,9 @@ class Document(QObject):
         self.registration: RegistrationState | None = None
         self.motion_state: MotionState | None = None
         self.frame = 0
+        self.edits: tuple[SkeletonEdit, ...] = ()
         self._template: RiggedMesh | None = None
+        self._edited: tuple[Motion, tuple[SkeletonEdit, ...], Motion] | None = None
 
     # ------------------------------------------------------------------ opening, saving
 
@@ -168,6 +177,7 @@ class Document(QObject):
             self.colours[sheet.key] = layer.copy() if ok else blank_layer(sheet.width,
                                                                           sheet.height)
         self.style = str(extras.get("style", DRAWN_STYLE))
+        self.edits = edits_from_record(extras.get("edits") or [])
         if project.registration is not None and project.registered_mesh is not None:
             self.registration = RegistrationState(dict(project.registration),
                                                   project.registered_mesh)
@@ -196,6 +206,7 @@ class Document(QObject):
             extras[layer] = {view: [stroke_record(s) for s in strokes]
                              for view, strokes in self.layers[layer].items() if strokes}
         extras["style"] = self.style
+        extras["edits"] = edits_to_record(self.edits)
         for key, layer in self.colours.items():
             if layer[..., 3].any():
                 extras[f"colours_{key}"] = layer.copy()
@@ -259,9 +270,21 @@ class Document(QObject):
             self._template = load_template()
         return self._template
 
-    def motion(self) -> Motion | None:
-        """The loaded motion retargeted onto :meth:`mesh`'s skeleton."""
+    def base_motion(self) -> Motion | None:
+        """The loaded motion retargeted onto :meth:`mesh`'s skeleton, without corrections."""
         return None if self.motion_state is None else self.motion_state.retargeted(self.mesh())
+
+    def motion(self) -> Motion | None:
+        """:meth:`base_motion` with the pose corrections applied (what preview and export
+        draw); cached until the motion or the corrections change."""
+        base = self.base_motion()
+        if base is None or not self.edits:
+            return base
+        cached = self._edited
+        if cached is None or cached[0] is not base or cached[1] is not self.edits:
+            usable = tuple(e for e in self.edits if e.frame < base.frames)
+            cached = self._edited = (base, self.edits, apply_skeleton_edits(base, usable))
+        return cached[2]
 
     def frame_count(self) -> int:
         motion = self.motion()
@@ -329,6 +352,18 @@ class Document(QObject):
         state.retargeted(self.mesh())
         self.undo_stack.push(commands.set_motion(self, f"Map {canonical}", old, state))
 
+    def add_edit(self, edit: SkeletonEdit) -> None:
+        """Correct the pose: ``edit`` holds from its frame to the end (one undoable action)."""
+        if not isinstance(edit, SkeletonEdit):
+            raise InputError(f"expected a SkeletonEdit, got {type(edit).__name__}",
+                             argument="edit")
+        if self.motion_state is None or edit.frame >= self.frame_count():
+            raise InputError("a pose correction needs a loaded motion and a frame within it",
+                             argument="edit")
+        self.undo_stack.push(commands.SetValue(
+            f"Correct {edit.joint.replace('_', ' ')} at frame {edit.frame + 1}",
+            self._apply_edits, self.edits, self.edits + (edit,)))
+
     def set_frame(self, frame: int) -> None:
         """Go to ``frame`` (clamped); navigation, not an undoable action."""
         frame = int(np.clip(frame, 0, max(self.frame_count() - 1, 0)))
@@ -363,6 +398,10 @@ class Document(QObject):
     def _apply_style(self, name: str) -> None:
         self.style = name
         self.styleChanged.emit(name)
+
+    def _apply_edits(self, edits: tuple[SkeletonEdit, ...]) -> None:
+        self.edits = edits
+        self.editsChanged.emit()
 
     def _apply_registration(self, state: RegistrationState | None) -> None:
         self.registration = state

@@ -1,37 +1,35 @@
-"""Exporting frames of the animation to files (no Qt; runs on a worker thread).
+"""Exporting the animation to files through the library's pipeline (no Qt; runs on a worker
+thread).
 
-Formats: PNG and SVG per frame, an animated GIF, a sprite sheet (PNG grid), and MP4 when
-imageio's ffmpeg plugin is installed. Every file goes through sheetanim's atomic writers.
+The frames come out of the very pipeline ``sheetanim render`` uses:
+:func:`sheetanim.animation_setup.job_from_project` (registered mesh, the sheet's colours, the
+drawn strokes and details) and :func:`sheetanim.animation_export.export_animation` (composited
+PNGs in ``frames/``, SVGs in ``svg/``, per-layer PNGs, MP4, GIF and a sprite sheet, resumable
+through its manifest). The GUI's own state reaches it as a project snapshot, the motion with
+the pose corrections applied, and the sheet with the painted colour layer multiplied in.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from sheetanim.errors import InputError
-from sheetanim.io.atomic import atomic_path
-from sheetanim.io.images import write_png
-from sheetanim.io.svg_writer import write_strokes_svg
-from sheetanim_gui.frame_preview import (
-    FrameView,
-    PreviewScene,
-    StyleSpec,
-    curve_strokes,
-    draw_curves,
-    draw_strokes,
-    frame_curves,
-    styled_strokes,
-)
+from sheetanim.motion import Motion
+from sheetanim.project import Project
 
 FORMATS = ("png", "svg", "gif", "mp4", "sprites")
 FORMAT_LABELS = {"png": "PNG frames", "svg": "SVG frames", "gif": "Animated GIF",
                  "mp4": "MP4 video", "sprites": "Sprite sheet"}
+#: The GUI's format names as :class:`~sheetanim.animation_export.ExportOptions` spells them.
+PIPELINE_FORMATS = {"png": "png", "svg": "svg", "gif": "gif", "mp4": "mp4",
+                    "sprites": "sprite"}
+#: Whole-animation files per format, in the export folder.
+OUTPUT_FILES = {"gif": "animation.gif", "mp4": "animation.mp4", "sprites": "sprite_sheet.png"}
 
 
 def available_formats() -> tuple[str, ...]:
@@ -52,11 +50,13 @@ class ExportSettings:
     size : int
         Square frame size, pixels.
     formats : tuple of str
-        From :data:`FORMATS`.
+        From :data:`FORMATS` (PNG frames are always written: videos are made from them).
     azimuth_deg, elevation_deg : float
         Camera.
     styled : bool
-        Redraw the curves with the stroke style (else plain lines).
+        Draw the lines with the stroke style (else the plain bone curves).
+    layers : bool
+        Also write the lines, colour and details layers as PNG sequences.
     fps : float
     """
 
@@ -68,7 +68,31 @@ class ExportSettings:
     azimuth_deg: float = 30.0
     elevation_deg: float = 5.0
     styled: bool = False
+    layers: bool = False
     fps: float = 30.0
+
+
+@dataclass(frozen=True, eq=False)
+class ExportSource:
+    """What the document gives an export (taken on the GUI thread).
+
+    Parameters
+    ----------
+    project : Project
+        Snapshot of the document; registered.
+    motion : Motion
+        On the registered skeleton, pose corrections applied.
+    sheet_image : (H, W, 3) uint8, optional
+        The sheet the project's views were traced from, the painted colour layer multiplied
+        in; colours are taken from its fills. None: no colour layer.
+    style : str
+        ``'drawn'`` or a bundled style name.
+    """
+
+    project: Project
+    motion: Motion
+    sheet_image: np.ndarray | None
+    style: str
 
 
 def check_settings(settings: ExportSettings, frames: int) -> None:
@@ -84,78 +108,54 @@ def check_settings(settings: ExportSettings, frames: int) -> None:
                          f"{', '.join(settings.formats) or 'none'}", argument="formats")
 
 
-def export_frames(scene: PreviewScene, style: StyleSpec | None, settings: ExportSettings,
+def sheet_views_only(project: Project, views: tuple[str, ...]) -> Project:
+    """``project`` keeping only ``views`` (and their details): the colour transfer reads one
+    sheet image, so a project drawn on several images exports the front image's views."""
+    details = project.extras.get("details") or {}
+    extras = {**project.extras, "details": {v: d for v, d in details.items() if v in views}}
+    return replace(project, views={k: v for k, v in project.views.items() if k in views},
+                   extras=extras)
+
+
+def export_frames(source: ExportSource, settings: ExportSettings,
                   progress: Callable[[int, int], None], check_cancel: Callable[[], None]
                   ) -> list[Path]:
     """Render and write the frames; returns the files written.
 
-    ``progress(done, total)`` is called after each frame; ``check_cancel()`` raises to stop.
+    ``progress(done, total)`` is called after each frame; ``check_cancel()`` raises to stop
+    (from inside the pipeline's progress callback, so a cancel takes effect after the frame
+    being written; a later export of the same settings resumes from the manifest).
     """
+    from sheetanim.animation_export import ExportOptions, export_animation
+    from sheetanim.animation_setup import job_from_project
+    from sheetanim.camera_paths import CameraPath
+    from sheetanim.io.frame_writers import frame_path
     from sheetanim.render import FrameRenderer
 
-    check_settings(settings, scene.motion.frames)
+    check_settings(settings, source.motion.frames)
+    if source.project.registration is None:
+        raise InputError("the character is not registered yet: choose Character > Register "
+                         "Mesh (Ctrl+R), then export", argument="project")
     folder = Path(settings.folder)
-    view = FrameView(settings.azimuth_deg, settings.elevation_deg, settings.size)
-    built = style.build() if settings.styled and style is not None else None
-    if settings.styled and built is None:
-        raise InputError("the stroke style has no strokes yet: draw style strokes over the "
-                         "front view or choose a preset", argument="styled")
-    if built is not None:
-        scene = PreviewScene(scene.mesh, scene.motion, built, style.height_px)
-    frames = range(settings.first, settings.last + 1)
-    written: list[Path] = []
-    images: list[np.ndarray] = []
-    keep_images = any(f in settings.formats for f in ("gif", "mp4", "sprites"))
+    formats = tuple(PIPELINE_FORMATS[f] for f in settings.formats)
+    options = ExportOptions(formats=formats, layers=settings.layers, fps=settings.fps)
+
+    def report(done: int, total: int) -> None:
+        check_cancel()
+        progress(done, total)
+
     with FrameRenderer() as renderer:
-        for done, frame in enumerate(frames, 1):
-            check_cancel()
-            if built is not None:
-                strokes = styled_strokes(scene, frame, view, renderer)
-                image = draw_strokes(strokes, settings.size)
-            else:
-                curves = frame_curves(scene, frame, view, renderer)
-                strokes = curve_strokes(curves)
-                image = draw_curves(curves, settings.size)
-            stem = folder / f"frame_{frame + 1:04d}"
-            if "png" in settings.formats:
-                write_png(stem.with_suffix(".png"), image)
-                written.append(stem.with_suffix(".png"))
-            if "svg" in settings.formats:
-                write_strokes_svg(stem.with_suffix(".svg"), strokes,
-                                  (settings.size, settings.size), background="white")
-                written.append(stem.with_suffix(".svg"))
-            if keep_images:
-                images.append(image)
-            progress(done, len(frames))
-    check_cancel()
-    if "gif" in settings.formats:
-        written.append(_write_video(folder / "animation.gif", images, settings.fps))
-    if "mp4" in settings.formats:
-        written.append(_write_video(folder / "animation.mp4", images, settings.fps))
-    if "sprites" in settings.formats:
-        written.append(folder / "sprite_sheet.png")
-        write_png(written[-1], sprite_sheet(images))
-    return written
-
-
-def sprite_sheet(images: list[np.ndarray]) -> np.ndarray:
-    """Frames tiled row by row in a near-square grid."""
-    columns = math.ceil(math.sqrt(len(images)))
-    rows = math.ceil(len(images) / columns)
-    h, w = images[0].shape[:2]
-    sheet = np.full((rows * h, columns * w, 3), 255, np.uint8)
-    for n, image in enumerate(images):
-        r, c = divmod(n, columns)
-        sheet[r * h:(r + 1) * h, c * w:(c + 1) * w] = image
-    return sheet
-
-
-def _write_video(path: Path, images: list[np.ndarray], fps: float) -> Path:
-    import imageio.v3 as iio
-
-    with atomic_path(path, suffix=path.suffix) as tmp:
-        if path.suffix == ".gif":
-            iio.imwrite(tmp, np.stack(images), extension=".gif", duration=1000.0 / fps, loop=0)
-        else:
-            iio.imwrite(tmp, np.stack(images), extension=path.suffix, fps=fps)
-    return path
+        job = job_from_project(
+            source.project, source.motion, size=(settings.size, settings.size),
+            frames=(settings.first, settings.last + 1),
+            camera=CameraPath.fixed(settings.azimuth_deg, settings.elevation_deg),
+            style=source.style, sheet_image=source.sheet_image,
+            colour=source.sheet_image is not None, lines=settings.styled, renderer=renderer)
+        check_cancel()
+        result = export_animation(job, folder, options, workers=1, progress=report,
+                                  renderer=renderer)
+    frames = range(settings.first, settings.last + 1)
+    written = [frame_path(folder, "composite", f) for f in frames]
+    if "svg" in settings.formats:
+        written += [frame_path(folder, "svg", f) for f in frames]
+    return written + [folder / name for name in result.outputs]

@@ -3,6 +3,7 @@ progress bar and a cancel button."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import Signal
@@ -26,26 +27,29 @@ from sheetanim_gui.export import (
     FORMAT_LABELS,
     FORMATS,
     ExportSettings,
+    ExportSource,
     available_formats,
     export_frames,
 )
-from sheetanim_gui.frame_preview import PreviewScene, StyleSpec
 from sheetanim_gui.jobs import Job
 
 
 class ExportDialog(QDialog):
-    """Export frames of ``scene``; ``finished_export(list of Path)`` when done."""
+    """Export the animation; ``exported(list of Path)`` when done.
+
+    ``source()`` gives the document's state (:class:`ExportSource`) when an export starts,
+    so corrections and paint made while the dialog is open are exported too.
+    """
 
     exported = Signal(object)
     error = Signal(str, str)
 
-    def __init__(self, scene: PreviewScene, style: StyleSpec | None, folder: Path,
-                 azimuth: float, styled: bool, parent=None) -> None:
+    def __init__(self, source: Callable[[], ExportSource], frames: int, fps: float,
+                 folder: Path, azimuth: float, styled: bool, parent=None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Export Animation")
-        self.scene, self.style, self.azimuth = scene, style, azimuth
+        self.source, self.fps, self.azimuth = source, fps, azimuth
         self.job: Job | None = None
-        frames = scene.motion.frames
         self.first = QSpinBox()
         self.first.setRange(1, frames)
         self.last = QSpinBox()
@@ -68,6 +72,9 @@ class ExportDialog(QDialog):
         for n, name in enumerate(FORMATS):
             box = QCheckBox(FORMAT_LABELS[name])
             box.setChecked(name in ("png", "svg"))
+            if name == "png":  # the pipeline always writes them: videos are made from them
+                box.setEnabled(False)
+                box.setToolTip("Always written (frames/): the videos are made from them")
             if name not in can:
                 box.setEnabled(False)
                 box.setToolTip("Needs the imageio-ffmpeg package")
@@ -78,6 +85,7 @@ class ExportDialog(QDialog):
         grid.setContentsMargins(0, 0, 0, 0)
         self.styled = QCheckBox("Draw with the stroke style (slower)")
         self.styled.setChecked(styled)
+        self.layers = QCheckBox("Also write each layer (lines, colour, details)")
         self.folder = QLineEdit(str(folder))
         browse = QPushButton("Browse…")
         browse.clicked.connect(self._browse)
@@ -89,6 +97,7 @@ class ExportDialog(QDialog):
         form.addRow("Size", self.size)
         form.addRow("Formats", formats)
         form.addRow("", self.styled)
+        form.addRow("", self.layers)
         form.addRow("Folder", where)
         self.progress = QProgressBar()
         self.progress.setRange(0, frames)
@@ -115,7 +124,7 @@ class ExportDialog(QDialog):
             last=self.last.value() - 1, size=self.size.value(),
             formats=tuple(n for n, b in self.formats.items() if b.isChecked()),
             azimuth_deg=self.azimuth, styled=self.styled.isChecked(),
-            fps=self.scene.motion.fps)
+            layers=self.layers.isChecked(), fps=self.fps)
 
     def _browse(self) -> None:
         folder = QFileDialog.getExistingDirectory(self, "Export to folder", self.folder.text())
@@ -129,8 +138,14 @@ class ExportDialog(QDialog):
     def start(self) -> None:
         """Start exporting with the dialog's settings, in the background."""
         settings = self.settings()
-        scene, style = self.scene, self.style
-        job = Job(lambda control: export_frames(scene, style, settings, control.progress,
+        try:
+            source = self.source()
+        except Exception as error:  # noqa: BLE001 - every failure is a dialog
+            from sheetanim_gui.jobs import error_message
+
+            self.error.emit("Cannot export", error_message(error))
+            return
+        job = Job(lambda control: export_frames(source, settings, control.progress,
                                                 control.check))
         job.signals.progress.connect(self._progress)
         job.signals.finished.connect(self._done)

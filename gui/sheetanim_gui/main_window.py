@@ -25,9 +25,10 @@ from PySide6.QtWidgets import (
     QToolButton,
 )
 
-from sheetanim.errors import SheetanimError
+from sheetanim.errors import InputError, SheetanimError
 from sheetanim.stroke_styles import STYLE_NAMES
 from sheetanim_gui.document import DRAWN_STYLE, Document, new_project, read_sheets
+from sheetanim_gui.export import ExportSource, sheet_views_only
 from sheetanim_gui.export_dialog import ExportDialog
 from sheetanim_gui.icons import colour_swatch, icon
 from sheetanim_gui.jobs import Job, error_message
@@ -137,7 +138,7 @@ class MainWindow(QMainWindow):
         self._action("motion", "Load &Motion (BVH)…", self.choose_motion, "Ctrl+M",
                      "Load a BVH motion to animate the character", icon("motion"))
         self._action("export", "&Export…", self.open_export, "Ctrl+E",
-                     "Export frames as PNG, SVG, GIF or a sprite sheet", icon("export"))
+                     "Export frames as PNG, SVG, MP4, GIF or a sprite sheet", icon("export"))
         self._action("quit", "&Quit", self.close, QKeySequence.Quit)
         undo = self.doc.undo_stack.createUndoAction(self, "&Undo")
         undo.setShortcut(QKeySequence.Undo)
@@ -551,15 +552,36 @@ class MainWindow(QMainWindow):
         job.signals.failed.connect(lambda _: self.actions["register"].setEnabled(True))
         return job
 
+    def export_source(self) -> ExportSource:
+        """The document's state for an export: a snapshot, the corrected motion and the sheet
+        with its painted colours."""
+        from sheetanim_gui.colour_layer import painted_sheet
+
+        doc = self.doc
+        project, motion = doc.snapshot(), doc.motion()
+        if motion is None:
+            raise InputError("no motion is loaded: File > Load Motion", argument="motion")
+        sheet = doc.sheet_of("front")
+        if len(doc.sheets) > 1:
+            project = sheet_views_only(project, sheet.views)
+        return ExportSource(project, motion, painted_sheet(sheet.pixels, doc.colours[sheet.key]),
+                            doc.style)
+
     def open_export(self) -> ExportDialog | None:
         scene = self.preview.scene()
         if scene is None:
             self.show_error("Nothing to export", "Load a motion first (File > Load Motion).")
             return None
+        if self.doc.registration is None:
+            self.show_error("Register the character first",
+                            "Exported frames draw the registered mesh with the sheet's colours "
+                            "and details: choose Character > Register Mesh (Ctrl+R), then "
+                            "export.")
+            return None
         folder = (self.doc.path.parent if self.doc.path else Path.cwd()) / \
             f"{self.doc.project.name}_frames"
-        dialog = ExportDialog(scene, self.preview.style_spec(), folder,
-                              float(self.preview.azimuth.value()),
+        dialog = ExportDialog(self.export_source, scene.motion.frames, scene.motion.fps,
+                              folder, float(self.preview.azimuth.value()),
                               self.preview.styled.isChecked(), self)
         dialog.error.connect(self.show_error)
         dialog.exported.connect(lambda files: self.statusBar().showMessage(

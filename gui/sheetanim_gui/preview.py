@@ -31,6 +31,7 @@ from sheetanim_gui.frame_preview import (
     StyleSpec,
     draw_curves,
     draw_strokes,
+    frame_camera,
     frame_curves,
     styled_strokes,
 )
@@ -134,9 +135,15 @@ class PreviewRenderer(QThread):
 
 
 class FrameDisplay(QWidget):
-    """Shows the latest frame, fitted and centred; horizontal drags orbit the camera."""
+    """Shows the latest frame, fitted and centred.
+
+    Horizontal drags orbit the camera; in correction mode (``correcting``) the frame's joints
+    are drawn as handles and dragging one emits ``jointMoved(joint, x, y)`` on release, in the
+    frame image's pixels.
+    """
 
     orbit = Signal(float)  # degrees of azimuth to add
+    jointMoved = Signal(str, float, float)
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
@@ -145,13 +152,38 @@ class FrameDisplay(QWidget):
         self.caption = ""
         self.setMinimumSize(260, 260)
         self._drag: QPointF | None = None
+        self.correcting = False
+        self.image_size = 512
+        #: joint name -> (x, y) frame-image pixels of the frame shown
+        self.handles: dict[str, tuple[float, float]] = {}
+        self.dragging: tuple[str, QPointF] | None = None  # joint and its widget position
         self.setCursor(Qt.CursorShape.SizeHorCursor)
+
+    def set_correcting(self, on: bool) -> None:
+        self.correcting = bool(on)
+        self.dragging = None
+        self.setCursor(Qt.CursorShape.CrossCursor if on else Qt.CursorShape.SizeHorCursor)
+        self.update()
+
+    def target(self) -> QRectF:
+        side = min(self.width(), self.height()) - 16
+        return QRectF((self.width() - side) / 2, (self.height() - side) / 2, side, side)
+
+    def to_widget(self, x: float, y: float) -> QPointF:
+        """Widget point of a frame-image pixel position."""
+        t = self.target()
+        scale = t.width() / self.image_size
+        return QPointF(t.left() + x * scale, t.top() + y * scale)
+
+    def to_image(self, point: QPointF) -> tuple[float, float]:
+        t = self.target()
+        scale = self.image_size / t.width()
+        return ((point.x() - t.left()) * scale, (point.y() - t.top()) * scale)
 
     def paintEvent(self, event) -> None:
         painter = QPainter(self)
         painter.fillRect(self.rect(), QColor(74, 77, 82))
-        side = min(self.width(), self.height()) - 16
-        target = QRectF((self.width() - side) / 2, (self.height() - side) / 2, side, side)
+        target = self.target()
         painter.fillRect(target, QColor(255, 255, 255))
         painter.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform)
         if self.image is not None:
@@ -161,6 +193,8 @@ class FrameDisplay(QWidget):
             painter.drawText(target.adjusted(20, 20, -20, -20),
                              Qt.AlignmentFlag.AlignCenter | Qt.TextFlag.TextWordWrap,
                              self.message)
+        if self.correcting and self.image is not None:
+            self._paint_handles(painter)
         if self.caption:
             painter.setPen(QColor(90, 90, 100))
             painter.setFont(QFont(self.font().family(), 9))
@@ -168,17 +202,66 @@ class FrameDisplay(QWidget):
                              Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignTop,
                              self.caption)
 
+    def _paint_handles(self, painter: QPainter) -> None:
+        from sheetanim_gui.sheet_canvas import side_colour
+
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        for name, (x, y) in self.handles.items():
+            p = self.to_widget(x, y)
+            painter.setPen(QColor(255, 255, 255))
+            painter.setBrush(side_colour(name))
+            painter.drawEllipse(p, 5.0, 5.0)
+        if self.dragging is not None:
+            name, p = self.dragging
+            start = self.to_widget(*self.handles[name])
+            pen = painter.pen()
+            pen.setColor(side_colour(name))
+            pen.setWidthF(2.0)
+            pen.setStyle(Qt.PenStyle.DashLine)
+            painter.setPen(pen)
+            painter.drawLine(start, p)
+            painter.setPen(QColor(255, 255, 255))
+            painter.setBrush(side_colour(name))
+            painter.drawEllipse(p, 7.0, 7.0)
+            painter.setPen(QColor(40, 40, 48))
+            painter.drawText(p + QPointF(10, -8), name.replace("_", " "))
+
+    def joint_at(self, point: QPointF, radius: float = 10.0) -> str | None:
+        """The handle nearest ``point`` within ``radius`` widget pixels."""
+        best, best_d = None, radius
+        for name, (x, y) in self.handles.items():
+            q = self.to_widget(x, y)
+            d = ((q.x() - point.x()) ** 2 + (q.y() - point.y()) ** 2) ** 0.5
+            if d <= best_d:
+                best, best_d = name, d
+        return best
+
     def mousePressEvent(self, event) -> None:
+        if self.correcting:
+            name = self.joint_at(event.position())
+            self.dragging = None if name is None else (name, event.position())
+            self.update()
+            return
         self._drag = event.position()
 
     def mouseMoveEvent(self, event) -> None:
-        if self._drag is not None:
+        if self.dragging is not None:
+            self.dragging = (self.dragging[0], event.position())
+            self.update()
+        elif self._drag is not None:
             dx = event.position().x() - self._drag.x()
             self._drag = event.position()
             self.orbit.emit(dx * 0.5)
 
     def mouseReleaseEvent(self, event) -> None:
         self._drag = None
+        if self.dragging is not None:
+            name, start = self.dragging[0], self.to_widget(*self.handles[self.dragging[0]])
+            self.dragging = None
+            end = event.position()
+            self.update()
+            if abs(end.x() - start.x()) + abs(end.y() - start.y()) > 1.0:
+                self.jointMoved.emit(name, *self.to_image(end))
 
 
 class PreviewPanel(QWidget):
@@ -217,6 +300,12 @@ class PreviewPanel(QWidget):
         self.styled = QCheckBox("Draw with strokes")
         self.styled.setToolTip("Redraw each frame with the chosen stroke style (slower)")
         self.styled.toggled.connect(lambda _: self.refresh())
+        self.correct = QPushButton("Correct Pose")
+        self.correct.setCheckable(True)
+        self.correct.setToolTip("Drag a joint of this frame to correct the pose from this "
+                                "frame on (undo with Ctrl+Z)")
+        self.correct.toggled.connect(self._correcting)
+        self.display.jointMoved.connect(self.correct_joint)
         controls = QHBoxLayout()
         for w in (self.front, self.side):
             controls.addWidget(w)
@@ -228,13 +317,18 @@ class PreviewPanel(QWidget):
         layout.addWidget(title)
         layout.addWidget(self.display, 1)
         layout.addLayout(controls)
-        layout.addWidget(self.styled)
+        options = QHBoxLayout()
+        options.addWidget(self.styled)
+        options.addStretch(1)
+        options.addWidget(self.correct)
+        layout.addLayout(options)
 
         for signal in (doc.projectChanged, doc.motionChanged, doc.registrationChanged):
             signal.connect(self._scene_changed)
         doc.styleChanged.connect(lambda _: self._style_changed())
         doc.strokesChanged.connect(lambda layer, view: self._style_changed())
         doc.frameChanged.connect(lambda _: self.refresh())
+        doc.editsChanged.connect(self._motion_changed)
 
     def set_azimuth(self, degrees: float) -> None:
         wrapped = (degrees + 180.0) % 360.0 - 180.0
@@ -264,6 +358,43 @@ class PreviewPanel(QWidget):
         self.display.image = None
         self.refresh()
 
+    def _motion_changed(self) -> None:
+        """The corrections changed: redraw, keeping the old frame until the new one is in."""
+        self._scene = None
+        self.refresh()
+
+    def _correcting(self, on: bool) -> None:
+        self.display.set_correcting(on)
+        self.refresh()
+
+    def frame_camera(self, frame: int | None = None):
+        """The camera the preview shows ``frame`` (default the current one) with."""
+        scene = self.scene()
+        frame = self.doc.frame if frame is None else frame
+        return frame_camera(scene, min(frame, scene.motion.frames - 1), self.frame_view())
+
+    def joint_pixels(self, frame: int | None = None) -> dict[str, tuple[float, float]]:
+        """Joints (chain ends left out) in the preview's pixels at ``frame``."""
+        from sheetanim.skeleton import END_JOINTS
+
+        scene = self.scene()
+        if scene is None:
+            return {}
+        frame = min(self.doc.frame if frame is None else frame, scene.motion.frames - 1)
+        pixels = self.frame_camera(frame).project(scene.motion.positions[frame])
+        names = scene.motion.skeleton.names
+        return {n: (float(x), float(y)) for n, (x, y) in zip(names, pixels, strict=True)
+                if n not in END_JOINTS}
+
+    def correct_joint(self, joint: str, x: float, y: float) -> None:
+        """Move ``joint`` of the current frame to pixel (x, y): an edit from this frame on."""
+        from sheetanim.skeleton_edits import SkeletonEdit
+
+        if self.scene() is None:
+            return
+        frame = min(self.doc.frame, self.scene().motion.frames - 1)
+        self.doc.add_edit(SkeletonEdit(frame, joint, (x, y), self.frame_camera(frame)))
+
     def _style_changed(self) -> None:
         self._style = None
         if self.styled.isChecked():
@@ -280,6 +411,10 @@ class PreviewPanel(QWidget):
         self._serial += 1
         style = self.style_spec() if self.styled.isChecked() else None
         frame = min(self.doc.frame, scene.motion.frames - 1)
+        self.display.image_size = self.size_px
+        if self.display.correcting:
+            self.display.handles = self.joint_pixels(frame)
+            self.display.update()
         self.renderer.request(PreviewRequest(self._serial, scene, frame, self.frame_view(),
                                              style, time.perf_counter()))
 

@@ -34,3 +34,15 @@ def example(window, qtbot):
     return window
 
 
+
+
+@pytest.fixture
+def registered(example, qtbot):
+    """The example sheet registered, with the bundled walk loaded."""
+    from tests.gui.gui_helpers import WALK
+
+    example.register()
+    qtbot.waitUntil(lambda: not example.jobs, timeout=120000)
+    assert example.last_error is None and example.doc.registration is not None
+    assert example.load_motion(WALK)
+    return example

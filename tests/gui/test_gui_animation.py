@@ -10,7 +10,7 @@ import pytest
 from PySide6.QtWidgets import QApplication
 
 from sheetanim.io.project_file import load_project
-from tests.gui.gui_helpers import WALK, close_window, make_window
+from tests.gui.gui_helpers import SHEET, WALK, close_window, make_window
 
 
 def _shown_frames(window):
@@ -63,36 +63,89 @@ def test_shared_bvh_mapping_can_be_fixed(example, qtbot, shared_data):
     assert panel.combos["head"].currentText() == "Head"
 
 
-def test_export_ten_frames_to_png_and_svg(example, qtbot, tmp_path):
+def _over_white(path):
+    """(H, W, 3) int: an exported RGBA frame over white paper."""
+    image = iio.imread(path).astype(float)
+    alpha = image[..., 3:4] / 255.0 if image.shape[-1] == 4 else 1.0
+    return (image[..., :3] * alpha + 255.0 * (1.0 - alpha)).round().astype(int)
+
+
+def _shirt_colour():
+    """The example sheet's shirt fill (front view, middle of the chest)."""
+    return iio.imread(SHEET)[333, 390, :3].astype(int)
+
+
+def test_export_needs_a_registered_character(example):
     example.load_motion(WALK)
-    dialog = example.open_export()
+    assert example.open_export() is None
+    assert example.last_error[0] == "Register the character first"
+
+
+def test_export_ten_frames_to_png_svg_and_mp4_with_the_sheet_colours(registered, qtbot,
+                                                                      tmp_path):
+    dialog = registered.open_export()
     dialog.first.setValue(3)
     dialog.last.setValue(12)
     dialog.size.setValue(256)
-    dialog.folder.setText(str(tmp_path / "frames"))
-    assert not dialog.formats["mp4"].isEnabled() or dialog.formats["mp4"].isChecked() is False
+    dialog.folder.setText(str(tmp_path / "out"))
+    assert dialog.formats["mp4"].isEnabled()  # imageio-ffmpeg is a dependency
+    dialog.formats["mp4"].setChecked(True)
+    exported = []
+    dialog.exported.connect(exported.append)
     dialog.start()
     assert dialog.running and not dialog.export_button.isEnabled()
     qtbot.waitUntil(lambda: not dialog.running, timeout=120000)
-    assert example.last_error is None, example.last_error
-    pngs = sorted((tmp_path / "frames").glob("*.png"))
-    svgs = sorted((tmp_path / "frames").glob("*.svg"))
-    assert [p.name for p in pngs] == [f"frame_{n:04d}.png" for n in range(3, 13)]
+    assert registered.last_error is None, registered.last_error
+    out = tmp_path / "out"
+    pngs = sorted((out / "frames").glob("*.png"))
+    svgs = sorted((out / "svg").glob("*.svg"))
+    assert [p.name for p in pngs] == [f"frame_{n:06d}.png" for n in range(2, 12)]
     assert len(svgs) == 10 and dialog.progress.value() == 10
-    image = iio.imread(pngs[0])
-    assert image.shape == (256, 256, 3) and (image < 100).any() and (image == 255).mean() > 0.8
+    assert set(exported[0]) >= set(pngs) | set(svgs) | {out / "animation.mp4"}
+    video = iio.imread(out / "animation.mp4")
+    assert video.shape[0] == 10 and video.shape[1:3] == (256, 256)
+    image = _over_white(pngs[0])
+    assert image.shape == (256, 256, 3) and (image == 255).all(axis=-1).mean() > 0.6
+    shirt = np.abs(image - _shirt_colour()).max(axis=-1) < 30
+    assert shirt.sum() > 200  # the shirt is filled with the sheet's red, not just outlined
+    assert (image.max(axis=-1) < 60).sum() > 50  # and the lines are still drawn
     text = svgs[0].read_text()
     assert text.count("<path") > 3 and 'viewBox="0 0 256 256"' in text
-    first, last = iio.imread(pngs[0]), iio.imread(pngs[-1])
-    assert (first != last).any()  # the figure moves
+    assert (iio.imread(pngs[0]) != iio.imread(pngs[-1])).any()  # the figure moves
     dialog.close()
 
 
-def test_export_cancel_and_gif_sprites(example, qtbot, tmp_path):
-    example.load_motion(WALK)
-    dialog = example.open_export()
+def test_painted_colours_reach_the_export(registered, qtbot, tmp_path):
+    from sheetanim_gui.colour_layer import fill_patch
+
+    doc = registered.doc
+    sheet = doc.sheet_of("front")
+    green = (40, 200, 60, 255)
+    # Fill the front shirt (the region of the sheet's red around the chest point).
+    doc.paint(sheet.key, fill_patch(sheet.pixels, doc.colours[sheet.key], (390, 333), green),
+              "Fill")
+    expected = _shirt_colour() * np.array(green[:3]) // 255  # paint multiplied under lines
+    source = registered.export_source()
+    assert np.abs(source.sheet_image[333, 390].astype(int) - expected).max() <= 1
+    dialog = registered.open_export()
+    dialog.last.setValue(1)
+    dialog.size.setValue(256)
+    dialog.formats["svg"].setChecked(False)
+    dialog.folder.setText(str(tmp_path / "painted"))
+    dialog.start()
+    qtbot.waitUntil(lambda: not dialog.running, timeout=60000)
+    assert registered.last_error is None, registered.last_error
+    image = _over_white(tmp_path / "painted" / "frames" / "frame_000000.png")
+    painted = (np.abs(image - expected).max(axis=-1) < 30).sum()
+    red = (np.abs(image - _shirt_colour()).max(axis=-1) < 30).sum()
+    # The front of the shirt takes the paint; the side view's red still shows on the flank.
+    assert painted > 200 and painted > 2 * red
+    dialog.close()
+
+
+def test_export_cancel_and_gif_sprites(registered, qtbot, tmp_path):
+    dialog = registered.open_export()
     dialog.size.setValue(128)
-    dialog.formats["png"].setChecked(False)
     dialog.formats["svg"].setChecked(False)
     dialog.formats["gif"].setChecked(True)
     dialog.formats["sprites"].setChecked(True)
@@ -100,16 +153,18 @@ def test_export_cancel_and_gif_sprites(example, qtbot, tmp_path):
     dialog.folder.setText(str(tmp_path / "anim"))
     dialog.start()
     qtbot.waitUntil(lambda: not dialog.running, timeout=60000)
+    assert registered.last_error is None, registered.last_error
     assert iio.imread(tmp_path / "anim" / "animation.gif").shape[0] == 4
-    assert iio.imread(tmp_path / "anim" / "sprite_sheet.png").shape[:2] == (256, 256)
+    assert iio.imread(tmp_path / "anim" / "sprite_sheet.png").shape[0] >= 128
     dialog.last.setValue(33)
+    dialog.formats["gif"].setChecked(False)
+    dialog.formats["sprites"].setChecked(False)
     dialog.folder.setText(str(tmp_path / "cancelled"))
-    dialog.formats["png"].setChecked(True)
     dialog.start()
     dialog.cancel_button.click()
     qtbot.waitUntil(lambda: not dialog.running, timeout=60000)
     assert dialog.message.text() == "Export cancelled."
-    assert len(list((tmp_path / "cancelled").glob("*.png"))) < 33
+    assert len(list((tmp_path / "cancelled" / "frames").glob("*.png"))) < 33
     dialog.close()
 
 
