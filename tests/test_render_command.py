@@ -132,3 +132,35 @@ def test_every_shared_bvh_renders(project, shared_data, tmp_path, bvh):
                  "--frames", "0:3", "--no-progress"]) == 0
     frames = read_bvh(bvh).frames
     assert len(list((out / "frames").iterdir())) == min(3, frames)
+
+
+def test_skeleton_corrections_in_the_project_apply_from_their_frame(project, tmp_path):
+    import shutil
+
+    import imageio.v3 as iio
+    import numpy as np
+
+    from sheetanim.io.project_file import load_project, save_project
+    from sheetanim.retarget import retarget
+    from sheetanim.skeleton_edits import SkeletonEdit, edits_to_record
+
+    folder, _ = project
+    walk = REPO / "motions" / "walk.bvh"
+    edited = tmp_path / "edited.sheetanim"
+    shutil.copytree(folder, edited)
+    stored = load_project(edited)
+    motion = retarget(read_bvh(walk), stored.registered_mesh.skeleton).motion
+    wrist = motion.skeleton.index("left_wrist")
+    target = motion.positions[2, wrist] + np.array([0.0, 0.35, 0.1])
+    edit = SkeletonEdit(2, "left_wrist", target)
+    save_project(stored.with_extras(edits=edits_to_record([edit])), edited)
+    outs = {}
+    for name, proj in (("plain", folder), ("edited", edited)):
+        outs[name] = tmp_path / name
+        assert main(["render", str(proj), "--motion", str(walk), "--out", str(outs[name]),
+                     "--frames", "0:4", "--size", "96", "--no-smoothing",
+                     "--no-progress"]) == 0
+    frames = sorted(p.name for p in (outs["plain"] / "frames").iterdir())
+    same = [np.array_equal(iio.imread(outs["plain"] / "frames" / f),
+                           iio.imread(outs["edited"] / "frames" / f)) for f in frames]
+    assert same == [True, True, False, False]

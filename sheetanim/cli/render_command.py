@@ -93,6 +93,11 @@ def run(args: argparse.Namespace) -> int:
     project = load_project(args.project)
     registered_poses(project)  # fails early, naming `sheetanim register`
     motion = retarget(read_bvh(args.motion), project.registered_mesh.skeleton).motion
+    if project.extras.get("edits"):
+        # Skeleton corrections made in the application apply from their frame on.
+        from sheetanim.skeleton_edits import apply_skeleton_edits, edits_from_record
+
+        motion = apply_skeleton_edits(motion, edits_from_record(project.extras["edits"]))
     frames = parse_frame_range(args.frames, motion.frames)
     smoothing = None
     if not args.no_smoothing:
