@@ -108,11 +108,12 @@ def render_strokes(strokes: Sequence[Stroke], size: tuple[int, int], *, scale: f
             raise InputError(f"expected Stroke objects, item {n} is {type(stroke).__name__}",
                              argument="strokes")
         _composite(premultiplied, stroke, scale, supersample, min_width_px)
-    alpha = premultiplied[..., 3]
-    rgb = np.where(alpha[..., None] > 1e-6,
-                   premultiplied[..., :3] / np.maximum(alpha[..., None], 1e-6), 0.0)
-    out = np.concatenate([rgb, alpha[..., None]], axis=2)
-    return np.clip(np.rint(out * 255.0), 0, 255).astype(np.uint8)
+    out = np.zeros((height, width, 4), dtype=np.uint8)
+    ys, xs = np.nonzero(premultiplied[..., 3] > 1e-6)
+    drawn = premultiplied[ys, xs]
+    drawn[:, :3] /= np.maximum(drawn[:, 3:], 1e-6)
+    out[ys, xs] = np.clip(np.rint(drawn * 255.0), 0, 255).astype(np.uint8)
+    return out
 
 
 def _composite(premultiplied: np.ndarray, stroke: Stroke, scale: float, ss: int,
@@ -151,8 +152,15 @@ def _composite(premultiplied: np.ndarray, stroke: Stroke, scale: float, ss: int,
         if i + 1 < len(points) and length[i, 0] > 0:
             cv2.fillConvexPoly(coverage, quads[i], 255, lineType=cv2.LINE_8, shift=_SHIFT)
     cover = cv2.resize(coverage, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
-    a = cover.astype(np.float32) / 255.0 * np.float32(stroke.colour[3])
+    # Only covered pixels change (elsewhere the blend multiplies by exactly 1 and adds 0), and
+    # a stroke covers a sliver of its bounding box: blend just those.
+    ys, xs = np.nonzero(cover)
+    if not len(ys):
+        return
+    a = cover[ys, xs].astype(np.float32) / 255.0 * np.float32(stroke.colour[3])
     region = premultiplied[y0:y1, x0:x1]
+    pixels = region[ys, xs]
     keep = 1.0 - a
-    region[..., :3] = region[..., :3] * keep[..., None] + a[..., None] * stroke.colour[:3]
-    region[..., 3] = region[..., 3] * keep + a
+    pixels[:, :3] = pixels[:, :3] * keep[:, None] + a[:, None] * stroke.colour[:3]
+    pixels[:, 3] = pixels[:, 3] * keep + a
+    region[ys, xs] = pixels
