@@ -208,20 +208,26 @@ def composite_layers(layers: Sequence[np.ndarray | None]) -> np.ndarray:
     if not present:
         raise InputError("expected at least one layer", argument="layers")
     shape = present[0].shape
-    rgb = np.zeros(shape[:2] + (3,), np.float32)  # premultiplied
-    alpha = np.zeros(shape[:2], np.float32)
+    drawn = np.zeros(shape[:2], bool)
     for layer in present:
         if layer.shape != shape or layer.dtype != np.uint8:
             raise InputError(f"expected uint8 layers of shape {shape}, got {layer.dtype} "
                              f"{layer.shape}", argument="layers")
-        a = layer[..., 3].astype(np.float32) / 255.0
+        drawn |= layer[..., 3] > 0
+    # The figure covers a small part of the frame; pixels no layer touches stay transparent.
+    ys, xs = np.nonzero(drawn)
+    rgb = np.zeros((len(ys), 3), np.float32)  # premultiplied
+    alpha = np.zeros(len(ys), np.float32)
+    for layer in present:
+        pixels = layer[ys, xs]
+        a = pixels[:, 3].astype(np.float32) / 255.0
         keep = 1.0 - a
-        rgb = rgb * keep[..., None] + layer[..., :3].astype(np.float32) * a[..., None]
+        rgb = rgb * keep[:, None] + pixels[:, :3].astype(np.float32) * a[:, None]
         alpha = alpha * keep + a
     out = np.zeros(shape[:2] + (4,), np.uint8)
     seen = alpha > 1e-6
-    out[..., :3][seen] = np.clip(np.rint(rgb[seen] / alpha[seen, None]), 0, 255)
-    out[..., 3] = np.clip(np.rint(alpha * 255.0), 0, 255).astype(np.uint8)
+    out[ys[seen], xs[seen], :3] = np.clip(np.rint(rgb[seen] / alpha[seen, None]), 0, 255)
+    out[ys, xs, 3] = np.clip(np.rint(alpha * 255.0), 0, 255).astype(np.uint8)
     return out
 
 
