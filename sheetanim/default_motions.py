@@ -54,28 +54,18 @@ def _gait(skeleton: Skeleton, leg_keys: list[tuple[float, float, float, float]],
           arm_swing: float, elbow: float, lean: float, period: float, fps: float,
           twist: float) -> Motion:
     """A symmetric gait from the left leg's (phase, hip, knee, ankle) flexion keys."""
-    keys = []
-    for phase, hip, knee, ankle in leg_keys:
-        # The right leg runs half a cycle behind; find its keys by sampling the left's.
-        angles = {
-            "left_hip": (hip, 0.0, 0.0),
-            "left_knee": (knee, 0.0, 0.0),
-            "left_ankle": (ankle, 0.0, 0.0),
-        }
-        keys.append((phase, angles))
-    # Build the full key set at the union of both legs' phases by shifting.
-    phases = sorted({p for p, _ in keys} | {(p + 0.5) % 1.0 for p, _ in keys})
-    left = {p: a for p, a in keys}
+    table = np.array(sorted(leg_keys), dtype=np.float64)  # (k, 4)
+    # The right leg runs half a cycle behind: key both legs at the union of their phases.
+    phases = sorted(set(table[:, 0]) | {(p + 0.5) % 1.0 for p in table[:, 0]})
+    wrapped_phase = np.concatenate([table[:, 0] - 1, table[:, 0], table[:, 0] + 1])
+    wrapped = np.concatenate([table[:, 1:]] * 3)
 
     def leg_at(phase: float) -> dict[str, tuple[float, float, float]]:
-        # Periodic linear lookup between the left leg's own keys (used for half-shift keys).
-        ps = np.array(sorted(left))
-        vals = np.array([[left[p]["left_hip"][0], left[p]["left_knee"][0],
-                          left[p]["left_ankle"][0]] for p in ps])
-        ext_p = np.concatenate([ps - 1, ps, ps + 1])
-        ext_v = np.concatenate([vals, vals, vals])
-        h, k, a = (np.interp(phase, ext_p, ext_v[:, i]) for i in range(3))
-        return {"left_hip": (h, 0, 0), "left_knee": (k, 0, 0), "left_ankle": (a, 0, 0)}
+        # Periodic linear lookup between the left leg's own keys.
+        hip, knee, ankle = (float(np.interp(phase, wrapped_phase, wrapped[:, i]))
+                            for i in range(3))
+        return {"left_hip": (hip, 0.0, 0.0), "left_knee": (knee, 0.0, 0.0),
+                "left_ankle": (ankle, 0.0, 0.0)}
 
     out = []
     for p in phases:
