@@ -50,7 +50,7 @@ from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.joint_placement import REQUIRED_SHEET_JOINTS
 from sheetanim.pose_refinement import refine_poses
-from sheetanim.retarget.directions import _world_rotations
+from sheetanim.retarget.directions import world_rotations_from_points
 from sheetanim.sheet import ViewJoints
 from sheetanim.skeleton import CANONICAL_JOINTS, Skeleton, canonical_skeleton
 from sheetanim.view_pose import ViewPose
@@ -230,7 +230,7 @@ def _solve(skeleton: Skeleton, directions: np.ndarray, lengths: np.ndarray,
     shoulders = unit(points["left_shoulder"] - points["right_shoulder"])
     lateral = {"pelvis": hips, "spine": unit(hips + shoulders), "chest": shoulders,
                "neck": shoulders, "head": shoulders}
-    world = _world_rotations(skeleton, points, lateral, frames)
+    world = world_rotations_from_points(skeleton, points, lateral, frames)
     local = world.copy()
     for j in range(1, n):
         local[:, j] = np.swapaxes(world[:, skeleton.parents[j]], -1, -2) @ world[:, j]

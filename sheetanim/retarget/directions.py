@@ -281,7 +281,7 @@ def _check(source: BvhData, skeleton: Skeleton, mapping: JointMapping) -> None:
                          argument="mapping", path=source.path)
 
 
-def _world_rotations(skeleton: Skeleton, points: dict[str, np.ndarray],
+def world_rotations_from_points(skeleton: Skeleton, points: dict[str, np.ndarray],
                      lateral: dict[str, np.ndarray], frames: int) -> np.ndarray:
     """(F, J, 3, 3) world rotation of each template joint, top-down over the hierarchy.
 
@@ -402,7 +402,7 @@ def retarget(
                "chest": shoulders_left, "neck": _unit(shoulders_left + _unit(head_left)),
                "head": head_left}
 
-    world = _world_rotations(skeleton, points, lateral, frames)
+    world = world_rotations_from_points(skeleton, points, lateral, frames)
     n = len(skeleton)
     rest = skeleton.rest_positions
     hips = [skeleton.index("left_hip"), skeleton.index("right_hip")]
