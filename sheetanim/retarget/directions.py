@@ -282,7 +282,7 @@ def _check(source: BvhData, skeleton: Skeleton, mapping: JointMapping) -> None:
 
 
 def world_rotations_from_points(skeleton: Skeleton, points: dict[str, np.ndarray],
-                     lateral: dict[str, np.ndarray], frames: int) -> np.ndarray:
+                                lateral: dict[str, np.ndarray], frames: int) -> np.ndarray:
     """(F, J, 3, 3) world rotation of each template joint, top-down over the hierarchy.
 
     ``points`` are the source points (canonical axes) of the canonical joints, ``lateral``
