@@ -12,7 +12,6 @@ from tests.shared_files import SHARED_DATA
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 
-
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     """``../shared/data`` beside the checkout; skips the test when it is absent."""
@@ -20,3 +19,16 @@ def shared_data() -> Path:
     if not root.is_dir():
         pytest.skip(f"shared data not found at {root}")
     return root
+
+
+@pytest.fixture(scope="session")
+def renderer():
+    """One offscreen renderer for the whole session; skips where no EGL context can be made."""
+    from sheetanim.render import FrameRenderer, RenderUnavailableError
+
+    try:
+        r = FrameRenderer()
+    except RenderUnavailableError as exc:
+        pytest.skip(str(exc))
+    yield r
+    r.close()

@@ -7,14 +7,7 @@ import pytest
 from test_shape_fitting import drawn_views
 
 from sheetanim.body_shape_fitting import bone_scale_for, fit_body_shape, onto_skeleton
-from sheetanim.render import FrameRenderer
 from sheetanim.template import BodyShape, load_template, reshape
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    with FrameRenderer() as r:
-        yield r
 
 
 def test_bone_scale_for_recovers_lengths():

@@ -19,18 +19,8 @@ from sheetanim.bone_curves import (
 )
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
-from sheetanim.render import FrameBuffers, FrameRenderer, RenderUnavailableError
+from sheetanim.render import FrameBuffers
 from sheetanim.skinning import skin
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    try:
-        r = FrameRenderer()
-    except RenderUnavailableError as exc:
-        pytest.skip(str(exc))
-    yield r
-    r.close()
 
 
 def _boxes(front_bone: int, back_bone: int):

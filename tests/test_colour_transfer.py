@@ -23,22 +23,11 @@ from sheetanim.io.joints_file import read_joints_file
 from sheetanim.io.sheet_image import read_sheet_image
 from sheetanim.motion import Motion
 from sheetanim.registration import register_sheet
-from sheetanim.render import FrameRenderer, RenderUnavailableError
 from sheetanim.sheet_tracing import trace_views
 from sheetanim.skinning import skin
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 PALETTE = dict(CharacterDesign.preset("hero").colours)
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    try:
-        r = FrameRenderer()
-    except RenderUnavailableError as exc:
-        pytest.skip(str(exc))
-    yield r
-    r.close()
 
 
 @pytest.fixture(scope="module")

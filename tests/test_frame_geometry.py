@@ -5,14 +5,7 @@ from sheetanim.camera import Camera
 from sheetanim.default_motions import default_motion
 from sheetanim.errors import InputError
 from sheetanim.frame_geometry import iter_frame_geometry
-from sheetanim.render import FrameRenderer
 from sheetanim.template import load_template
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    with FrameRenderer() as r:
-        yield r
 
 
 def test_pipelined_frames_equal_serial_frames(renderer):

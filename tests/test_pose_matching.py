@@ -208,14 +208,6 @@ def test_real_drawings_front_only(shared_data, char):
     assert np.all(m.bone_scale > 0.1) and np.all(m.bone_scale < 3.0)
 
 
-@pytest.fixture(scope="module")
-def renderer():
-    from sheetanim.render import FrameRenderer
-
-    with FrameRenderer() as r:
-        yield r
-
-
 @pytest.mark.parametrize("preset", ["hero", "chibi", "heavy", "lanky"])
 def test_generated_sheets_same_pose(renderer, preset):
     from sheetanim.examples.character_design import CharacterDesign

@@ -8,16 +8,9 @@ from sheetanim.examples.character_design import CharacterDesign
 from sheetanim.io.joints_file import read_joints_file
 from sheetanim.io.sheet_image import read_sheet_image
 from sheetanim.registration import pose_from_record, register_sheet
-from sheetanim.render import FrameRenderer
 from sheetanim.shape_fitting import render_silhouette
 from sheetanim.sheet_tracing import trace_views
 from sheetanim.skinning import skin
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    with FrameRenderer() as r:
-        yield r
 
 
 def _generated(name, side_pose, renderer):

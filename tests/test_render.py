@@ -17,16 +17,6 @@ from sheetanim.render import FrameBuffers, FrameRenderer, RenderUnavailableError
 
 
 @pytest.fixture(scope="module")
-def renderer():
-    try:
-        r = FrameRenderer()
-    except RenderUnavailableError as exc:
-        pytest.skip(str(exc))
-    yield r
-    r.close()
-
-
-@pytest.fixture(scope="module")
 def sphere():
     s = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
     bones = np.where(s.triangles_center[:, 0] > 0, 3, 1)

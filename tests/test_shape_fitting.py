@@ -9,7 +9,6 @@ from scipy.spatial.transform import Rotation
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
-from sheetanim.render import FrameRenderer
 from sheetanim.shape_fitting import ShapeFit, fit_shape, render_silhouette, silhouette_iou
 from sheetanim.sheet import SheetView
 from sheetanim.silhouette_matching import outer_outline
@@ -19,12 +18,6 @@ from sheetanim.view_pose import ViewPose
 
 A_POSE = {"left_shoulder": ("z", -55.0), "right_shoulder": ("z", 55.0),
           "left_hip": ("z", 6.0), "right_hip": ("z", -6.0)}
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    with FrameRenderer() as r:
-        yield r
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,6 @@ from sheetanim.examples import (
     generate_model_sheet,
 )
 from sheetanim.io.joints_file import read_joints_file
-from sheetanim.render import FrameRenderer
 from sheetanim.skeleton import CANONICAL_JOINTS, END_JOINTS
 from sheetanim.skinning import skin
 from sheetanim.template import BodyShape
@@ -27,12 +26,6 @@ from sheetanim.template import BodyShape
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 SMALL = 360  # figure height for most tests: fast, still many pixels per limb
 INK_LUMA = 80  # darker than any fill except near-black shoes/hair, which lie inside the mask
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    with FrameRenderer() as r:
-        yield r
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,6 @@ import trimesh
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
-from sheetanim.render import FrameRenderer
 from sheetanim.silhouette_matching import (
     MeshEdges,
     SilhouetteVertices,
@@ -20,12 +19,6 @@ from sheetanim.silhouette_matching import (
     signed_area,
     silhouette_vertices,
 )
-
-
-@pytest.fixture(scope="module")
-def renderer():
-    with FrameRenderer() as r:
-        yield r
 
 
 def test_mesh_edges_of_a_closed_mesh():
