@@ -266,24 +266,34 @@ class FrameRenderer:
             self._loc_bones = gl.glGetUniformLocation(program, "face_bones")
         return program
 
+    def _build_framebuffer(self, width: int, height: int,
+                           colour_formats: tuple[int, ...]) -> tuple[int, ...]:
+        """A single-sample framebuffer: one render target per format plus a depth buffer.
+
+        Returns ``(fbo, *colour renderbuffers, depth renderbuffer)``.
+        """
+        gl = self._gl
+        fbo = gl.glGenFramebuffers(1)
+        renderbuffers = [int(rb) for rb in gl.glGenRenderbuffers(len(colour_formats) + 1)]
+        attachments = [gl.GL_COLOR_ATTACHMENT0 + i for i in range(len(colour_formats))]
+        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, fbo)
+        for rb, fmt, attach in zip(renderbuffers, (*colour_formats, gl.GL_DEPTH_COMPONENT32F),
+                                   (*attachments, gl.GL_DEPTH_ATTACHMENT), strict=True):
+            gl.glBindRenderbuffer(gl.GL_RENDERBUFFER, rb)
+            gl.glRenderbufferStorage(gl.GL_RENDERBUFFER, fmt, width, height)
+            gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, attach, gl.GL_RENDERBUFFER, rb)
+        gl.glDrawBuffers(len(attachments), attachments)
+        status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
+        if status != gl.GL_FRAMEBUFFER_COMPLETE:
+            raise RenderUnavailableError(f"GL framebuffer incomplete (status {status})")
+        return (fbo, *renderbuffers)
+
     def _framebuffer(self, width: int, height: int) -> int:
         key = (width, height)
         if key not in self._framebuffers:
             gl = self._gl
-            fbo = gl.glGenFramebuffers(1)
-            colour_depth, colour_bone, depth_rb = gl.glGenRenderbuffers(3)
-            gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, fbo)
-            for rb, fmt, attach in ((colour_depth, gl.GL_R32F, gl.GL_COLOR_ATTACHMENT0),
-                                    (colour_bone, gl.GL_R16I, gl.GL_COLOR_ATTACHMENT1),
-                                    (depth_rb, gl.GL_DEPTH_COMPONENT32F, gl.GL_DEPTH_ATTACHMENT)):
-                gl.glBindRenderbuffer(gl.GL_RENDERBUFFER, rb)
-                gl.glRenderbufferStorage(gl.GL_RENDERBUFFER, fmt, width, height)
-                gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, attach, gl.GL_RENDERBUFFER, rb)
-            gl.glDrawBuffers(2, [gl.GL_COLOR_ATTACHMENT0, gl.GL_COLOR_ATTACHMENT1])
-            status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
-            if status != gl.GL_FRAMEBUFFER_COMPLETE:
-                raise RenderUnavailableError(f"GL framebuffer incomplete (status {status})")
-            self._framebuffers[key] = (fbo, colour_depth, colour_bone, depth_rb)
+            self._framebuffers[key] = self._build_framebuffer(width, height,
+                                                              (gl.GL_R32F, gl.GL_R16I))
         return self._framebuffers[key][0]
 
     def _upload_topology(self, faces: np.ndarray, face_bones: np.ndarray, n_vertices: int):
@@ -496,20 +506,8 @@ class FrameRenderer:
         key = (width, height)
         if key not in self._colour_framebuffers:
             gl = self._gl
-            fbo = gl.glGenFramebuffers(1)
-            colour_rb, face_rb, depth_rb = gl.glGenRenderbuffers(3)
-            gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, fbo)
-            for rb, fmt, attach in ((colour_rb, gl.GL_RGBA8, gl.GL_COLOR_ATTACHMENT0),
-                                    (face_rb, gl.GL_R32I, gl.GL_COLOR_ATTACHMENT1),
-                                    (depth_rb, gl.GL_DEPTH_COMPONENT32F, gl.GL_DEPTH_ATTACHMENT)):
-                gl.glBindRenderbuffer(gl.GL_RENDERBUFFER, rb)
-                gl.glRenderbufferStorage(gl.GL_RENDERBUFFER, fmt, width, height)
-                gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, attach, gl.GL_RENDERBUFFER, rb)
-            gl.glDrawBuffers(2, [gl.GL_COLOR_ATTACHMENT0, gl.GL_COLOR_ATTACHMENT1])
-            status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
-            if status != gl.GL_FRAMEBUFFER_COMPLETE:
-                raise RenderUnavailableError(f"GL framebuffer incomplete (status {status})")
-            self._colour_framebuffers[key] = (fbo, colour_rb, face_rb, depth_rb)
+            self._colour_framebuffers[key] = self._build_framebuffer(
+                width, height, (gl.GL_RGBA8, gl.GL_R32I))
         return self._colour_framebuffers[key][0]
 
     def _upload_colour_topology(self, faces: np.ndarray, n_vertices: int) -> None:
