@@ -266,6 +266,26 @@ class FrameRenderer:
             self._loc_bones = gl.glGetUniformLocation(program, "face_bones")
         return program
 
+    def _begin_pass(self, framebuffer: int, width: int, height: int) -> None:
+        """Bind ``framebuffer`` with the state every pass shares: exact ids, no blending."""
+        gl = self._gl
+        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, framebuffer)
+        gl.glViewport(0, 0, width, height)
+        gl.glDisable(gl.GL_CULL_FACE)
+        gl.glDisable(gl.GL_BLEND)
+        gl.glDisable(gl.GL_MULTISAMPLE)
+        gl.glEnable(gl.GL_DEPTH_TEST)
+        gl.glDepthFunc(gl.GL_LESS)
+
+    def _camera_uniforms(self, view_location: int, projection_location: int,
+                         camera: Camera) -> None:
+        gl = self._gl
+        # Flip clip-space y so GL's bottom-up rows read back top-down, matching image rows.
+        projection = np.diag([1.0, -1.0, 1.0, 1.0]) @ camera.projection
+        gl.glUniformMatrix4fv(view_location, 1, gl.GL_TRUE,
+                              camera.world_to_camera.astype(np.float32))
+        gl.glUniformMatrix4fv(projection_location, 1, gl.GL_TRUE, projection.astype(np.float32))
+
     def _build_framebuffer(self, width: int, height: int,
                            colour_formats: tuple[int, ...]) -> tuple[int, ...]:
         """A single-sample framebuffer: one render target per format plus a depth buffer.
@@ -352,13 +372,7 @@ class FrameRenderer:
         self._platform.make_current()
         width, height = camera.width, camera.height
         self._upload_topology(f, b, len(v))
-        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, self._framebuffer(width, height))
-        gl.glViewport(0, 0, width, height)
-        gl.glDisable(gl.GL_CULL_FACE)
-        gl.glDisable(gl.GL_BLEND)
-        gl.glDisable(gl.GL_MULTISAMPLE)
-        gl.glEnable(gl.GL_DEPTH_TEST)
-        gl.glDepthFunc(gl.GL_LESS)
+        self._begin_pass(self._framebuffer(width, height), width, height)
         depth = np.full((height, width), np.inf, dtype=np.float32)
         bone_ids = np.full((height, width), BACKGROUND_BONE, dtype=np.int16)
         x0, y0, x1, y1 = _screen_box(v, camera)
@@ -372,11 +386,7 @@ class FrameRenderer:
         gl.glClearBufferiv(gl.GL_COLOR, 1, np.array([BACKGROUND_BONE, 0, 0, 0], dtype=np.int32))
         gl.glClearBufferfv(gl.GL_DEPTH, 0, np.array([1.0], dtype=np.float32))
         gl.glUseProgram(self._program)
-        # Flip clip-space y so GL's bottom-up rows read back top-down, matching image rows.
-        projection = np.diag([1.0, -1.0, 1.0, 1.0]) @ camera.projection
-        gl.glUniformMatrix4fv(self._loc_view, 1, gl.GL_TRUE,
-                              camera.world_to_camera.astype(np.float32))
-        gl.glUniformMatrix4fv(self._loc_proj, 1, gl.GL_TRUE, projection.astype(np.float32))
+        self._camera_uniforms(self._loc_view, self._loc_proj, camera)
         gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self._bone_texture)
         gl.glUniform1i(self._loc_bones, 0)
@@ -450,13 +460,7 @@ class FrameRenderer:
             self._colour_vao = gl.glGenVertexArrays(1)
             self._colour_buffers = tuple(gl.glGenBuffers(3))
         self._upload_colour_topology(f, len(v))
-        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, self._colour_framebuffer(width, height))
-        gl.glViewport(0, 0, width, height)
-        gl.glDisable(gl.GL_CULL_FACE)
-        gl.glDisable(gl.GL_BLEND)
-        gl.glDisable(gl.GL_MULTISAMPLE)
-        gl.glEnable(gl.GL_DEPTH_TEST)
-        gl.glDepthFunc(gl.GL_LESS)
+        self._begin_pass(self._colour_framebuffer(width, height), width, height)
         rgba = np.zeros((height, width, 4), dtype=np.uint8)
         face_ids = np.full((height, width), BACKGROUND_FACE, dtype=np.int32)
         x0, y0, x1, y1 = _screen_box(v, camera)
@@ -469,11 +473,8 @@ class FrameRenderer:
         gl.glClearBufferfv(gl.GL_DEPTH, 0, np.array([1.0], dtype=np.float32))
         program = self._colour_program
         gl.glUseProgram(program)
-        projection = np.diag([1.0, -1.0, 1.0, 1.0]) @ camera.projection
-        gl.glUniformMatrix4fv(gl.glGetUniformLocation(program, "world_to_camera"), 1, gl.GL_TRUE,
-                              camera.world_to_camera.astype(np.float32))
-        gl.glUniformMatrix4fv(gl.glGetUniformLocation(program, "projection"), 1, gl.GL_TRUE,
-                              projection.astype(np.float32))
+        self._camera_uniforms(gl.glGetUniformLocation(program, "world_to_camera"),
+                              gl.glGetUniformLocation(program, "projection"), camera)
         gl.glBindVertexArray(self._colour_vao)
         vbo, cbo, _ = self._colour_buffers
         positions = np.ascontiguousarray(v, dtype=np.float32)
