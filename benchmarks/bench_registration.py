@@ -17,8 +17,6 @@ import platform
 import statistics
 from pathlib import Path
 
-import numpy as np
-
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 from sheetanim.examples.character_design import CharacterDesign  # noqa: E402
@@ -26,8 +24,6 @@ from sheetanim.examples.sheet_generator import generate_model_sheet  # noqa: E40
 from sheetanim.io.atomic import atomic_path  # noqa: E402
 from sheetanim.render import FrameRenderer  # noqa: E402
 from sheetanim.shape_fitting import fit_shape  # noqa: E402
-from sheetanim.sheet import SheetView  # noqa: E402
-from sheetanim.silhouette_matching import outer_outline  # noqa: E402
 from sheetanim.template import load_template  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,15 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def sheet_views(sheet) -> dict:
     """(SheetView, true ViewPose) per view of a generated sheet."""
-    w, h = sheet.size
-    views = {}
-    for name in ("front", "side"):
-        x0, y0, x1, y1 = (int(v) for v in sheet.views[name])
-        full = np.zeros_like(sheet.masks[name])
-        full[y0:y1, x0:x1] = sheet.masks[name][y0:y1, x0:x1]
-        views[name] = (SheetView(name, (w, h), sheet.views[name], full[y0:y1, x0:x1],
-                                 outer_outline(full)), sheet.poses[name])
-    return views
+    return {name: (view, sheet.poses[name]) for name, view in sheet.true_views.items()}
 
 
 def main() -> None:

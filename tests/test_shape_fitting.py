@@ -109,15 +109,7 @@ def _generated_views(preset: str, side_pose: str, renderer):
 
     sheet = generator.generate_model_sheet(CharacterDesign.preset(preset), height_px=500,
                                            side_pose=side_pose, renderer=renderer)
-    w, h = sheet.size
-    views = {}
-    for name in ("front", "side"):
-        x0, y0, x1, y1 = (int(v) for v in sheet.views[name])
-        full = np.zeros_like(sheet.masks[name])
-        full[y0:y1, x0:x1] = sheet.masks[name][y0:y1, x0:x1]
-        views[name] = (SheetView(name, (w, h), sheet.views[name], full[y0:y1, x0:x1],
-                                 outer_outline(full)), sheet.poses[name])
-    return views
+    return {name: (view, sheet.poses[name]) for name, view in sheet.true_views.items()}
 
 
 @pytest.mark.parametrize("preset", ["hero", "chibi", "heavy"])

@@ -46,7 +46,7 @@ from sheetanim.examples.hand_drawn_strokes import (
 )
 from sheetanim.render import FrameBuffers, FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
-from sheetanim.sheet import VIEW_NAMES, ViewJoints
+from sheetanim.sheet import VIEW_NAMES, SheetView, ViewJoints
 from sheetanim.skeleton import CANONICAL_JOINTS
 from sheetanim.skinning import bone_transforms, skin
 from sheetanim.template import BodyShape, load_template, reshape
@@ -126,6 +126,21 @@ class GeneratedSheet:
     def size(self) -> tuple[int, int]:
         """(width, height) of the sheet in pixels."""
         return int(self.image.shape[1]), int(self.image.shape[0])
+
+    @cached_property
+    def true_views(self) -> dict[str, SheetView]:
+        """Each view as a :class:`SheetView` traced from its true (rendered) silhouette, for
+        tests and benchmarks that want the drawn outline without the ink line around it."""
+        from sheetanim.silhouette_matching import outer_outline
+
+        views = {}
+        for name, box in self.views.items():
+            x0, y0, x1, y1 = (int(v) for v in box)
+            full = np.zeros_like(self.masks[name])
+            full[y0:y1, x0:x1] = self.masks[name][y0:y1, x0:x1]
+            views[name] = SheetView(name, self.size, box, full[y0:y1, x0:x1],
+                                    outer_outline(full))
+        return views
 
     @cached_property
     def joints_document(self) -> dict[str, dict[str, list[float]]]:
