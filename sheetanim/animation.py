@@ -39,6 +39,7 @@ from sheetanim.colour_transfer import VertexColours, render_colour_layer
 from sheetanim.details import BoundDetails, place_details
 from sheetanim.errors import InputError
 from sheetanim.frame_geometry import FrameGeometry, iter_frame_geometry
+from sheetanim.frame_redraws import FrameDrawings, redrawn_strokes
 from sheetanim.motion import Motion
 from sheetanim.render import FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
@@ -96,6 +97,9 @@ class AnimationJob:
         None: no colour layer.
     details : BoundDetails, optional
         None: no details layer.
+    redraws : FrameDrawings, optional
+        Strokes redrawn over single frames (:mod:`sheetanim.frame_redraws`): they replace the
+        lines of the bones they were drawn for, in their frame only.
     line_width : float
         Width of plain curve lines (no style), pixels.
     chunk_frames : int
@@ -113,6 +117,7 @@ class AnimationJob:
     smoothing: SmoothingOptions | None = field(default_factory=SmoothingOptions)
     colours: VertexColours | None = None
     details: BoundDetails | None = None
+    redraws: FrameDrawings | None = None
     line_width: float = 2.0
     chunk_frames: int = DEFAULT_CHUNK_FRAMES
     synthesis_options: dict = field(default_factory=dict)
@@ -313,6 +318,13 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
                 state = smoothed.state
                 strokes = smoothed.strokes
                 reused = len(smoothed.reused)
+            # Strokes redrawn over this frame replace its output only (not the smoothing state).
+            if job.redraws is not None and f in job.redraws.redrawn_frames:
+                by_bone = smoothed.strokes_by_bone if synthesize is not None else {
+                    b: curve_strokes(c, job.line_width)
+                    for b, c in geometry.curves.by_bone().items()}
+                strokes = redrawn_strokes(job.redraws.redraws_at(f), geometry, job.mesh,
+                                          by_bone)
             t2 = time.perf_counter()
             timings["strokes"] += t2 - t1
             colour = None
