@@ -6,7 +6,10 @@ the sheet's pixels, the GUI's record format) when there are any, else a bundled 
 sheet's scale and then moved to the frames' pixel scale (:func:`~sheetanim.animation.
 scaled_style`): the camera path fixes metres per pixel, so a stroke keeps its size relative to
 the body. Colours come from the sheet's own fills; details from ``extras['details']``
-(``{view: [stroke record, ...]}``), the style's detail strokes and any given here.
+(``{view: [stroke record, ...]}``), the style's detail strokes and any given here, plus the
+details drawn over generated frames (``extras['frame_drawings']``, already bound to the mesh);
+the strokes redrawn over generated frames go to the job as its ``redraws``
+(:mod:`sheetanim.frame_redraws`).
 """
 
 from __future__ import annotations
@@ -19,8 +22,9 @@ import numpy as np
 from sheetanim.animation import DEFAULT_CHUNK_FRAMES, AnimationJob, scaled_style
 from sheetanim.camera_paths import CameraPath
 from sheetanim.colour_transfer import colour_from_sheet, project_vertex_colours
-from sheetanim.details import bind_details
+from sheetanim.details import BoundDetails, bind_details
 from sheetanim.errors import InputError
+from sheetanim.frame_redraws import EXTRAS_KEY, FrameDrawings
 from sheetanim.motion import Motion
 from sheetanim.project import Project
 from sheetanim.registration import pose_from_record
@@ -92,6 +96,15 @@ def sheet_style(project: Project, style: str | None = None,
     return bundled_style(name, contour, image=sheet_image)
 
 
+def project_frame_drawings(project: Project) -> FrameDrawings:
+    """The strokes and details drawn over generated frames (``extras['frame_drawings']``, as
+    the object or its record); empty when none."""
+    value = project.extras.get(EXTRAS_KEY)
+    if value is None or isinstance(value, FrameDrawings):
+        return value or FrameDrawings()
+    return FrameDrawings.from_record(value)
+
+
 def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
                      frames: tuple[int, int] | None = None,
                      camera: CameraPath | None = None, style: str | None = None,
@@ -157,16 +170,23 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
     detail_sets = list(project_strokes(project, "details").items()) + list(details)
     if style_at_sheet is not None and style_at_sheet.details:
         detail_sets.append(("front", list(style_at_sheet.details)))
-    bound = _bind_all(detail_sets, poses, mesh, renderer)
+    drawings = project_frame_drawings(project)
+    for item in drawings.redraws + drawings.details:
+        if len(item.bound) and item.bound.faces.max() >= len(mesh.faces):
+            raise InputError(f"strokes drawn on frame {item.frame + 1} are bound to another "
+                             f"mesh than the registered one", argument="project")
+    bound = _bind_all(detail_sets, poses, mesh, renderer,
+                      [d.bound for d in drawings.details])
     return AnimationJob(mesh, motion, path, (int(width), int(height)), (int(start), int(stop)),
                         style=job_style, smoothing=smoothing, colours=colours, details=bound,
+                        redraws=FrameDrawings(drawings.redraws) if drawings.redraws else None,
                         chunk_frames=chunk_frames)
 
 
-def _bind_all(detail_sets, poses, mesh, renderer):
-    """All detail strokes bound to the mesh as one BoundDetails (None when there are none)."""
-    from sheetanim.details import BoundDetails
-
+def _bind_all(detail_sets, poses, mesh, renderer,
+              bound_already: Sequence[BoundDetails] = ()) -> BoundDetails | None:
+    """All detail strokes bound to the mesh as one BoundDetails (None when there are none):
+    those drawn on sheet views, bound here, and ``bound_already`` (drawn on frames)."""
     bound = []
     for view, strokes in detail_sets:
         if not strokes:
@@ -175,6 +195,7 @@ def _bind_all(detail_sets, poses, mesh, renderer):
             raise InputError(f"details drawn on the {view!r} view, which is not registered",
                              argument="details")
         bound.append(bind_details(list(strokes), view, poses[view], mesh, renderer))
+    bound += [b for b in bound_already if len(b.widths)]
     if not bound:
         return None
     if len(bound) == 1:

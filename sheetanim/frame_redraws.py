@@ -88,6 +88,8 @@ class FrameRedraw:
                              argument="frame_drawings")
         try:
             return cls(record["frame"], record["bones"], BoundDetails.from_record(record["bound"]))
+        except InputError:
+            raise
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"expected a frame redraw record ({exc})",
                              argument="frame_drawings") from exc
@@ -123,6 +125,8 @@ class FrameDetail:
                              argument="frame_drawings")
         try:
             return cls(record["frame"], BoundDetails.from_record(record["bound"]))
+        except InputError:
+            raise
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"expected a frame detail record ({exc})",
                              argument="frame_drawings") from exc

@@ -183,3 +183,29 @@ def test_image_layers_are_pngs_beside_project_json(tmp_path):
     with pytest.raises(InputError, match="image layer"):
         save_project(_project(tmp_path, extras={"c": colours.astype(float)}),
                      tmp_path / "bad.sheetanim")
+
+
+def test_frame_drawings_are_stored_as_records_and_read_back_as_objects(tmp_path):
+    from sheetanim.details import BoundDetails
+    from sheetanim.frame_redraws import EXTRAS_KEY, FrameDetail, FrameDrawings, FrameRedraw
+
+    bound = BoundDetails("frame 3", [0, 0, 0], [5, 6, 7], np.full((3, 3), 1 / 3),
+                         np.zeros((3, 3)), [1.0, 1.0, 0.5], [2.5], [[0.1, 0.1, 0.1, 1.0]], 400.0)
+    drawings = FrameDrawings((FrameRedraw(3, [7], bound),), (FrameDetail(5, bound),))
+    folder = save_project(_project(tmp_path, extras={EXTRAS_KEY: drawings, "style": "long"}),
+                          tmp_path / "hero.sheetanim")
+    data = json.loads((folder / "project.json").read_text())
+    assert data["schema_version"] == 1
+    assert data["extras"][EXTRAS_KEY]["redraws"][0]["bones"] == [7]
+    loaded = load_project(folder).extras[EXTRAS_KEY]
+    assert isinstance(loaded, FrameDrawings)
+    assert loaded.redraws[0].frame == 3 and loaded.details[0].frame == 5
+    assert loaded.details[0].bound.faces.tolist() == [5, 6, 7]
+    # A project without frame drawings (every earlier schema 1 file) reads as before.
+    del data["extras"][EXTRAS_KEY]
+    (folder / "project.json").write_text(json.dumps(data))
+    assert EXTRAS_KEY not in load_project(folder).extras
+    data["extras"][EXTRAS_KEY] = {"details": [{"frame": -2}]}
+    (folder / "project.json").write_text(json.dumps(data))
+    with pytest.raises(InputError, match=r"details\[0\]"):
+        load_project(folder)

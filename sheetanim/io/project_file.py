@@ -20,6 +20,12 @@ Image layers: an ``extras`` entry whose value is a uint8 image array ((H, W), (H
 ``image_layers`` (``{KEY: "layers/KEY.png"}``) instead of ``extras``; loading puts the array
 back into ``extras[KEY]``. Keys of image layers are letters, digits, ``_`` and ``-``.
 
+Frame drawings: ``extras['frame_drawings']`` holds strokes redrawn and details drawn over
+generated frames, bound to the mesh (:class:`sheetanim.frame_redraws.FrameDrawings`), written
+as its record (``{"redraws": [...], "details": [...]}``) and read back as the object; a
+malformed record is an InputError naming the file. This is additive: schema_version 1 files
+without it read as before.
+
 Saving is atomic at the level of the whole folder: everything is written into a temporary
 sibling ``.NAME.sheetanim.new-*``, then the old folder is renamed to ``.NAME.sheetanim.old-*``,
 the new one renamed into place and the old one deleted. An interrupted save leaves the old
@@ -55,6 +61,9 @@ SCHEMA_VERSION = 1
 PROJECT_SUFFIX = ".sheetanim"
 PROJECT_JSON = "project.json"
 MESH_FILE = "registration/mesh.npz"
+#: The extras key of :class:`~sheetanim.frame_redraws.FrameDrawings`
+#: (:data:`sheetanim.frame_redraws.EXTRAS_KEY`).
+FRAME_DRAWINGS = "frame_drawings"
 
 
 def save_project(project: Project, folder: str | os.PathLike) -> Path:
@@ -153,6 +162,13 @@ def load_project(folder: str | os.PathLike) -> Project:
     extras = data.get("extras", {})
     if not isinstance(extras, dict):
         raise InputError("expected extras to be an object", path=path)
+    if FRAME_DRAWINGS in extras:
+        from sheetanim.frame_redraws import FrameDrawings
+
+        try:
+            extras[FRAME_DRAWINGS] = FrameDrawings.from_record(extras[FRAME_DRAWINGS])
+        except InputError as exc:
+            raise InputError(exc.message, argument="extras", path=path) from exc
     layers = data.get("image_layers", {})
     if not isinstance(layers, dict):
         raise InputError("expected image_layers to be an object {key: path}", path=path)
@@ -178,7 +194,10 @@ def _image_layers(extras: dict[str, Any]) -> dict[str, np.ndarray]:
 
 
 def _json_extras(extras: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in extras.items() if not isinstance(v, np.ndarray)}
+    out = {k: v for k, v in extras.items() if not isinstance(v, np.ndarray)}
+    if hasattr(out.get(FRAME_DRAWINGS), "to_record"):
+        out[FRAME_DRAWINGS] = out[FRAME_DRAWINGS].to_record()
+    return out
 
 
 def _check_json(name: str, value: Any, folder: Path) -> None:
