@@ -97,14 +97,18 @@ def apply_patch(layer: np.ndarray, patch: Patch, undo: bool = False) -> None:
 
 
 def composite(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8: the colour layer multiplied under the sheet's lines."""
+    """(H, W, 3) uint8: the colour layer laid over the sheet ("normal" alpha blending), so a
+    painted area reads as the colour picked, not that colour multiplied by the sheet's own
+    fill. Fills stop at the lines (:func:`fill_patch`), so the lines stay visible around them.
+    """
     alpha = layer[..., 3:4].astype(np.float32) / 255.0
-    tint = layer[..., :3].astype(np.float32) * alpha + 255.0 * (1.0 - alpha)
-    return np.clip(sheet[..., :3].astype(np.float32) * tint / 255.0, 0, 255).astype(np.uint8)
+    out = layer[..., :3].astype(np.float32) * alpha + sheet[..., :3].astype(np.float32) \
+        * (1.0 - alpha)
+    return np.clip(out + 0.5, 0, 255).astype(np.uint8)
 
 
 def painted_sheet(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8: the sheet over white with the colour layer multiplied in, as the
+    """(H, W, 3) uint8: the sheet over white with the colour layer laid over it, exactly as the
     canvas shows it (what an export takes its colours from)."""
     if sheet.shape[-1] == 4:
         alpha = sheet[..., 3:4].astype(np.float32) / 255.0

@@ -1,7 +1,9 @@
 """The open project as a document model, without widgets.
 
 :class:`Document` holds a project's views, joints, strokes, details, colour layers, stroke
-style, registration, motion and current frame, emits a signal on every change and records
+style, registration, motion, current frame and what was drawn over generated frames
+(:class:`~sheetanim.frame_redraws.FrameDrawings`: redrawn strokes and details, bound to the
+registered mesh), emits a signal on every change and records
 every user action on its :class:`QUndoStack`. Views observe the signals and change the
 document only through its public action methods (each one undoable command).
 """
@@ -19,6 +21,7 @@ from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoStack
 
 from sheetanim.errors import InputError
+from sheetanim.frame_redraws import EXTRAS_KEY, FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.io.bvh import BvhData
 from sheetanim.motion import Motion
 from sheetanim.project import Project
@@ -133,6 +136,7 @@ class Document(QObject):
     motionChanged = Signal()
     frameChanged = Signal(int)
     editsChanged = Signal()             # a pose correction was added or undone
+    frameDrawingsChanged = Signal()     # strokes or details drawn over a generated frame
     pathChanged = Signal(object)
 
     def __init__(self, parent: QObject | None = None) -> None:
@@ -152,6 +156,7 @@ class Document(QObject):
         self.motion_state: MotionState | None = None
         self.frame = 0
         self.edits: tuple[SkeletonEdit, ...] = ()
+        self.frame_drawings = FrameDrawings()
         self._template: RiggedMesh | None = None
         self._edited: tuple[Motion, tuple[SkeletonEdit, ...], Motion] | None = None
 
@@ -178,6 +183,9 @@ class Document(QObject):
                                                                           sheet.height)
         self.style = str(extras.get("style", DRAWN_STYLE))
         self.edits = edits_from_record(extras.get("edits") or [])
+        drawings = extras.get(EXTRAS_KEY)
+        self.frame_drawings = drawings if isinstance(drawings, FrameDrawings) else \
+            FrameDrawings.from_record(drawings)
         if project.registration is not None and project.registered_mesh is not None:
             self.registration = RegistrationState(dict(project.registration),
                                                   project.registered_mesh)
@@ -207,6 +215,9 @@ class Document(QObject):
                              for view, strokes in self.layers[layer].items() if strokes}
         extras["style"] = self.style
         extras["edits"] = edits_to_record(self.edits)
+        extras.pop(EXTRAS_KEY, None)
+        if self.frame_drawings:
+            extras[EXTRAS_KEY] = self.frame_drawings
         for key, layer in self.colours.items():
             if layer[..., 3].any():
                 extras[f"colours_{key}"] = layer.copy()
@@ -364,6 +375,32 @@ class Document(QObject):
             f"Correct {edit.joint.replace('_', ' ')} at frame {edit.frame + 1}",
             self._apply_edits, self.edits, self.edits + (edit,)))
 
+    def add_frame_drawing(self, item: FrameRedraw | FrameDetail) -> None:
+        """Strokes redrawn (a :class:`FrameRedraw`) or a detail drawn (a :class:`FrameDetail`)
+        over a generated frame: one undoable action."""
+        d = self.frame_drawings
+        if isinstance(item, FrameRedraw):
+            new, text = FrameDrawings(d.redraws + (item,), d.details), "Redraw strokes"
+        elif isinstance(item, FrameDetail):
+            new, text = FrameDrawings(d.redraws, d.details + (item,)), "Draw detail"
+        else:
+            raise InputError(f"expected a FrameRedraw or FrameDetail, got "
+                             f"{type(item).__name__}", argument="item")
+        if self.registration is None or item.frame >= self.frame_count():
+            raise InputError("drawing on a frame needs a registered character and a frame of "
+                             "the motion", argument="item")
+        self.undo_stack.push(commands.SetValue(f"{text} at frame {item.frame + 1}",
+                                               self._apply_frame_drawings, d, new))
+
+    def clear_frame_redraws(self, frame: int) -> None:
+        """Give frame ``frame`` its synthesized strokes back (undoable)."""
+        d = self.frame_drawings
+        kept = tuple(r for r in d.redraws if r.frame != frame)
+        if len(kept) != len(d.redraws):
+            self.undo_stack.push(commands.SetValue(
+                f"Clear redrawn strokes at frame {frame + 1}", self._apply_frame_drawings, d,
+                FrameDrawings(kept, d.details)))
+
     def set_frame(self, frame: int) -> None:
         """Go to ``frame`` (clamped); navigation, not an undoable action."""
         frame = int(np.clip(frame, 0, max(self.frame_count() - 1, 0)))
@@ -402,6 +439,10 @@ class Document(QObject):
     def _apply_edits(self, edits: tuple[SkeletonEdit, ...]) -> None:
         self.edits = edits
         self.editsChanged.emit()
+
+    def _apply_frame_drawings(self, drawings: FrameDrawings) -> None:
+        self.frame_drawings = drawings
+        self.frameDrawingsChanged.emit()
 
     def _apply_registration(self, state: RegistrationState | None) -> None:
         self.registration = state

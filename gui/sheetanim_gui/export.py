@@ -95,6 +95,22 @@ class ExportSource:
     style: str
 
 
+def document_source(doc) -> ExportSource:
+    """What a :class:`~sheetanim_gui.document.Document` renders from (taken on the GUI
+    thread): a snapshot, the corrected motion and the front sheet with its painted colours.
+    The preview and the export both draw from it."""
+    from sheetanim_gui.colour_layer import painted_sheet
+
+    project, motion = doc.snapshot(), doc.motion()
+    if motion is None:
+        raise InputError("no motion is loaded: File > Load Motion", argument="motion")
+    sheet = doc.sheet_of("front")
+    if len(doc.sheets) > 1:
+        project = sheet_views_only(project, sheet.views)
+    return ExportSource(project, motion, painted_sheet(sheet.pixels, doc.colours[sheet.key]),
+                        doc.style)
+
+
 def check_settings(settings: ExportSettings, frames: int) -> None:
     if not 0 <= settings.first <= settings.last < frames:
         raise InputError(f"expected a frame range within 1..{frames}, got "

@@ -1,20 +1,27 @@
-"""One frame of the animation as the preview and the export draw it (no Qt).
+"""One frame of the animation as the preview draws it (no Qt).
 
-Until the animation pipeline lands, a frame is the registered mesh's bone curves in the
-motion's pose; with a stroke style, the curves are redrawn with that style's strokes
-(:func:`sheetanim.frame_strokes.frame_strokes`, ~1 s a frame, so the preview shows the
-curves first).
+A registered document's frames come out of the animation pipeline itself
+(:func:`sheetanim.animation_setup.job_from_project` and
+:func:`sheetanim.animation.iter_animation_frames`, as ``sheetanim render`` and the export
+draw them): lines, colours, details and the strokes redrawn over frames, composited. Before
+registration the template mesh's bone curves are drawn as lines; with a stroke style, they
+are redrawn with that style's strokes (~1 s a frame, so the preview shows the curves first).
+
+The preview camera (:func:`preview_path`) is a fixed-azimuth path following the figure, its
+pixel scale set so the figure fills about 80% of the height.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
 
+from sheetanim.animation import AnimationJob, FrameLayers, iter_animation_frames
 from sheetanim.bone_curves import FrameCurves, extract_bone_curves
 from sheetanim.camera import Camera
+from sheetanim.camera_paths import CameraPath, camera_for_frame
 from sheetanim.curve_drawing import draw_bone_curves
 from sheetanim.errors import InputError
 from sheetanim.motion import Motion
@@ -69,13 +76,28 @@ class FrameView:
     size: int = 512
 
 
+def preview_path(scene: PreviewScene, view: FrameView, frame: int,
+                 size: int | None = None) -> CameraPath:
+    """The preview's camera path at ``frame``: ``view``'s angles, centred on the root (so a
+    pose correction does not move the camera), the figure ~80% of the image height."""
+    size = view.size if size is None else size
+    root = scene.motion.root_positions[frame]
+    return CameraPath.fixed(view.azimuth_deg, view.elevation_deg,
+                            metres_per_pixel=1.2 * scene.figure_height / size, follow=False,
+                            centre=tuple(float(v) for v in root), centre_height=float(root[1]))
+
+
+def frame_vertices(scene: PreviewScene, frame: int) -> np.ndarray:
+    """(V, 3) float64: the mesh posed at ``frame``."""
+    return skin(scene.mesh, scene.motion.rotations[frame], scene.motion.root_positions[frame])
+
+
 def frame_camera(scene: PreviewScene, frame: int, view: FrameView, size: int | None = None
                  ) -> Camera:
-    """Orthographic camera following the root, the figure filling ~80% of the height."""
+    """The camera of ``frame`` on :func:`preview_path` (following the figure)."""
     size = view.size if size is None else size
-    return Camera.orthographic_view(scene.motion.root_positions[frame],
-                                    0.6 * scene.figure_height, view.azimuth_deg,
-                                    view.elevation_deg, size, size)
+    return camera_for_frame(preview_path(scene, view, frame, size), 0, 1,
+                            frame_vertices(scene, frame), size, size)
 
 
 def frame_curves(scene: PreviewScene, frame: int, view: FrameView, renderer: FrameRenderer,
@@ -84,9 +106,11 @@ def frame_curves(scene: PreviewScene, frame: int, view: FrameView, renderer: Fra
     if not 0 <= frame < scene.motion.frames:
         raise InputError(f"frame {frame} is outside 0..{scene.motion.frames - 1}",
                          argument="frame")
-    vertices = skin(scene.mesh, scene.motion.rotations[frame], scene.motion.root_positions[frame])
-    buffers = renderer.render(vertices, scene.mesh.faces, scene.mesh.face_bones,
-                              frame_camera(scene, frame, view, size))
+    size = view.size if size is None else size
+    vertices = frame_vertices(scene, frame)
+    camera = camera_for_frame(preview_path(scene, view, frame, size), 0, 1, vertices, size,
+                              size)
+    buffers = renderer.render(vertices, scene.mesh.faces, scene.mesh.face_bones, camera)
     return extract_bone_curves(buffers)
 
 
@@ -184,3 +208,38 @@ class StyleSpec:
         else:
             strokes = style_strokes(self.name, self.contour)
         return capture_strokes(strokes, self.contour)
+
+
+def preview_job(source, scene: PreviewScene, view: FrameView, renderer: FrameRenderer,
+                styled: bool) -> AnimationJob:
+    """The animation job a registered document's preview frames come from.
+
+    ``source`` is the document's :class:`~sheetanim_gui.export.ExportSource`; ``styled``
+    draws the lines with its stroke style (else the plain bone curves). Smoothing is off:
+    the preview draws single frames.
+    """
+    from sheetanim.animation_setup import job_from_project
+
+    size = (view.size, view.size)
+    return job_from_project(source.project, source.motion, size=size,
+                            camera=preview_path(scene, view, 0), style=source.style,
+                            smoothing=None, sheet_image=source.sheet_image,
+                            colour=source.sheet_image is not None, lines=styled,
+                            renderer=renderer)
+
+
+def job_frame(job: AnimationJob, scene: PreviewScene, frame: int, view: FrameView,
+              renderer: FrameRenderer) -> FrameLayers:
+    """Frame ``frame`` of ``job`` seen from ``view`` (the job's colours, details and redraws
+    do not depend on the camera, so one job serves every angle)."""
+    path = preview_path(scene, view, frame)
+    if job.camera != path:
+        job = replace(job, camera=path)
+    return next(iter_animation_frames(job, range(frame, frame + 1), renderer=renderer))
+
+
+def over_white(layer: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8: a straight-alpha RGBA layer over white paper."""
+    alpha = layer[..., 3:4].astype(np.float32) / 255.0
+    out = layer[..., :3].astype(np.float32) * alpha + 255.0 * (1.0 - alpha)
+    return np.clip(out + 0.5, 0, 255).astype(np.uint8)

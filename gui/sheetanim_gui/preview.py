@@ -2,7 +2,12 @@
 
 :class:`PreviewRenderer` is one QThread that owns one FrameRenderer (created and closed on
 that thread). A request replaces any request not yet started, so scrubbing fast never queues
-stale frames: the thread always renders the newest one next.
+stale frames: the thread always renders the newest one next. Other work that needs the GL
+context (binding strokes drawn over a frame to the mesh) is queued as tasks, run first.
+
+With the pen or the detail tool, strokes drawn over the preview are drawn over the generated
+frame: the pen redraws the lines of the bones it runs along at that frame, the detail pen adds
+a detail that from then on shows in every frame (:mod:`sheetanim.frame_redraws`).
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt, QThread, Signal
-from PySide6.QtGui import QColor, QFont, QImage, QPainter
+from PySide6.QtGui import QColor, QFont, QImage, QPainter, QPainterPath, QPen
 from PySide6.QtWidgets import (
     QCheckBox,
     QHBoxLayout,
@@ -24,6 +29,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from sheetanim.strokes import Stroke
 from sheetanim_gui.document import Document
 from sheetanim_gui.frame_preview import (
     FrameView,
@@ -33,15 +39,28 @@ from sheetanim_gui.frame_preview import (
     draw_strokes,
     frame_camera,
     frame_curves,
+    frame_vertices,
+    job_frame,
+    over_white,
+    preview_job,
     styled_strokes,
 )
 from sheetanim_gui.jobs import error_message
 from sheetanim_gui.qt_images import qimage
 
+#: Ink of strokes drawn over a frame with the pen and the detail pen (RGBA, 0..1).
+PEN_INK = (0.1, 0.1, 0.12, 1.0)
+DETAIL_INK = (0.2, 0.15, 0.35, 1.0)
+
 
 @dataclass(frozen=True, eq=False)
 class PreviewRequest:
-    """A frame to draw. ``requested`` is ``time.perf_counter()`` at the request."""
+    """A frame to draw. ``requested`` is ``time.perf_counter()`` at the request.
+
+    ``source`` (an :class:`~sheetanim_gui.export.ExportSource`) is set once the character is
+    registered: the frame then comes out of the animation pipeline (colours, details,
+    redrawn strokes); ``styled`` asks for the stroke style's lines as well.
+    """
 
     serial: int
     scene: PreviewScene
@@ -49,16 +68,20 @@ class PreviewRequest:
     view: FrameView
     style: StyleSpec | None
     requested: float
+    source: object | None = None
+    styled: bool = False
 
 
 @dataclass(frozen=True, eq=False)
 class PreviewResult:
-    """A drawn frame: (size, size, 3) uint8 RGB ``image``; ``styled`` when drawn in strokes."""
+    """A drawn frame: (size, size, 3) uint8 RGB ``image``; ``styled`` when drawn in strokes;
+    ``layers`` (FrameLayers) when it came out of the animation pipeline."""
 
     request: PreviewRequest
     image: np.ndarray
     styled: bool
     seconds: float
+    layers: object | None = None
 
 
 class PreviewRenderer(QThread):
@@ -66,17 +89,27 @@ class PreviewRenderer(QThread):
 
     frameReady = Signal(object)
     failed = Signal(str)
+    taskDone = Signal(object)  # (done callable, result, error message or None)
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
         self._wake = threading.Condition()
         self._pending: PreviewRequest | None = None
+        self._tasks: list = []
         self._stopping = False
         self._styles: dict[int, object] = {}
+        self._jobs: dict[tuple[int, bool], object] = {}
 
     def request(self, request: PreviewRequest) -> None:
         with self._wake:
             self._pending = request
+            self._wake.notify()
+
+    def submit(self, function, done) -> None:
+        """Run ``function(renderer)`` on this thread before the next frame; ``done(result)``
+        runs on the GUI thread through ``taskDone``."""
+        with self._wake:
+            self._tasks.append((function, done))
             self._wake.notify()
 
     def stop(self) -> None:
@@ -85,35 +118,61 @@ class PreviewRenderer(QThread):
             self._wake.notify()
         self.wait()
 
-    def _next(self) -> PreviewRequest | None:
+    def _next(self):
         with self._wake:
-            while self._pending is None and not self._stopping:
+            while self._pending is None and not self._tasks and not self._stopping:
                 self._wake.wait()
+            if self._stopping:
+                return None
+            if self._tasks:
+                return self._tasks.pop(0)
             request, self._pending = self._pending, None
-            return None if self._stopping else request
+            return request
 
     def _superseded(self) -> bool:
         with self._wake:
-            return self._pending is not None or self._stopping
+            return self._pending is not None or self._stopping or bool(self._tasks)
 
     def run(self) -> None:
         from sheetanim.render import FrameRenderer
 
         renderer = None
         try:
-            while (request := self._next()) is not None:
+            while (work := self._next()) is not None:
                 try:
                     if renderer is None:
                         renderer = FrameRenderer()
-                    self._draw(request, renderer)
+                    if isinstance(work, PreviewRequest):
+                        self._draw(work, renderer)
+                    else:
+                        self._task(work, renderer)
                 except Exception as error:  # shown in the panel; the thread keeps serving
                     self.failed.emit(error_message(error))
         finally:
             if renderer is not None:
                 renderer.close()
 
+    def _task(self, task, renderer) -> None:
+        function, done = task
+        try:
+            self.taskDone.emit((done, function(renderer), None))
+        except Exception as error:  # reported by the panel as a dialog
+            self.taskDone.emit((done, None, error_message(error)))
+
+    def _job(self, request: PreviewRequest, renderer, styled: bool):
+        key = (id(request.source), styled)
+        if key not in self._jobs:
+            if not any(k[0] == key[0] for k in self._jobs):
+                self._jobs = {}  # a new document state: older jobs are stale
+            self._jobs[key] = preview_job(request.source, request.scene, request.view,
+                                          renderer, styled)
+        return self._jobs[key]
+
     def _draw(self, request: PreviewRequest, renderer) -> None:
         start = time.perf_counter()
+        if request.source is not None:
+            self._draw_job(request, renderer, start)
+            return
         size = request.view.size
         curves = frame_curves(request.scene, request.frame, request.view, renderer)
         self.frameReady.emit(PreviewResult(request, draw_curves(curves, size), False,
@@ -133,17 +192,34 @@ class PreviewRenderer(QThread):
             self.frameReady.emit(PreviewResult(request, draw_strokes(strokes, size), True,
                                                time.perf_counter() - start))
 
+    def _draw_job(self, request: PreviewRequest, renderer, start: float) -> None:
+        """The frame through the animation pipeline: plain lines first, then (when asked) the
+        style's strokes."""
+        for styled in (False, True) if request.styled else (False,):
+            if styled and self._superseded():
+                return
+            layers = job_frame(self._job(request, renderer, styled), request.scene,
+                               request.frame, request.view, renderer)
+            if styled and self._superseded():
+                return
+            self.frameReady.emit(PreviewResult(request, over_white(layers.composite), styled,
+                                               time.perf_counter() - start, layers))
+
 
 class FrameDisplay(QWidget):
     """Shows the latest frame, fitted and centred.
 
     Horizontal drags orbit the camera; in correction mode (``correcting``) the frame's joints
     are drawn as handles and dragging one emits ``jointMoved(joint, x, y)`` on release, in the
-    frame image's pixels.
+    frame image's pixels. With a drawing tool (``draw_tool`` ``'pen'`` or ``'detail'``) a drag
+    (mouse, or tablet with pressure) draws a stroke: ``strokeDrawn(tool, points (n, 2) frame
+    pixels, pressure (n,))`` on release; it stays shown (``pending``) until the frame is
+    redrawn with it.
     """
 
     orbit = Signal(float)  # degrees of azimuth to add
     jointMoved = Signal(str, float, float)
+    strokeDrawn = Signal(str, object, object)
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
@@ -157,13 +233,28 @@ class FrameDisplay(QWidget):
         #: joint name -> (x, y) frame-image pixels of the frame shown
         self.handles: dict[str, tuple[float, float]] = {}
         self.dragging: tuple[str, QPointF] | None = None  # joint and its widget position
+        self.draw_tool: str | None = None
+        self.pen_width = 3.0
+        self._gesture: tuple[str, list, list] | None = None  # tool, frame points, pressure
+        #: strokes drawn, (tool, (n, 2) frame pixels, width), shown until the frame has them
+        self.pending: list[tuple[str, np.ndarray, float]] = []
         self.setCursor(Qt.CursorShape.SizeHorCursor)
+
+    def _update_cursor(self) -> None:
+        drawing = self.correcting or self.draw_tool is not None
+        self.setCursor(Qt.CursorShape.CrossCursor if drawing else Qt.CursorShape.SizeHorCursor)
 
     def set_correcting(self, on: bool) -> None:
         self.correcting = bool(on)
         self.dragging = None
-        self.setCursor(Qt.CursorShape.CrossCursor if on else Qt.CursorShape.SizeHorCursor)
+        self._update_cursor()
         self.update()
+
+    def set_draw_tool(self, tool: str | None) -> None:
+        """``'pen'`` (redraw the frame's strokes), ``'detail'`` or None (drags orbit)."""
+        self.draw_tool = tool if tool in ("pen", "detail") else None
+        self._gesture = None
+        self._update_cursor()
 
     def target(self) -> QRectF:
         side = min(self.width(), self.height()) - 16
@@ -195,12 +286,66 @@ class FrameDisplay(QWidget):
                              self.message)
         if self.correcting and self.image is not None:
             self._paint_handles(painter)
+        self._paint_strokes(painter)
         if self.caption:
             painter.setPen(QColor(90, 90, 100))
             painter.setFont(QFont(self.font().family(), 9))
             painter.drawText(target.adjusted(8, 6, -8, -6),
                              Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignTop,
                              self.caption)
+
+    def _paint_strokes(self, painter: QPainter) -> None:
+        strokes = list(self.pending)
+        if self._gesture is not None and len(self._gesture[1]) > 1:
+            strokes.append((self._gesture[0], np.array(self._gesture[1]), self.pen_width))
+        if not strokes:
+            return
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        scale = self.target().width() / self.image_size
+        for tool, points, width in strokes:
+            ink = PEN_INK if tool == "pen" else DETAIL_INK
+            pen = QPen(QColor.fromRgbF(*ink), max(width * scale, 1.0))
+            pen.setCapStyle(Qt.PenCapStyle.RoundCap)
+            pen.setJoinStyle(Qt.PenJoinStyle.RoundJoin)
+            path = QPainterPath(self.to_widget(*points[0]))
+            for x, y in points[1:]:
+                path.lineTo(self.to_widget(x, y))
+            painter.setPen(pen)
+            painter.setBrush(Qt.BrushStyle.NoBrush)
+            painter.drawPath(path)
+
+    def _begin_stroke(self, point: QPointF, pressure: float) -> None:
+        self._gesture = (self.draw_tool, [self.to_image(point)], [pressure])
+
+    def _extend_stroke(self, point: QPointF, pressure: float) -> None:
+        tool, points, pressures = self._gesture
+        p = self.to_image(point)
+        if np.hypot(p[0] - points[-1][0], p[1] - points[-1][1]) >= 0.75:
+            points.append(p)
+            pressures.append(pressure)
+            self.update()
+
+    def _finish_stroke(self) -> None:
+        (tool, points, pressure), self._gesture = self._gesture, None
+        self.update()
+        if len(points) >= 2:
+            self.pending.append((tool, np.array(points), self.pen_width))
+            self.strokeDrawn.emit(tool, np.array(points), np.array(pressure))
+
+    def tabletEvent(self, event) -> None:
+        """Pen input with pressure while a drawing tool is on (else mouse events follow)."""
+        if self.draw_tool is None or self.correcting or self.image is None:
+            event.ignore()
+            return
+        pressure = float(np.clip(event.pressure(), 0.0, 1.0))
+        kind = event.type()
+        if kind == event.Type.TabletPress:
+            self._begin_stroke(event.position(), pressure)
+        elif kind == event.Type.TabletMove and self._gesture is not None:
+            self._extend_stroke(event.position(), pressure)
+        elif kind == event.Type.TabletRelease and self._gesture is not None:
+            self._finish_stroke()
+        event.accept()
 
     def _paint_handles(self, painter: QPainter) -> None:
         from sheetanim_gui.sheet_canvas import side_colour
@@ -242,10 +387,16 @@ class FrameDisplay(QWidget):
             self.dragging = None if name is None else (name, event.position())
             self.update()
             return
+        if self.draw_tool is not None and self.image is not None \
+                and event.button() == Qt.MouseButton.LeftButton:
+            self._begin_stroke(event.position(), 1.0)
+            return
         self._drag = event.position()
 
     def mouseMoveEvent(self, event) -> None:
-        if self.dragging is not None:
+        if self._gesture is not None:
+            self._extend_stroke(event.position(), 1.0)
+        elif self.dragging is not None:
             self.dragging = (self.dragging[0], event.position())
             self.update()
         elif self._drag is not None:
@@ -255,6 +406,9 @@ class FrameDisplay(QWidget):
 
     def mouseReleaseEvent(self, event) -> None:
         self._drag = None
+        if self._gesture is not None:
+            self._finish_stroke()
+            return
         if self.dragging is not None:
             name, start = self.dragging[0], self.to_widget(*self.handles[self.dragging[0]])
             self.dragging = None
@@ -268,6 +422,8 @@ class PreviewPanel(QWidget):
     """The preview with its camera controls (front, side, orbit) and the stroke toggle."""
 
     shown = Signal(object)  # PreviewResult, once displayed
+    status = Signal(str)
+    error = Signal(str, str)  # title, message
 
     def __init__(self, doc: Document, parent=None) -> None:
         super().__init__(parent)
@@ -277,9 +433,13 @@ class PreviewPanel(QWidget):
         self._serial = 0
         self._scene: PreviewScene | None = None
         self._style: StyleSpec | None = None
+        self._source = None
+        self._pending_since: int | None = None
+        self.binding = 0  # strokes drawn over frames still being bound to the mesh
         self.renderer = PreviewRenderer(self)
         self.renderer.frameReady.connect(self._show)
         self.renderer.failed.connect(self._failed)
+        self.renderer.taskDone.connect(self._task_done)
         self.renderer.start()
 
         self.display = FrameDisplay()
@@ -306,6 +466,11 @@ class PreviewPanel(QWidget):
                                 "frame on (undo with Ctrl+Z)")
         self.correct.toggled.connect(self._correcting)
         self.display.jointMoved.connect(self.correct_joint)
+        self.display.strokeDrawn.connect(self.draw_on_frame)
+        self.clear_redraws = QPushButton("Clear Redraws")
+        self.clear_redraws.setToolTip("Give this frame its generated strokes back")
+        self.clear_redraws.clicked.connect(lambda: self.doc.clear_frame_redraws(self.doc.frame))
+        self.clear_redraws.setEnabled(False)
         controls = QHBoxLayout()
         for w in (self.front, self.side):
             controls.addWidget(w)
@@ -320,6 +485,7 @@ class PreviewPanel(QWidget):
         options = QHBoxLayout()
         options.addWidget(self.styled)
         options.addStretch(1)
+        options.addWidget(self.clear_redraws)
         options.addWidget(self.correct)
         layout.addLayout(options)
 
@@ -327,6 +493,8 @@ class PreviewPanel(QWidget):
             signal.connect(self._scene_changed)
         doc.styleChanged.connect(lambda _: self._style_changed())
         doc.strokesChanged.connect(lambda layer, view: self._style_changed())
+        doc.coloursChanged.connect(lambda key, box: self._source_changed())
+        doc.frameDrawingsChanged.connect(self._source_changed)
         doc.frameChanged.connect(lambda _: self.refresh())
         doc.editsChanged.connect(self._motion_changed)
 
@@ -352,15 +520,37 @@ class PreviewPanel(QWidget):
                                     front.contour, (x0, y0, x1, y1), sheet.pixels)
         return self._style
 
+    def source(self):
+        """What a registered document's frames are drawn from (an ExportSource), or None
+        before registration; taken once per change of the document."""
+        doc = self.doc
+        if self._source is None and doc.is_open and doc.registration is not None \
+                and doc.motion_state is not None:
+            from sheetanim_gui.export import document_source
+
+            self._source = document_source(doc)
+        return self._source
+
+    def set_tool(self, tool: str) -> None:
+        """The main window's tool: the pen and the detail pen draw over the frame."""
+        self.display.set_draw_tool(tool)
+
     def _scene_changed(self) -> None:
         self._scene = None
         self._style = None
+        self._source = None
         self.display.image = None
+        self.display.pending.clear()
         self.refresh()
 
     def _motion_changed(self) -> None:
         """The corrections changed: redraw, keeping the old frame until the new one is in."""
         self._scene = None
+        self._source = None
+        self.refresh()
+
+    def _source_changed(self) -> None:
+        self._source = None
         self.refresh()
 
     def _correcting(self, on: bool) -> None:
@@ -397,8 +587,53 @@ class PreviewPanel(QWidget):
 
     def _style_changed(self) -> None:
         self._style = None
-        if self.styled.isChecked():
-            self.refresh()
+        self._source = None
+        self.refresh()
+
+    def draw_on_frame(self, tool: str, points: np.ndarray, pressure: np.ndarray) -> None:
+        """A stroke drawn over the current frame (frame pixels): the pen redraws the lines of
+        the bone it runs along at this frame, the detail pen adds a detail (both undoable);
+        bound to the mesh on the preview thread."""
+        from sheetanim.frame_redraws import bind_frame_detail, bind_frame_redraw
+
+        doc, scene = self.doc, self.scene()
+        if scene is None or doc.registration is None:
+            self.display.pending.clear()
+            self.display.update()
+            self.status.emit("Register the character (Ctrl+R) to draw over its frames")
+            return
+        frame = min(doc.frame, scene.motion.frames - 1)
+        ink = PEN_INK if tool == "pen" else DETAIL_INK
+        stroke = Stroke(np.asarray(points, float), np.asarray(pressure, float),
+                        float(self.display.pen_width), ink)
+        mesh, registration = scene.mesh, doc.registration
+        vertices, camera = frame_vertices(scene, frame), self.frame_camera(frame)
+        bind = bind_frame_redraw if tool == "pen" else bind_frame_detail
+
+        def done(item) -> None:
+            self.binding -= 1
+            self._pending_since = None  # set again by the refresh the new drawing causes
+            if doc.registration is registration and doc.motion_state is not None:
+                doc.add_frame_drawing(item)
+            else:
+                self.display.pending.clear()
+                self.display.update()
+
+        self.binding += 1
+        self.renderer.submit(lambda r: bind([stroke], frame, vertices, mesh, camera, r), done)
+
+    def _task_done(self, outcome) -> None:
+        done, result, message = outcome
+        if message is None:
+            try:
+                done(result)
+                return
+            except Exception as error:  # every error is a dialog
+                message = error_message(error)
+        self.binding = max(self.binding - 1, 0)
+        self.display.pending.clear()
+        self.display.update()
+        self.error.emit("Cannot draw over this frame", message)
 
     def refresh(self) -> None:
         """Ask for the current frame (replacing any request not yet started)."""
@@ -409,20 +644,31 @@ class PreviewPanel(QWidget):
             self.display.update()
             return
         self._serial += 1
-        style = self.style_spec() if self.styled.isChecked() else None
+        source = self.source()
+        styled = self.styled.isChecked()
+        style = self.style_spec() if styled and source is None else None
         frame = min(self.doc.frame, scene.motion.frames - 1)
         self.display.image_size = self.size_px
+        self.clear_redraws.setEnabled(frame in self.doc.frame_drawings.redrawn_frames)
+        if self._pending_since is None and self.display.pending:
+            self._pending_since = self._serial  # the first frame drawn with the new strokes
         if self.display.correcting:
             self.display.handles = self.joint_pixels(frame)
             self.display.update()
         self.renderer.request(PreviewRequest(self._serial, scene, frame, self.frame_view(),
-                                             style, time.perf_counter()))
+                                             style, time.perf_counter(), source, styled))
 
     def _show(self, result: PreviewResult) -> None:
         self.latencies.append(time.perf_counter() - result.request.requested)
         self.display.image = qimage(result.image)
+        redrawn = result.request.frame in self.doc.frame_drawings.redrawn_frames
         self.display.caption = (f"frame {result.request.frame + 1}"
-                                + (" · strokes" if result.styled else ""))
+                                + (" · strokes" if result.styled else "")
+                                + (" · redrawn" if redrawn else ""))
+        if self._pending_since is not None and result.request.serial >= self._pending_since \
+                and not self.binding:
+            self.display.pending.clear()
+            self._pending_since = None
         self.display.update()
         self.shown.emit(result)
 

@@ -59,11 +59,9 @@ class LayerItem(QGraphicsItem):
 
 
 class ColourLayerItem(QGraphicsPixmapItem):
-    """A colour layer multiplied over the sheet, so the lines stay on top of the paint."""
-
-    def paint(self, painter: QPainter, option, widget=None) -> None:
-        painter.setCompositionMode(QPainter.CompositionMode.CompositionMode_Multiply)
-        super().paint(painter, option, widget)
+    """A colour layer laid over the sheet with normal alpha blending (as
+    :func:`~sheetanim_gui.colour_layer.painted_sheet` composes it for the colour transfer), so
+    painted areas show the colour picked."""
 
 
 class JointItem(QGraphicsEllipseItem):

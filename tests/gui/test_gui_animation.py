@@ -124,7 +124,7 @@ def test_painted_colours_reach_the_export(registered, qtbot, tmp_path):
     # Fill the front shirt (the region of the sheet's red around the chest point).
     doc.paint(sheet.key, fill_patch(sheet.pixels, doc.colours[sheet.key], (390, 333), green),
               "Fill")
-    expected = _shirt_colour() * np.array(green[:3]) // 255  # paint multiplied under lines
+    expected = np.array(green[:3])  # laid over the sheet: the colour picked, not muddied
     source = registered.export_source()
     assert np.abs(source.sheet_image[333, 390].astype(int) - expected).max() <= 1
     dialog = registered.open_export()

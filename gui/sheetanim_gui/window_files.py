@@ -1,0 +1,249 @@
+"""The main window's file handling: new, open, save, recent files, loading motions,
+autosave and crash recovery, unsaved-changes questions and drag and drop (a mixin of
+:class:`~sheetanim_gui.main_window.MainWindow`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from PySide6.QtWidgets import QFileDialog, QMessageBox
+
+from sheetanim.errors import SheetanimError
+from sheetanim_gui.document import new_project, read_sheets
+from sheetanim_gui.jobs import Job
+from sheetanim_gui.new_project_dialog import NewProjectDialog
+from sheetanim_gui.recovery import RecoveryEntry
+
+MAX_RECENT = 8
+
+
+class FileActions:
+    """File actions of the window; mixed into MainWindow (uses its doc, recovery, settings,
+    run_job, guarded and status bar)."""
+
+    # ------------------------------------------------------------------ files
+
+    def choose_new(self) -> None:
+        if not self._may_discard():
+            return
+        dialog = NewProjectDialog(self)
+        if dialog.exec():
+            front, side, joints = dialog.paths()
+            self.new_from_sheet(front, side, joints)
+
+    def new_from_sheet(self, front, side=None, joints=None) -> Job:
+        """Trace a model sheet into a new, unsaved project (in the background)."""
+        def work(control):
+            project = new_project(front, side, joints)
+            return project, read_sheets(project)
+
+        def done(result) -> None:
+            project, sheets = result
+            self._open_document(project, None, sheets)
+            self.statusBar().showMessage(
+                f"Traced {len(project.views)} view(s) from {Path(front).name}; drag the joints "
+                "to fit the drawing, then Register", 8000)
+
+        return self.run_job("Tracing the sheet", work, done, "Cannot open the sheet")
+
+    def choose_open(self) -> None:
+        if not self._may_discard():
+            return
+        folder = QFileDialog.getExistingDirectory(self, "Open project (NAME.sheetanim)")
+        if folder:
+            self.open_project(folder)
+
+    def open_project(self, folder) -> Job:
+        """Open a project folder (read in the background)."""
+        from sheetanim.io.project_file import load_project
+
+        def work(control):
+            project = load_project(folder)
+            return project, read_sheets(project)
+
+        def done(result) -> None:
+            self._open_document(result[0], Path(folder), result[1])
+            self._add_recent(Path(folder))
+
+        return self.run_job("Opening the project", work, done, "Cannot open the project")
+
+    def _forget_recovered(self) -> None:
+        self._recovered = False
+        if self._recovered_entry is not None:
+            self.recovery.forget(self._recovered_entry)
+            self._recovered_entry = None
+
+    def _open_document(self, project, path, sheets) -> None:
+        self.recovery.discard()
+        self._forget_recovered()
+        self.doc.set_project(project, path, sheets)
+        self._revision = self._autosaved_revision = 0
+
+    def save(self) -> bool:
+        if not self.doc.is_open:
+            return False
+        if self.doc.path is None:
+            return self.choose_save_as()
+        return self.save_as(self.doc.path)
+
+    def choose_save_as(self) -> bool:
+        if not self.doc.is_open:
+            return False
+        start = str(self.doc.path or Path.cwd() / f"{self.doc.project.name}.sheetanim")
+        path, _ = QFileDialog.getSaveFileName(self, "Save project as", start,
+                                              "sheetanim project (*.sheetanim)")
+        return bool(path) and self.save_as(path)
+
+    def save_as(self, path) -> bool:
+        """Save into the project folder ``path``; errors are dialogs. True when saved."""
+        saved = []
+        if self.guarded("Cannot save the project", lambda: saved.append(self.doc.save(path))):
+            self._forget_recovered()
+            self.recovery.discard()
+            self._autosaved_revision = self._revision
+            self._add_recent(saved[0])
+            self._update_title()
+            self.statusBar().showMessage(f"Saved {saved[0]}", 5000)
+            return True
+        return False
+
+    def _add_recent(self, path: Path) -> None:
+        recent = [str(path)] + [p for p in self.recent() if p != str(path)]
+        self.settings.setValue("recent", recent[:MAX_RECENT])
+
+    def recent(self) -> list[str]:
+        value = self.settings.value("recent", [])
+        return [value] if isinstance(value, str) else list(value or [])
+
+    def _fill_recent(self) -> None:
+        self.recent_menu.clear()
+        for path in self.recent():
+            self.recent_menu.addAction(Path(path).name,
+                                       lambda p=path: self._may_discard() and
+                                       self.open_project(p)).setToolTip(path)
+        if not self.recent():
+            self.recent_menu.addAction("No recent projects").setEnabled(False)
+
+    def choose_motion(self) -> None:
+        if not self.doc.is_open:
+            return
+        path, _ = QFileDialog.getOpenFileName(self, "Load motion", str(Path.cwd()),
+                                              "BVH motion (*.bvh)")
+        if path:
+            self.load_motion(path)
+
+    def load_motion(self, path) -> bool:
+        """Load a BVH motion (undoable); errors are dialogs."""
+        from sheetanim.io.bvh import read_bvh
+
+        if not self.doc.is_open:
+            self.show_error("No project", "Open a model sheet before loading a motion.")
+            return False
+        ok = self.guarded("Cannot use this motion",
+                          lambda: self.doc.load_motion(path, read_bvh(path)))
+        if ok:
+            self.statusBar().showMessage(f"Loaded {Path(path).name}: "
+                                         f"{self.doc.frame_count()} frames", 5000)
+        return ok
+
+    # ------------------------------------------------------------------ autosave, recovery
+
+    def autosave(self) -> Job | None:
+        """Write the recovery copy in the background if anything changed since the last."""
+        if not self.doc.is_open or self._revision == self._autosaved_revision \
+                or not self.is_modified:
+            return None
+        try:
+            project = self.doc.snapshot()
+        except SheetanimError as error:
+            self.statusBar().showMessage(f"Autosave skipped: {error}", 5000)
+            return None
+        revision, path, recovery = self._revision, self.doc.path, self.recovery
+
+        def done(_) -> None:
+            self._autosaved_revision = revision
+            self.statusBar().showMessage("Autosaved", 2000)
+
+        return self.run_job("Autosaving", lambda c: recovery.save(project, path), done,
+                            "Autosave failed")
+
+    def offer_recovery(self, ask=None) -> bool:
+        """Offer autosaves left by a crash; ``ask(entry) -> bool`` (default a dialog)."""
+        for entry in self.recovery.pending():
+            answer = (ask or self._ask_recover)(entry)
+            if answer:
+                return self.recover(entry)
+            self.recovery.forget(entry)
+        return False
+
+    def _ask_recover(self, entry: RecoveryEntry) -> bool:
+        reply = QMessageBox.question(
+            self, "Recover unsaved work?",
+            f"sheetanim did not close properly last time. Recover {entry.describe()}?",
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No)
+        return reply == QMessageBox.StandardButton.Yes
+
+    def recover(self, entry: RecoveryEntry) -> bool:
+        """Open an autosave as the document (unsaved, pointing at its original folder)."""
+        result = []
+        if not self.guarded("Cannot recover the autosave",
+                            lambda: result.append(self.recovery.load(entry))):
+            return False
+        project = result[0]
+        self.guarded("Cannot recover the autosave",
+                     lambda: self.doc.set_project(project, entry.project))
+        # The recovered project's images live in the autosave: it goes once this is saved.
+        self._recovered_entry = entry
+        self._recovered = True
+        self._revision, self._autosaved_revision = 1, 0
+        self._update_title()
+        self.statusBar().showMessage(f"Recovered {entry.describe()}: save it to keep it", 8000)
+        return True
+
+    # ------------------------------------------------------------------ closing, dropping
+
+    def ask_unsaved(self) -> str:
+        """'save', 'discard' or 'cancel' for unsaved changes (a dialog)."""
+        reply = QMessageBox.question(
+            self, "Unsaved changes", f"Save the changes to {self.doc.project.name}?",
+            QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
+            | QMessageBox.StandardButton.Cancel)
+        return {QMessageBox.StandardButton.Save: "save",
+                QMessageBox.StandardButton.Discard: "discard"}.get(reply, "cancel")
+
+    def _may_discard(self) -> bool:
+        if not self.is_modified:
+            return True
+        choice = self.ask_unsaved()
+        return choice == "discard" or (choice == "save" and self.save())
+
+    def dragEnterEvent(self, event) -> None:
+        if any(_dropped_kind(u.toLocalFile()) for u in event.mimeData().urls()):
+            event.acceptProposedAction()
+
+    def dropEvent(self, event) -> None:
+        for url in event.mimeData().urls():
+            path = url.toLocalFile()
+            kind = _dropped_kind(path)
+            if kind == "bvh":
+                self.load_motion(path)
+            elif kind == "project" and self._may_discard():
+                self.open_project(path)
+            elif kind == "image" and self._may_discard():
+                self.new_from_sheet(path)
+            else:
+                continue
+            event.acceptProposedAction()
+            return
+
+
+def _dropped_kind(path: str) -> str | None:
+    suffix = Path(path).suffix.lower()
+    if suffix == ".bvh":
+        return "bvh"
+    if suffix == ".sheetanim":
+        return "project"
+    if suffix in (".png", ".jpg", ".jpeg"):
+        return "image"
+    return None
+

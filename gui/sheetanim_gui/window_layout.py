@@ -1,0 +1,255 @@
+"""The main window's layout: its actions, menus, toolbars, docks and status bar, and the tool
+and paint controls (a mixin of :class:`~sheetanim_gui.main_window.MainWindow`)."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QAction, QActionGroup, QColor, QKeySequence
+from PySide6.QtWidgets import (
+    QColorDialog,
+    QComboBox,
+    QDockWidget,
+    QLabel,
+    QListWidget,
+    QListWidgetItem,
+    QProgressBar,
+    QSpinBox,
+    QStyle,
+    QToolBar,
+    QToolButton,
+)
+
+from sheetanim.stroke_styles import STYLE_NAMES
+from sheetanim_gui.document import DRAWN_STYLE
+from sheetanim_gui.icons import colour_swatch, icon
+from sheetanim_gui.sheet_canvas import LAYERS
+
+TOOL_LABELS = {"skeleton": ("Skeleton", "V", "Drag joints to fit the drawing"),
+               "pen": ("Pen", "P", "Draw style strokes along the outline, or redraw a "
+                                   "frame's strokes in the preview (tablet pressure)"),
+               "detail": ("Detail", "D", "Draw details (pockets, glasses) on the sheet, or on "
+                                         "a frame in the preview"),
+               "eraser": ("Eraser", "E", "Erase strokes and colour"),
+               "brush": ("Brush", "B", "Paint colour"),
+               "fill": ("Fill", "F", "Fill an area enclosed by lines with colour"),
+               "picker": ("Picker", "I", "Pick a colour from the sheet"),
+               "pan": ("Hand", "H", "Pan the sheet (or hold Space, or drag with the middle "
+                                    "button)")}
+STYLE_LABELS = {DRAWN_STYLE: "My strokes", "long": "Long strokes", "short": "Short strokes",
+                "sketchy": "Sketchy", "line_art": "Sheet line art"}
+LAYER_LABELS = {"sheet": "Sheet", "colours": "Colours", "strokes": "Strokes",
+                "details": "Details", "mesh": "Mesh outline", "skeleton": "Skeleton"}
+
+
+class WindowLayout:
+    """Builds the window's controls; mixed into MainWindow (uses its canvas, preview, doc,
+    timeline and motion panel)."""
+
+    # ------------------------------------------------------------------ building
+
+    def _action(self, name: str, text: str, slot, shortcut=None, tip: str = "",
+                icon_=None) -> QAction:
+        action = QAction(text, self)
+        if shortcut is not None:
+            action.setShortcut(QKeySequence(shortcut))
+        if tip:
+            action.setStatusTip(tip)
+            action.setToolTip(tip)
+        if icon_ is not None:
+            action.setIcon(icon_)
+        action.triggered.connect(lambda checked=False: slot())
+        self.actions[name] = action
+        return action
+
+    def _build_actions(self) -> None:
+        self.actions: dict[str, QAction] = {}
+        std = self.style().standardIcon
+        sp = QStyle.StandardPixmap
+        self._action("new", "&New from Sheet Image(s)…", self.choose_new, QKeySequence.New,
+                     "Start a project from a model sheet", std(sp.SP_FileIcon))
+        self._action("open", "&Open Project…", self.choose_open, QKeySequence.Open,
+                     "Open a NAME.sheetanim project folder", std(sp.SP_DialogOpenButton))
+        self._action("save", "&Save", self.save, QKeySequence.Save, "Save the project",
+                     std(sp.SP_DialogSaveButton))
+        self._action("save_as", "Save &As…", self.choose_save_as, QKeySequence.SaveAs)
+        self._action("motion", "Load &Motion (BVH)…", self.choose_motion, "Ctrl+M",
+                     "Load a BVH motion to animate the character", icon("motion"))
+        self._action("export", "&Export…", self.open_export, "Ctrl+E",
+                     "Export frames as PNG, SVG, MP4, GIF or a sprite sheet", icon("export"))
+        self._action("quit", "&Quit", self.close, QKeySequence.Quit)
+        undo = self.doc.undo_stack.createUndoAction(self, "&Undo")
+        undo.setShortcut(QKeySequence.Undo)
+        undo.setIcon(std(sp.SP_ArrowBack))
+        redo = self.doc.undo_stack.createRedoAction(self, "&Redo")
+        redo.setShortcuts([QKeySequence.Redo, QKeySequence("Ctrl+Y")])
+        redo.setIcon(std(sp.SP_ArrowForward))
+        self.actions["undo"], self.actions["redo"] = undo, redo
+        self._action("register", "&Register Mesh", self.register, "Ctrl+R",
+                     "Fit the 3D template to the drawing (runs in the background)",
+                     icon("register"))
+        self._action("fit", "&Fit Sheet", self.canvas.fit_sheet, "Ctrl+0")
+        self._action("zoom_in", "Zoom &In", lambda: self.canvas.scale(1.25, 1.25),
+                     QKeySequence.ZoomIn)
+        self._action("zoom_out", "Zoom &Out", lambda: self.canvas.scale(0.8, 0.8),
+                     QKeySequence.ZoomOut)
+        self._action("play", "&Play / Pause", self.timeline.play.toggle, "Ctrl+Space")
+        self._action("about", "&About sheetanim", self._about)
+        self.tool_group = QActionGroup(self)
+        for name, (label, key, tip) in TOOL_LABELS.items():
+            action = self._action(f"tool_{name}", label, lambda n=name: self.set_tool(n),
+                                  key, f"{tip} ({key})", icon(name))
+            action.setCheckable(True)
+            self.tool_group.addAction(action)
+        self.actions["tool_skeleton"].setChecked(True)
+
+    def _build_menus(self) -> None:
+        bar = self.menuBar()
+        file = bar.addMenu("&File")
+        for name in ("new", "open"):
+            file.addAction(self.actions[name])
+        self.recent_menu = file.addMenu("Open &Recent")
+        self.recent_menu.aboutToShow.connect(self._fill_recent)
+        file.addSeparator()
+        for name in ("save", "save_as"):
+            file.addAction(self.actions[name])
+        file.addSeparator()
+        file.addAction(self.actions["motion"])
+        file.addAction(self.actions["export"])
+        file.addSeparator()
+        file.addAction(self.actions["quit"])
+        edit = bar.addMenu("&Edit")
+        edit.addAction(self.actions["undo"])
+        edit.addAction(self.actions["redo"])
+        view = bar.addMenu("&View")
+        for name in ("fit", "zoom_in", "zoom_out"):
+            view.addAction(self.actions[name])
+        self.view_menu = view
+        character = bar.addMenu("&Character")
+        character.addAction(self.actions["register"])
+        tools = bar.addMenu("&Tools")
+        for name in TOOL_LABELS:
+            tools.addAction(self.actions[f"tool_{name}"])
+        animation = bar.addMenu("&Animation")
+        animation.addAction(self.actions["play"])
+        animation.addAction(self.actions["export"])
+        bar.addMenu("&Help").addAction(self.actions["about"])
+
+    def _build_toolbars(self) -> None:
+        main = QToolBar("Main")
+        main.setObjectName("mainToolbar")
+        main.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextBesideIcon)
+        main.setMovable(False)
+        for name in ("new", "open", "save", None, "undo", "redo", None, "register", "motion",
+                     "export"):
+            if name is None:
+                main.addSeparator()
+            else:
+                main.addAction(self.actions[name])
+        for name in ("new", "open", "save", "undo", "redo"):
+            main.widgetForAction(self.actions[name]).setToolButtonStyle(
+                Qt.ToolButtonStyle.ToolButtonIconOnly)
+        main.addSeparator()
+        main.addWidget(QLabel(" Style "))
+        self.style_box = QComboBox()
+        for name in (DRAWN_STYLE, *STYLE_NAMES):
+            self.style_box.addItem(STYLE_LABELS.get(name, name), name)
+        self.style_box.setToolTip("Stroke style the preview and export draw frames with")
+        self.style_box.activated.connect(
+            lambda i: self.doc.set_style(self.style_box.itemData(i)) if self.doc.is_open
+            else None)
+        main.addWidget(self.style_box)
+        main.addSeparator()
+        self.colour_button = QToolButton()
+        self.colour_button.setToolTip("Paint colour (click to choose)")
+        self.colour_button.clicked.connect(self._choose_colour)
+        self.colour_button.setIcon(colour_swatch(self.canvas.paint_colour))
+        main.addWidget(self.colour_button)
+        main.addWidget(QLabel(" Pen "))
+        self.pen_width = QSpinBox()
+        self.pen_width.setRange(1, 40)
+        self.pen_width.setValue(int(self.canvas.pen_width))
+        self.pen_width.setSuffix(" px")
+        self.pen_width.valueChanged.connect(self._pen_width)
+        main.addWidget(self.pen_width)
+        main.addWidget(QLabel(" Brush "))
+        self.brush_size = QSpinBox()
+        self.brush_size.setRange(1, 200)
+        self.brush_size.setValue(int(2 * self.canvas.brush_radius))
+        self.brush_size.setSuffix(" px")
+        self.brush_size.valueChanged.connect(self._brush_size)
+        main.addWidget(self.brush_size)
+        self.addToolBar(Qt.ToolBarArea.TopToolBarArea, main)
+        tools = QToolBar("Tools")
+        tools.setObjectName("toolsToolbar")
+        tools.setMovable(False)
+        tools.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextUnderIcon)
+        for name in TOOL_LABELS:
+            tools.addAction(self.actions[f"tool_{name}"])
+        self.addToolBar(Qt.ToolBarArea.LeftToolBarArea, tools)
+
+    def _build_docks(self) -> None:
+        self.layer_list = QListWidget()
+        for name in reversed(LAYERS):  # top layer first, as drawing programs list them
+            item = QListWidgetItem(LAYER_LABELS[name])
+            item.setData(Qt.ItemDataRole.UserRole, name)
+            item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
+            item.setCheckState(Qt.CheckState.Checked)
+            self.layer_list.addItem(item)
+        self.layer_list.itemChanged.connect(
+            lambda item: self.canvas.set_layer_visible(
+                item.data(Qt.ItemDataRole.UserRole),
+                item.checkState() == Qt.CheckState.Checked))
+        self.layer_list.setMaximumHeight(170)
+        right, bottom = (Qt.DockWidgetArea.RightDockWidgetArea,
+                         Qt.DockWidgetArea.BottomDockWidgetArea)
+        for title, widget, area in (("Layers", self.layer_list, right),
+                                    ("Motion", self.motion_panel, right),
+                                    ("Timeline", self.timeline, bottom)):
+            dock = QDockWidget(title, self)
+            dock.setObjectName(f"{title.lower()}Dock")
+            dock.setWidget(widget)
+            dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
+                             | QDockWidget.DockWidgetFeature.DockWidgetClosable)
+            self.addDockWidget(area, dock)
+            self.view_menu.addAction(dock.toggleViewAction())
+
+    def _build_status(self) -> None:
+        self.busy = QProgressBar()
+        self.busy.setRange(0, 0)
+        self.busy.setMaximumWidth(120)
+        self.busy.hide()
+        self.busy_label = QLabel()
+        self.iou_label = QLabel("Not registered")
+        self.statusBar().addPermanentWidget(self.busy_label)
+        self.statusBar().addPermanentWidget(self.busy)
+        self.statusBar().addPermanentWidget(self.iou_label)
+        self.statusBar().showMessage("Open a model sheet to begin (File > New from Sheet Image)")
+
+    def _show_style(self, name: str) -> None:
+        index = self.style_box.findData(name)
+        if index >= 0:
+            self.style_box.setCurrentIndex(index)
+
+    def set_tool(self, name: str) -> None:
+        self.canvas.tool = name
+        self.preview.set_tool(name)
+        self.actions[f"tool_{name}"].setChecked(True)
+        self.statusBar().showMessage(TOOL_LABELS[name][2], 4000)
+
+    def set_paint_colour(self, colour: QColor) -> None:
+        self.canvas.paint_colour = QColor(colour)
+        self.colour_button.setIcon(colour_swatch(colour))
+
+    def _choose_colour(self) -> None:
+        colour = QColorDialog.getColor(self.canvas.paint_colour, self, "Paint colour")
+        if colour.isValid():
+            self.set_paint_colour(colour)
+
+    def _pen_width(self, value: int) -> None:
+        self.canvas.pen_width = float(value)
+        self.preview.display.pen_width = float(value)
+
+    def _brush_size(self, value: int) -> None:
+        self.canvas.brush_radius = value / 2.0
+        self.canvas.eraser_radius = max(value / 2.0, 4.0)
+
