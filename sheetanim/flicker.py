@@ -1,39 +1,62 @@
 """Flicker: how much of the line drawing changes between frames beyond the body's own motion.
 
-Frame t's stroke coverage (the layer's alpha) is carried to frame t+1 by the rigid 2D motion
-of the bone it draws (:func:`sheetanim.temporal_smoothing.bone_rigid_motion`, fitted to the
-bone's projected vertices); a stroke pixel belongs to the bone of the nearest boundary curve
-when the frame's curves are given (strokes are drawn along them), else of the nearest rendered
-pixel. Coverage the motion
-explains matches up within ``tolerance_px``; the rest flickered:
+Issue 5 item 9: the share of stroke pixels that change between consecutive frames beyond what
+the body's own motion moves. Frames ``t`` and ``t + 1`` are compared in three steps.
 
-    flicker = (sum A [grow(W) < c] + sum W [grow(A) < c]) / (sum A + sum W)
+1. **The body's motion, point by point.** Every boundary-curve sample of frame ``t`` moves
+   with the mesh surface around it: a weighted least-squares affine map
+   (:func:`local_motion`) of the projected vertices of the curve's bone nearest to the sample
+   (:data:`MOTION_NEIGHBOURS` of them, Gaussian weights), from ``t``'s projection to
+   ``t + 1``'s. It follows bending joints and stretching skin, which one rigid motion per bone
+   cannot; near a silhouette the vertices are those of the rim, so the outline moves with the
+   rim (a rim sliding over a turning surface is off by a second-order amount).
+2. **Where the body's outline is carried.** Frame ``t``'s curves moved this way should land on
+   frame ``t + 1``'s curves. Where they do (within ``tolerance_px``), the motion explains the
+   outline, and any change of the strokes there is the strokes' own. Where they do not (a
+   contour opening or closing as an arm passes the torso, a silhouette changing shape as a
+   limb swings out of the image plane), the outline itself changed: strokes drawn there had
+   to change, and they are left out of the measure (both numerator and denominator). Stroke
+   pixels belong to the nearest curve sample of their own frame.
+3. **What changed.** Frame ``t``'s stroke coverage, each pixel moved with the affine map of its
+   nearest curve sample (bilinear splatting), is compared with frame ``t + 1``'s coverage:
 
-with ``W`` the carried coverage of frame t, ``A`` frame t+1's, ``grow`` a grey dilation by
-``tolerance_px`` and ``c`` = :data:`EXPLAINED_COVERAGE`: coverage counts as flicker where the
-other frame draws (almost) nothing within the tolerance. 0 is a drawing that moves exactly
-with the body, 1 one that shares nothing with it. Strokes drawn anew each frame score higher
-even when each frame lies right on its curves: the strokes split, end and wobble differently.
-Weighing coverage against a low presence threshold keeps anti-aliased hairlines that move by
-a fraction of a pixel (and so spread or gather their coverage) from counting.
-The measure is hand-written on numpy, OpenCV and scipy.
+       flicker = (sum A [grow(W) < c] + sum W [grow(A) < c]) / (sum A + sum W)
+
+   over the counted pixels, with ``W`` the carried coverage of ``t``, ``A`` that of ``t + 1``,
+   ``grow`` a grey dilation by ``tolerance_px`` and ``c`` = :data:`EXPLAINED_COVERAGE`: coverage
+   counts as changed where the other frame draws (almost) nothing within the tolerance.
+   Weighing coverage against a low presence threshold keeps anti-aliased hairlines that move
+   by a fraction of a pixel (and so spread or gather their coverage) from counting.
+
+0 is a drawing that moves exactly with the body, 1 one that shares nothing with it. A plain
+redraw of the boundary curves scores close to 0 (its lines are the outline); strokes
+synthesized anew each frame score higher even when every frame lies right on its curves: the
+strokes split, end and wobble differently. :attr:`FlickerComparison.counted_share` says how
+much of the drawing the measure covered.
+
+The local affine fit, the carried-outline test and the splatting are hand-written on numpy,
+scipy (``cKDTree``) and OpenCV (dilation).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
-from scipy.ndimage import distance_transform_edt
 from scipy.spatial import cKDTree
 
 from sheetanim.bone_curves import FrameCurves
 from sheetanim.errors import InputError
-from sheetanim.temporal_smoothing import FramePose, bone_rigid_motion
+from sheetanim.temporal_smoothing import FramePose
 
 EXPLAINED_COVERAGE = 0.1
 """Coverage within the tolerance from which the other frame counts as drawing there too."""
+
+MOTION_NEIGHBOURS = 12
+"""Projected vertices of a bone that the local motion at a point is fitted to."""
 
 
 def stroke_alpha(layer: np.ndarray) -> np.ndarray:
@@ -51,6 +74,99 @@ def stroke_alpha(layer: np.ndarray) -> np.ndarray:
     return alpha.astype(np.float32) / np.float32(255.0)
 
 
+@dataclass(frozen=True, eq=False)
+class FlickerFrame:
+    """One frame as the flicker measure sees it.
+
+    Parameters
+    ----------
+    lines : (H, W, 4) uint8 or (H, W) uint8
+        The stroke layer (RGBA or alpha).
+    curves : FrameCurves
+        The frame's boundary curves, same pixels.
+    pose : FramePose
+        The frame's projected vertices (the body's motion comes from them).
+    """
+
+    lines: np.ndarray
+    curves: FrameCurves
+    pose: FramePose
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.curves, FrameCurves):
+            raise InputError(f"expected FrameCurves, got {type(self.curves).__name__}",
+                             argument="curves")
+        if not isinstance(self.pose, FramePose):
+            raise InputError(f"expected a FramePose, got {type(self.pose).__name__}",
+                             argument="pose")
+
+    @cached_property
+    def alpha(self) -> np.ndarray:
+        """(H, W) float32 stroke coverage."""
+        return stroke_alpha(self.lines)
+
+    @cached_property
+    def curve_points(self) -> np.ndarray:
+        """(N, 2) float64 every curve sample."""
+        return self.curves.all_points()
+
+    @cached_property
+    def curve_bones(self) -> np.ndarray:
+        """(N,) int64 the bone of each curve sample."""
+        return self.curves.all_bones()
+
+
+def local_motion(before: FramePose, after: FramePose, points: np.ndarray,
+                 bones: np.ndarray) -> np.ndarray:
+    """(N, 2, 3) float64: the body's motion around each point, as an affine map.
+
+    ``[A | b]`` takes a pixel near ``points[k]`` in ``before`` to where the surface of bone
+    ``bones[k]`` there is in ``after``: the weighted least-squares affine fit of the bone's
+    :data:`MOTION_NEIGHBOURS` nearest projected vertices (Gaussian weights with the
+    neighbourhood's median distance as scale). Degenerate neighbourhoods (a bone with too few
+    vertices, or vertices in a line) fall back to their weighted mean translation.
+    """
+    points = np.asarray(points, np.float64).reshape(-1, 2)
+    bones = np.asarray(bones, np.int64).reshape(-1)
+    out = np.zeros((len(points), 2, 3))
+    out[:, 0, 0] = out[:, 1, 1] = 1.0
+    if before.vertex_pixels.shape != after.vertex_pixels.shape:
+        raise InputError("expected two poses of one mesh", argument="after")
+    groups = before.bone_vertices
+    every = np.arange(len(before.vertex_pixels))
+    for bone in np.unique(bones):
+        rows = np.flatnonzero(bones == bone)
+        idx = groups.get(int(bone), every)
+        if len(idx) < 3:
+            idx = every
+        source, target = before.vertex_pixels[idx], after.vertex_pixels[idx]
+        k = min(MOTION_NEIGHBOURS, len(idx))
+        dist, near = cKDTree(source).query(points[rows], k=k)
+        dist, near = dist.reshape(len(rows), k), near.reshape(len(rows), k)
+        scale = np.maximum(np.median(dist, axis=1, keepdims=True), 0.5)
+        weight = np.exp(-0.5 * (dist / scale) ** 2)
+        weight /= weight.sum(axis=1, keepdims=True)
+        p, q = source[near], target[near]
+        pm = np.einsum("nk,nkd->nd", weight, p)
+        qm = np.einsum("nk,nkd->nd", weight, q)
+        pc, qc = p - pm[:, None], q - qm[:, None]
+        cov = np.einsum("nk,nka,nkb->nab", weight, pc, pc)
+        cross = np.einsum("nk,nka,nkb->nab", weight, qc, pc)
+        # Ridge towards the identity keeps thin neighbourhoods (a row of rim vertices) from
+        # inventing a stretch across the row.
+        ridge = 1e-3 * np.maximum(np.trace(cov, axis1=1, axis2=2), 1e-9)[:, None, None]
+        linear = np.linalg.solve(cov + ridge * np.eye(2),
+                                 np.swapaxes(cross + ridge * np.eye(2), 1, 2))
+        linear = np.swapaxes(linear, 1, 2)
+        out[rows, :, :2] = linear
+        out[rows, :, 2] = qm - np.einsum("nab,nb->na", linear, pm)
+    return out
+
+
+def _apply(affine: np.ndarray, points: np.ndarray) -> np.ndarray:
+    return np.einsum("nab,nb->na", affine[:, :, :2], points) + affine[:, :, 2]
+
+
 def _grow(alpha: np.ndarray, radius: float) -> np.ndarray:
     """Grey dilation by a disc: each pixel takes the largest coverage within ``radius``."""
     r = int(np.ceil(radius))
@@ -60,135 +176,169 @@ def _grow(alpha: np.ndarray, radius: float) -> np.ndarray:
     return cv2.dilate(alpha, disc)
 
 
-def stroke_owners(drawn: np.ndarray, curves: FrameCurves | None,
-                  bone_ids: np.ndarray) -> np.ndarray:
-    """(H, W) int64: the bone each drawn pixel draws, -1 elsewhere.
-
-    The bone of the nearest boundary curve when the frame's curves are given (strokes are
-    drawn along them, and where two bones' regions meet the curve still knows its bone), else
-    of the nearest rendered pixel.
-    """
-    owner = np.full(drawn.shape, -1, np.int64)
-    ys, xs = np.nonzero(drawn)
-    if not len(ys):
-        return owner
-    if curves is not None and len(curves):
-        points = np.vstack([c.points for c in curves])
-        bones = np.concatenate([np.full(len(c.points), c.bone) for c in curves])
-        _, nearest = cKDTree(points).query(np.column_stack([xs + 0.5, ys + 0.5]))
-        owner[ys, xs] = bones[nearest]
-    elif np.any(bone_ids >= 0):
-        _, (near_y, near_x) = distance_transform_edt(bone_ids < 0, return_indices=True)
-        owner[ys, xs] = bone_ids[near_y[ys, xs], near_x[ys, xs]]
-    return owner
+def _splat(shape: tuple[int, int], points: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Values dropped at sub-pixel points (pixel centres at +0.5), shared bilinearly."""
+    out = np.zeros(shape, np.float32)
+    h, w = shape
+    base = np.floor(points - 0.5).astype(np.int64)
+    frac = points - 0.5 - base
+    for dx in (0, 1):
+        for dy in (0, 1):
+            x, y = base[:, 0] + dx, base[:, 1] + dy
+            share = (frac[:, 0] if dx else 1 - frac[:, 0]) * (frac[:, 1] if dy else 1 - frac[:, 1])
+            keep = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+            np.add.at(out, (y[keep], x[keep]), (values[keep] * share[keep]).astype(np.float32))
+    return np.minimum(out, 1.0)
 
 
-def carried_strokes(alpha: np.ndarray, bone_ids: np.ndarray, before: FramePose,
-                    after: FramePose, curves: FrameCurves | None = None) -> np.ndarray:
-    """(H, W) float32: frame ``before``'s stroke coverage moved with its bones to ``after``.
-
-    Each bone's share of the layer (the pixels whose nearest rendered bone it is) is warped
-    by the bone's rigid 2D motion with bilinear resampling (``cv2.warpAffine``), so sub-pixel
-    motion carries coverage instead of flipping pixels.
+@dataclass(frozen=True, eq=False)
+class FlickerComparison:
+    """What changed from one frame to the next (see the module docstring).
 
     Parameters
     ----------
-    alpha : (H, W) float32
-        Stroke coverage of the earlier frame (:func:`stroke_alpha`).
-    bone_ids : (H, W) int
-        The earlier frame's bone-id buffer (-1 background).
-    before, after : FramePose
-        The two frames' poses (projected vertices in the same image size).
-    curves : FrameCurves, optional
-        The earlier frame's boundary curves: strokes belong to the bone of the nearest curve
-        (else of the nearest rendered pixel).
+    carried : (H, W) float32
+        The earlier frame's coverage moved with the body (``W``).
+    drawn : (H, W) float32
+        The later frame's coverage (``A``).
+    new, gone : (H, W) float32
+        Coverage of ``A`` (resp. ``W``) that the other frame does not draw, on counted pixels.
+    excused_drawn, excused_carried : (H, W) bool
+        Drawn (resp. carried) pixels left out because the outline there changed shape.
     """
-    alpha = np.asarray(alpha, np.float32)
-    bone_ids = np.asarray(bone_ids)
-    if alpha.shape != bone_ids.shape:
-        raise InputError(f"expected a bone-id buffer the size of the layer {alpha.shape}, "
-                         f"got {bone_ids.shape}", argument="bone_ids")
-    out = np.zeros_like(alpha)
-    drawn = alpha > 0
-    owner = stroke_owners(drawn, curves, bone_ids)
-    h, w = alpha.shape
-    for bone in np.unique(owner[owner >= 0]):
-        ys, xs = np.nonzero(owner == bone)
-        rotation, translation = bone_rigid_motion(before, after, int(bone))
-        # Project's frame has pixel centres at +0.5; OpenCV's at integers.
-        shift = rotation @ [0.5, 0.5] + translation - 0.5
-        matrix = np.column_stack([rotation, shift])
-        # Warp only the bone's box (moved) to keep the cost down on large frames.
-        corners = np.array([[xs.min(), ys.min()], [xs.max() + 1, ys.max() + 1],
-                            [xs.min(), ys.max() + 1], [xs.max() + 1, ys.min()]], np.float64)
-        moved = corners @ rotation.T + shift
-        x0, y0 = np.maximum(np.floor(moved.min(axis=0)).astype(int) - 2, 0)
-        x1, y1 = np.minimum(np.ceil(moved.max(axis=0)).astype(int) + 3, [w, h])
-        if x1 <= x0 or y1 <= y0:
-            continue
-        part = np.where(owner == bone, alpha, np.float32(0))
-        local = matrix.copy()
-        local[:, 2] -= [x0, y0]
-        warped = cv2.warpAffine(part, local, (int(x1 - x0), int(y1 - y0)),
-                                flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-        np.maximum(out[y0:y1, x0:x1], warped, out=out[y0:y1, x0:x1])
-    return out
+
+    carried: np.ndarray
+    drawn: np.ndarray
+    new: np.ndarray
+    gone: np.ndarray
+    excused_drawn: np.ndarray
+    excused_carried: np.ndarray
+
+    @cached_property
+    def counted(self) -> float:
+        """Coverage the measure counts, both frames together."""
+        return float(self.drawn[~self.excused_drawn].sum(dtype=np.float64)
+                     + self.carried[~self.excused_carried].sum(dtype=np.float64))
+
+    @cached_property
+    def value(self) -> float:
+        """The flicker in [0, 1]; 0 when nothing is counted."""
+        if self.counted <= 0:
+            return 0.0
+        return float((self.new.sum(dtype=np.float64) + self.gone.sum(dtype=np.float64))
+                     / self.counted)
+
+    @cached_property
+    def counted_share(self) -> float:
+        """Share of both frames' coverage on pixels the measure counts (1 when none drawn)."""
+        total = float(self.drawn.sum(dtype=np.float64) + self.carried.sum(dtype=np.float64))
+        return self.counted / total if total > 0 else 1.0
 
 
-def flicker_between(layer_before: np.ndarray, layer_after: np.ndarray, bone_ids: np.ndarray,
-                    before: FramePose, after: FramePose, *,
-                    curves: FrameCurves | None = None, tolerance_px: float = 1.0) -> float:
-    """Flicker from one frame to the next (see the module docstring), in [0, 1].
+def _nearest(points: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    return cKDTree(points).query(np.column_stack([xs + 0.5, ys + 0.5]))[1]
+
+
+def compare_frames(before: FlickerFrame, after: FlickerFrame, *,
+                   tolerance_px: float = 1.0) -> FlickerComparison:
+    """Frame ``before``'s drawing carried to ``after`` and compared (module docstring).
 
     Parameters
     ----------
-    layer_before, layer_after : (H, W, 4) uint8 or (H, W) uint8
-        Stroke layers (RGBA or alpha) of the two frames.
-    bone_ids : (H, W) int
-        Bone ids of the earlier frame.
-    before, after : FramePose
-    curves : FrameCurves, optional
-        The earlier frame's boundary curves (see :func:`carried_strokes`).
+    before, after : FlickerFrame
+        Consecutive frames (one image size, one mesh).
     tolerance_px : float
-        Distance within which a carried pixel and a drawn one match.
-
-    Returns
-    -------
-    float
-        0 when neither frame draws anything.
+        Distance within which a carried pixel and a drawn one match, and within which a
+        carried outline lands on the later one.
     """
     if not (np.isfinite(tolerance_px) and tolerance_px >= 0):
         raise InputError(f"expected a tolerance >= 0, got {tolerance_px!r}",
                          argument="tolerance_px")
-    drawn_before = stroke_alpha(layer_before)
-    drawn_after = stroke_alpha(layer_after)
-    if drawn_before.shape != drawn_after.shape:
-        raise InputError(f"expected layers of one size, got {drawn_before.shape} and "
-                         f"{drawn_after.shape}", argument="layer_after")
-    carried = carried_strokes(drawn_before, bone_ids, before, after, curves)
-    total = float(drawn_after.sum(dtype=np.float64) + carried.sum(dtype=np.float64))
-    if total <= 0:
-        return 0.0
-    new = drawn_after[_grow(carried, tolerance_px) < EXPLAINED_COVERAGE].sum(dtype=np.float64)
-    gone = carried[_grow(drawn_after, tolerance_px) < EXPLAINED_COVERAGE].sum(dtype=np.float64)
-    return float((new + gone) / total)
+    if before.alpha.shape != after.alpha.shape:
+        raise InputError(f"expected layers of one size, got {before.alpha.shape} and "
+                         f"{after.alpha.shape}", argument="after")
+    shape = after.alpha.shape
+    drawn = after.alpha
+    carried = np.zeros(shape, np.float32)
+    excused_carried = np.zeros(shape, bool)
+    excused_drawn = np.zeros(shape, bool)
+    ys, xs = np.nonzero(before.alpha)
+    if len(ys) and len(before.curve_points):
+        affine = local_motion(before.pose, after.pose, before.curve_points,
+                              before.curve_bones)
+        moved_curve = _apply(affine, before.curve_points)
+        # A carried curve sample is explained where it lands on the later outline.
+        if len(after.curve_points):
+            gap, _ = cKDTree(after.curve_points).query(
+                moved_curve, distance_upper_bound=tolerance_px + 1.0)
+            explained = gap <= tolerance_px
+        else:
+            explained = np.zeros(len(moved_curve), bool)
+        owner = _nearest(before.curve_points, ys, xs)
+        pixels = np.column_stack([xs + 0.5, ys + 0.5])
+        moved = _apply(affine[owner], pixels)
+        values = before.alpha[ys, xs]
+        carried = _splat(shape, moved, values)
+        off = ~explained[owner]
+        excused_carried = _splat(shape, moved[off], values[off]) > 0.5 * carried
+        if len(after.curve_points):
+            ay, ax = np.nonzero(drawn)
+            if len(ay):
+                back, _ = cKDTree(moved_curve).query(after.curve_points,
+                                                     distance_upper_bound=tolerance_px + 1.0)
+                explained_after = back <= tolerance_px
+                nearest = _nearest(after.curve_points, ay, ax)
+                excused_drawn[ay, ax] = ~explained_after[nearest]
+    new = np.where((_grow(carried, tolerance_px) < EXPLAINED_COVERAGE) & ~excused_drawn,
+                   drawn, np.float32(0))
+    gone = np.where((_grow(drawn, tolerance_px) < EXPLAINED_COVERAGE) & ~excused_carried,
+                    carried, np.float32(0))
+    return FlickerComparison(carried, drawn, new, gone, excused_drawn, excused_carried)
 
 
-def mean_flicker(frames: Iterable[tuple], **options) -> float:
-    """Mean flicker over consecutive pairs of a stream of ``(layer, bone_ids, pose)`` or
-    ``(layer, bone_ids, pose, curves)``.
+def flicker_between(before: FlickerFrame, after: FlickerFrame, *,
+                    tolerance_px: float = 1.0) -> float:
+    """Flicker from one frame to the next, in [0, 1] (:func:`compare_frames`)."""
+    return compare_frames(before, after, tolerance_px=tolerance_px).value
 
-    Streams: only the previous frame is kept. ``options`` go to :func:`flicker_between`.
-    Returns 0 for fewer than two frames.
+
+@dataclass(frozen=True)
+class FlickerSummary:
+    """Flicker over a run of frames.
+
+    Parameters
+    ----------
+    mean : float
+        Mean of :attr:`FlickerComparison.value` over consecutive pairs.
+    counted_share : float
+        Mean share of the drawing the measure counted.
+    pairs : int
     """
+
+    mean: float
+    counted_share: float
+    pairs: int
+
+
+def summarize_flicker(frames: Iterable[FlickerFrame], *,
+                      tolerance_px: float = 1.0) -> FlickerSummary:
+    """Flicker over consecutive pairs of a stream of frames (only the previous one is kept)."""
     previous = None
-    total, pairs = 0.0, 0
-    for item in frames:
-        layer, bone_ids, pose = item[:3]
+    values, shares = [], []
+    for frame in frames:
+        if not isinstance(frame, FlickerFrame):
+            raise InputError(f"expected FlickerFrame items, got {type(frame).__name__}",
+                             argument="frames")
         if previous is not None:
-            curves = previous[3] if len(previous) > 3 else None
-            total += flicker_between(previous[0], layer, previous[1], previous[2], pose,
-                                     curves=curves, **options)
-            pairs += 1
-        previous = item
-    return total / pairs if pairs else 0.0
+            result = compare_frames(previous, frame, tolerance_px=tolerance_px)
+            values.append(result.value)
+            shares.append(result.counted_share)
+        previous = frame
+    if not values:
+        return FlickerSummary(0.0, 1.0, 0)
+    return FlickerSummary(float(np.mean(values)), float(np.mean(shares)), len(values))
+
+
+def mean_flicker(frames: Iterable[FlickerFrame], *, tolerance_px: float = 1.0) -> float:
+    """Mean flicker over consecutive pairs (0 for fewer than two frames)."""
+    return summarize_flicker(frames, tolerance_px=tolerance_px).mean

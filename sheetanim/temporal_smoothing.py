@@ -1,29 +1,53 @@
 """Temporal smoothing of synthesized strokes (SheetAnim section 6.1).
 
 Strokes synthesized independently per frame flicker: each frame splits its boundary curves
-into other strokes. The paper tracks joint angles instead: the strokes of a bone's boundary
-curves made at frame ``j`` are reused at later frames, moved by the bone's rigid 2D motion,
-for as long as the bone's joint angle stays within a threshold (5 degrees) of its angle at
-``j``; past it the bone's curves are synthesized anew and the new frame becomes the
-reference.
+into other strokes. The paper tracks joint angles instead: a bone's strokes made at frame
+``j`` are repeated at later frames "with appropriate rigid transformations" while the bone's
+joint angle stays within a threshold (5 degrees); past it the bone's curves are synthesized
+anew (section 5.2).
 
-Interpretations (the paper leaves them open):
+How this module does it, frame ``t`` to ``t + 1``, per bone:
 
-* The change is measured from the frame the strokes were made for, not frame to frame
-  (strokes made at ``j`` are repeated while frames ``j+1``, ``j+2``, ... stay close to ``j``).
-* "Joint angle change" is the larger of (a) the rotation angle between the bone's local
-  joint rotations (the paper's measure: it drives the skin's bend at the joint) and (b) the
-  out-of-plane part of the bone's orientation as the camera sees it (swing away from the view
-  axis). A turn of the whole body or a moving camera leaves every local angle unchanged but
-  shows a different outline; an in-plane rotation is exactly what the 2D rigid motion
-  reproduces, so only the swing counts.
-* The bone's rigid 2D motion is the least-squares rigid fit
-  (:func:`sheetanim.rigid_fit.fit_rigid`) of the projected vertices the bone drives most,
-  reference frame to current frame.
-* Two guards keep reused strokes on the body, which the angle alone cannot: the moved strokes
-  must lie on the bone's current curves (fidelity) and cover them (coverage), both measured by
-  :mod:`sheetanim.stroke_metrics`; a bone whose outline changed otherwise (an arm passing in
-  front opens a new occluding contour) is synthesized anew.
+1. **Threshold.** The joint angle change (:func:`joint_angle_change`) is measured from the
+   frame of the bone's last synthesis (the issue's reading, ``since='strokes'``, default) or
+   from the frame before (``since='previous'``: the paper's wording, "if the change in joint
+   angle from frame j+1 to j+2 is less than 5 degrees, again the same strokes from frame j
+   are repeated"). Past the threshold the bone is synthesized anew.
+2. **Carry.** Otherwise the strokes as drawn at ``t`` move by the bone's rigid 2D motion from
+   ``t`` to ``t + 1`` (:func:`bone_rigid_motion`, a least-squares fit of the bone's projected
+   vertices): the rigid motions chain frame to frame rather than reaching back to the
+   synthesis frame, so a bending or foreshortening bone never needs one rigid motion for a
+   long stretch of frames.
+3. **Re-fit (equation 8).** Every stroke sample keeps an *anchor*, the point of the bone's
+   outline it was drawn against. The moved anchors are the paper's ``C``, the bone's current
+   outline its ``B``: each sample is pushed by ``w_b`` times its anchor's offset to the
+   nearest point of the outline (``push_weight``, 1 by default: each stroke keeps its own
+   offset from the outline, its wobble, and nothing accumulates). Samples that lost their
+   part of the outline (further than ``reach_px``, or past an end of the bone's curves that
+   does not continue into a neighbouring bone's) are cut away; a stroke with less than half
+   its samples left is dropped.
+4. **Repair.** Stretches of a reused bone's outline that no stroke draws (an outline that
+   grew at a joint seam or came into view), at least 6 px long, are synthesized on their own,
+   reaching 3 px into the drawn outline on both sides, and join the bone's strokes. Only what
+   changed changes.
+5. **Guards.** A reused bone whose strokes lie less than ``min_fidelity`` on the outline, or
+   whose outline ends up less than ``min_coverage`` drawn, is synthesized anew.
+
+Deviations from the paper and interpretations:
+
+* The re-fit (3) and the repair (4) are not in section 6.1; they replace its rigid
+  transformation's mismatch, the paper's reason for a small threshold ("larger thresholds
+  resulted in strokes that did not match the frame boundary curves well"), by a fit to the
+  current boundary curves.
+* "Joint angle change" is the larger of the rotation angle between the local rotations of
+  the joint driving the bone (the paper's measure) and the swing of the body's root off the
+  image plane as the camera sees it: a moving camera or a turn of the whole body leaves every
+  joint angle unchanged but shows the body from elsewhere. In-plane turns are what the 2D
+  motion reproduces, so only the swing counts. A bone swinging out of the image plane because
+  its parents' joints turn is covered by the re-fit, not by the threshold.
+* With ``since='strokes'`` a walking leg at 30 fps passes 5 degrees about every other frame,
+  and each new synthesis of a bone flickers like unsmoothed strokes; ``since='previous'``
+  re-synthesizes a bone only when it moves fast.
 """
 
 from __future__ import annotations
@@ -38,15 +62,12 @@ from scipy.spatial import cKDTree
 from sheetanim.bone_curves import BoneCurve, FrameCurves
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
-from sheetanim.polyline_sampling import resample_polyline, resample_stroke
 from sheetanim.rigid_fit import fit_rigid, rotation_matrix
-from sheetanim.stroke_metrics import coverage, fidelity
 from sheetanim.strokes import Stroke
 
 DEFAULT_THRESHOLD_DEG = 5.0
 """The paper's empirical threshold on a bone's joint angle change."""
 
-_DENSE_PX = 0.5  # sampling of curves and strokes for the guards' distances
 _KEEP_STROKE_ON_CURVE = 0.5  # a moved stroke with less of its length on the curves is dropped
 _MIN_GAP_PX = 6.0  # uncovered stretches shorter than this are left (coverage tolerates them)
 _GAP_PAD_PX = 3.0  # new strokes reach this far into the covered outline on both sides
@@ -66,6 +87,13 @@ class SmoothingOptions:
         Share of the bone's current curves the moved strokes must cover.
     tolerance_px : float
         Distance counted as "on the curve" by both guards, pixels.
+    push_weight : float
+        ``w_b`` of equation (8) when carried strokes are re-fitted to the current outline;
+        1 keeps each stroke's own offset from the outline, less lets the offsets drift by the
+        rest of the body-motion error every frame.
+    reach_px : float
+        A carried sample further than this from the bone's current outline has lost its
+        part of the outline (hidden, or past a joint seam) and is cut away, pixels.
     since : str
         ``'strokes'``: the change is measured from the frame the strokes were made for;
         ``'previous'``: from the frame before (the paper's wording), which lets strokes ride
@@ -76,6 +104,8 @@ class SmoothingOptions:
     min_fidelity: float = 0.9
     min_coverage: float = 0.9
     tolerance_px: float = 2.0
+    push_weight: float = 1.0
+    reach_px: float = 6.0
     since: str = "strokes"
 
     def __post_init__(self) -> None:
@@ -86,9 +116,16 @@ class SmoothingOptions:
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InputError(f"expected a share in [0, 1], got {getattr(self, name)!r}",
                                  argument=name)
-        if not (np.isfinite(self.tolerance_px) and self.tolerance_px > 0):
-            raise InputError(f"expected a positive tolerance, got {self.tolerance_px!r}",
-                             argument="tolerance_px")
+        for name in ("tolerance_px", "reach_px"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise InputError(f"expected a positive distance, got {value!r}", argument=name)
+        if not 0.0 <= self.push_weight <= 1.0:
+            raise InputError(f"expected w_b in [0, 1], got {self.push_weight!r}",
+                             argument="push_weight")
+        if self.since not in ("strokes", "previous"):
+            raise InputError(f"expected 'strokes' or 'previous', got {self.since!r}",
+                             argument="since")
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,8 +186,9 @@ class FramePose:
 def joint_angle_change(reference: FramePose, current: FramePose) -> np.ndarray:
     """(J,) float64 degrees: each bone's joint angle change (see the module docstring).
 
-    The larger of the local rotation's angle change and the swing of the bone's view-space
-    orientation off the image plane.
+    The larger of the rotation angle between the two local rotations of the joint driving the
+    bone and the swing of the body's root off the image plane as the camera sees it (a
+    viewpoint change, which no joint angle measures).
     """
     q0, q1 = reference.local_rotations, current.local_rotations
     if q0.shape != q1.shape:
@@ -158,9 +196,10 @@ def joint_angle_change(reference: FramePose, current: FramePose) -> np.ndarray:
     dot = np.abs(np.sum(q0 * q1, axis=1)) / np.maximum(
         np.linalg.norm(q0, axis=1) * np.linalg.norm(q1, axis=1), 1e-12)
     local = 2.0 * np.degrees(np.arccos(np.clip(dot, -1.0, 1.0)))
-    # Relative rotation in camera space; its (2, 2) entry is the cosine of the view axis' swing.
-    relative = np.einsum("jab,jcb->jac", current.view_rotations, reference.view_rotations)
-    swing = np.degrees(np.arccos(np.clip(relative[:, 2, 2], -1.0, 1.0)))
+    # Root's relative rotation in camera space; its (2, 2) entry is the cosine of the swing of
+    # the view axis.
+    relative = current.view_rotations[0] @ reference.view_rotations[0].T
+    swing = float(np.degrees(np.arccos(np.clip(relative[2, 2], -1.0, 1.0))))
     return np.maximum(local, swing)
 
 
@@ -184,20 +223,26 @@ def bone_rigid_motion(reference: FramePose, current: FramePose,
 
 @dataclass(frozen=True, eq=False)
 class BoneStrokes:
-    """One bone's strokes and the pose of the frame they were synthesized for.
+    """One bone's strokes as last drawn, and the pose they were synthesized for.
 
     Parameters
     ----------
     bone : int
     strokes : tuple of Stroke
-        As synthesized, in that frame's pixels.
+        As drawn at ``last_seen``, in that frame's pixels.
+    anchors : tuple of (n_i, 2) float64
+        Per stroke, the point of the bone's outline each sample follows (same pixels).
     made_at : FramePose
+        The frame of the bone's last synthesis (the threshold counts from it).
+    last_seen : FramePose
+        The frame the strokes were drawn in.
     """
 
     bone: int
     strokes: tuple[Stroke, ...]
+    anchors: tuple[np.ndarray, ...]
     made_at: FramePose
-    last_seen: FramePose | None = None
+    last_seen: FramePose
 
 
 @dataclass(frozen=True, eq=False)
@@ -210,9 +255,9 @@ class SmoothedFrame:
     strokes_by_bone : dict of int to tuple of Stroke
         Strokes drawn this frame, in this frame's pixels, in bone order.
     state : dict of int to BoneStrokes
-        The reference strokes per bone, for the next frame.
+        Per bone, the strokes the next frame carries on.
     reused : frozenset of int
-        Bones drawn with moved strokes from an earlier frame.
+        Bones drawn with strokes carried on from an earlier frame.
     """
 
     frame: int
@@ -231,10 +276,180 @@ BoneSynthesis = Callable[[Sequence[BoneCurve]], tuple[Stroke, ...]]
 """Strokes for one bone's boundary curves in the current frame's pixels."""
 
 
+class _Outline:
+    """One bone's curves in one frame, for nearest-point queries and coverage.
+
+    Hand-written point-to-polyline projection: the nearest vertex from a ``cKDTree``, then the
+    better of its two segments.
+    """
+
+    def __init__(self, curves: Sequence[BoneCurve]) -> None:
+        curves = [c for c in curves if len(c.points) >= (3 if c.closed else 2)]
+        self.curves = curves
+        sizes = np.array([len(c.points) for c in curves], np.int64)
+        self.starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        self.sizes = sizes
+        self.closed = np.array([c.closed for c in curves], bool)
+        self.points = np.vstack([c.points for c in curves])
+        n = len(self.points)
+        self.curve_of = np.repeat(np.arange(len(curves)), sizes)
+        local = np.arange(n) - self.starts[self.curve_of]
+        last = local == sizes[self.curve_of] - 1
+        self.next = np.where(last, np.where(self.closed[self.curve_of], self.starts[self.curve_of],
+                                            -1), np.arange(n) + 1)
+        self.prev = np.full(n, -1, np.int64)
+        has = self.next >= 0
+        self.prev[self.next[has]] = np.flatnonzero(has)
+        seg = np.where(has, np.linalg.norm(self.points[np.maximum(self.next, 0)] - self.points,
+                                           axis=1), 0.0)
+        self.segment = seg
+        self.bone_of = np.repeat(np.array([c.bone for c in curves], np.int64), sizes)
+        self._trees: dict[int | None, tuple[cKDTree, np.ndarray]] = {}
+
+    def _tree(self, bone: int | None) -> tuple[cKDTree, np.ndarray]:
+        if bone not in self._trees:
+            ids = np.arange(len(self.points)) if bone is None else np.flatnonzero(
+                self.bone_of == bone)
+            self._trees[bone] = (cKDTree(self.points[ids]), ids)
+        return self._trees[bone]
+
+    def has(self, bone: int) -> bool:
+        return bool(np.any(self.bone_of == bone))
+
+    @property
+    def length(self) -> float:
+        return float(self.segment.sum())
+
+    def project(self, query: np.ndarray, bone: int | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For points (m, 2): the nearest point of the outline (of one bone's curves when
+        ``bone`` is given) (m, 2), its distance (m,) and where it lies (m,) float: index of the
+        segment's first vertex plus the fraction along."""
+        tree, ids = self._tree(bone)
+        i = ids[tree.query(query)[1]]
+        best_foot = self.points[i].copy()
+        best_dist = np.linalg.norm(query - best_foot, axis=1)
+        best_at = i.astype(np.float64)
+        for a in (self.prev[i], i):
+            ok = a >= 0
+            a = np.where(ok, a, 0)
+            b = self.next[a]
+            ok &= b >= 0
+            b = np.where(ok, b, 0)
+            p, e = self.points[a], self.points[b] - self.points[a]
+            t = np.clip(np.einsum("nd,nd->n", query - p, e)
+                        / np.maximum(np.einsum("nd,nd->n", e, e), 1e-12), 0.0, 1.0)
+            foot = p + t[:, None] * e
+            dist = np.linalg.norm(query - foot, axis=1)
+            better = ok & (dist < best_dist)
+            best_foot[better], best_dist[better] = foot[better], dist[better]
+            best_at[better] = a[better] + t[better]
+        return best_foot, best_dist, best_at
+
+    def at_open_end(self, at: np.ndarray) -> np.ndarray:
+        """(m,) bool: positions (from :meth:`project`) at the first or last vertex of an open
+        curve."""
+        c = self.curve_of[np.minimum(at.astype(np.int64), len(self.points) - 1)]
+        return ~self.closed[c] & ((at == self.starts[c]) | (at == self.starts[c] + self.sizes[c]
+                                                             - 1))
+
+    def covered(self, at: np.ndarray, run_id: np.ndarray, spans: np.ndarray) -> np.ndarray:
+        """(n,) bool per segment: covered by consecutive anchors of one run (``at`` from
+        :meth:`project`) whose arc between them is at most ``spans`` (one per pair), pixels."""
+        n = len(self.points)
+        marks = np.zeros(n + 1, np.int64)
+        if len(at) >= 2:
+            a0, a1 = at[:-1], at[1:]
+            c0, c1 = self.curve_of[a0.astype(np.int64)], self.curve_of[a1.astype(np.int64)]
+            pair = (run_id[:-1] == run_id[1:]) & (c0 == c1)
+            lo, hi = np.minimum(a0, a1), np.maximum(a0, a1)
+            start = self.starts[c0]
+            size = self.sizes[c0]
+            direct = self._arc(lo, hi)
+            wrap = self.closed[c0] & (self._arc(start, lo) + self._arc(hi, start + size)
+                                      < direct)
+            arc = np.where(wrap, self._arc(start, lo) + self._arc(hi, start + size), direct)
+            use = pair & (arc <= spans)
+            plain = use & ~wrap
+            np.add.at(marks, np.floor(lo[plain]).astype(np.int64), 1)
+            np.add.at(marks, np.ceil(hi[plain]).astype(np.int64), -1)
+            wrapped = use & wrap
+            np.add.at(marks, np.floor(hi[wrapped]).astype(np.int64), 1)
+            np.add.at(marks, (start + size)[wrapped], -1)
+            np.add.at(marks, start[wrapped], 1)
+            np.add.at(marks, np.ceil(lo[wrapped]).astype(np.int64), -1)
+        return np.cumsum(marks)[:n] > 0
+
+    def _arc(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Arc length between global positions ``lo <= hi`` on one curve."""
+        cum = np.concatenate([[0.0], np.cumsum(self.segment)])
+        return np.interp(hi, np.arange(len(cum)), cum) - np.interp(lo, np.arange(len(cum)),
+                                                                   cum)
+
+    def uncovered_pieces(self, covered: np.ndarray, min_gap: float,
+                         pad: float) -> list[BoneCurve]:
+        """Open curves along runs of uncovered segments at least ``min_gap`` px long, reaching
+        ``pad`` px into the covered outline on both sides (new strokes overlap old ones)."""
+        out = []
+        for c, curve in enumerate(self.curves):
+            s, n = int(self.starts[c]), int(self.sizes[c])
+            segs = n if curve.closed else n - 1
+            cov = covered[s:s + segs]
+            if cov.all():
+                continue
+            seg = self.segment[s:s + segs]
+            if curve.closed and not cov.any():
+                out.append(BoneCurve(curve.bone, curve.kind, curve.points, True))
+                continue
+            shift = int(np.argmax(cov)) if curve.closed else 0  # start covered: no run wraps
+            order = (np.arange(segs) + shift) % segs
+            cov, seg = cov[order], seg[order]
+            edges = np.diff(np.concatenate([[0], (~cov).astype(np.int8), [0]]))
+            pts = curve.points[np.concatenate([order, [(order[-1] + 1) % n]])]
+            cum = np.concatenate([[0.0], np.cumsum(seg)])
+            for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1),
+                            strict=True):
+                if cum[b] - cum[a] < min_gap:
+                    continue
+                a = int(np.searchsorted(cum, cum[a] - pad, side="right")) - 1
+                b = int(np.searchsorted(cum, cum[b] + pad, side="left"))
+                out.append(BoneCurve(curve.bone, curve.kind, pts[max(a, 0):min(b, segs) + 1],
+                                     False))
+        return out
+
+
+def _anchored(strokes: Sequence[Stroke], outline: _Outline, bone: int) -> tuple[np.ndarray, ...]:
+    """Each stroke sample's nearest point of the bone's outline."""
+    if not strokes:
+        return ()
+    foot, _, _ = outline.project(np.vstack([s.points for s in strokes]), bone)
+    return tuple(np.split(foot, np.cumsum([len(s.points) for s in strokes])[:-1]))
+
+
+@dataclass
+class _Drawing:
+    """One bone's strokes while the frame is being made."""
+
+    strokes: list[Stroke]
+    anchors: list[np.ndarray]
+    made_at: FramePose
+    reused: bool
+
+
+def _synthesized(bone: int, bone_curves: Sequence[BoneCurve], outline: _Outline | None,
+                 pose: FramePose, synthesize: BoneSynthesis) -> _Drawing:
+    strokes = list(synthesize(bone_curves))
+    if outline is not None and outline.has(bone):
+        anchors = list(_anchored(strokes, outline, bone))
+    else:
+        anchors = [s.points for s in strokes]
+    return _Drawing(strokes, anchors, pose, False)
+
+
 def smooth_frame(curves: FrameCurves, pose: FramePose, previous: Mapping[int, BoneStrokes] | None,
                  synthesize: BoneSynthesis, options: SmoothingOptions | None = None
                  ) -> SmoothedFrame:
-    """Strokes for one frame, reusing each bone's earlier strokes where the pose allows.
+    """Strokes for one frame, carrying each bone's strokes on where the pose allows.
 
     Parameters
     ----------
@@ -245,7 +460,7 @@ def smooth_frame(curves: FrameCurves, pose: FramePose, previous: Mapping[int, Bo
     previous : mapping of int to BoneStrokes, or None
         :attr:`SmoothedFrame.state` of the frame before (None: synthesize every bone).
     synthesize : callable
-        ``synthesize(bone_curves) -> strokes`` for one bone.
+        ``synthesize(bone_curves) -> strokes`` for one bone (or for one piece of its outline).
     options : SmoothingOptions, optional
         None: smoothing off, every bone synthesized anew.
 
@@ -256,99 +471,121 @@ def smooth_frame(curves: FrameCurves, pose: FramePose, previous: Mapping[int, Bo
     if not isinstance(curves, FrameCurves):
         raise InputError(f"expected FrameCurves, got {type(curves).__name__}",
                          argument="curves")
-    previous = {} if previous is None or options is None else previous
+    if not isinstance(pose, FramePose):
+        raise InputError(f"expected a FramePose, got {type(pose).__name__}", argument="pose")
+    by_bone = sorted(curves.by_bone().items())
+    if options is None:
+        drawn = {bone: tuple(synthesize(c)) for bone, c in by_bone}
+        return SmoothedFrame(pose.frame, drawn, {}, frozenset())
+    previous = {} if previous is None else previous
+    usable = [c for c in curves if len(c.points) >= (3 if c.closed else 2)]
+    outline = _Outline(usable) if usable else None
     change: dict[int, np.ndarray] = {}
-    drawn: dict[int, tuple[Stroke, ...]] = {}
-    state: dict[int, BoneStrokes] = {}
-    reused = set()
-    for bone, bone_curves in sorted(curves.by_bone().items()):
+    drawings: dict[int, _Drawing] = {}
+    for bone, bone_curves in by_bone:
         before = previous.get(bone)
-        moved = None
-        if before is not None:
-            reference = before.made_at
-            if options.since == "previous" and before.last_seen is not None:
-                reference = before.last_seen
+        drawing = None
+        if (before is not None and before.strokes and outline is not None
+                and outline.has(bone)):
+            reference = before.last_seen if options.since == "previous" else before.made_at
             key = id(reference)
             if key not in change:
                 change[key] = joint_angle_change(reference, pose)
             if change[key][bone] <= options.threshold_deg:
-                moved = _moved(before, pose, bone_curves, synthesize, options)
-        if moved is not None:
-            drawn[bone], state[bone] = moved
-            reused.add(bone)
-        else:
-            strokes = tuple(synthesize(bone_curves))
-            drawn[bone] = strokes
-            state[bone] = BoneStrokes(bone, strokes, pose, pose)
-    return SmoothedFrame(pose.frame, drawn, state, frozenset(reused))
+                drawing = _carried(before, pose, outline, options)
+        drawings[bone] = drawing or _synthesized(bone, bone_curves, outline, pose, synthesize)
+    if outline is not None and any(d.reused for d in drawings.values()):
+        _fill_gaps(drawings, dict(by_bone), outline, pose, synthesize, options)
+    drawn = {bone: tuple(d.strokes) for bone, d in drawings.items()}
+    state = {bone: BoneStrokes(bone, tuple(d.strokes), tuple(d.anchors), d.made_at, pose)
+             for bone, d in drawings.items()}
+    reused = frozenset(bone for bone, d in drawings.items() if d.reused)
+    return SmoothedFrame(pose.frame, drawn, state, reused)
 
 
-def _inverse(rotation: np.ndarray, translation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    return rotation.T, -rotation.T @ translation
-
-
-def _uncovered_runs(points: np.ndarray, closed: bool, covered: np.ndarray, min_run: int,
-                    pad: int) -> list[np.ndarray]:
-    """Point runs of one densely sampled curve that no stroke covers, padded by ``pad``
-    samples into the covered parts on both sides (so new strokes overlap old ones)."""
-    n = len(points)
-    if covered.all():
-        return []
-    if closed:
-        if not covered.any():
-            return [np.vstack([points, points[:1]])]
-        shift = int(np.argmax(covered))  # start on a covered sample: no run wraps
-        points, covered = np.roll(points, -shift, axis=0), np.roll(covered, -shift)
-    edges = np.diff(np.concatenate([[0], (~covered).astype(np.int8), [0]]))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    return [points[max(a - pad, 0):min(b + pad, n)] for a, b in zip(starts, stops, strict=True)
-            if b - a >= min_run]
-
-
-def _moved(before: BoneStrokes, pose: FramePose, bone_curves: Sequence[BoneCurve],
-           synthesize: BoneSynthesis, options: SmoothingOptions
-           ) -> tuple[tuple[Stroke, ...], BoneStrokes] | None:
-    """The reference strokes moved onto this frame and repaired, or None when they no longer
-    draw the bone's curves.
-
-    Repair (beyond the paper): a moved stroke lying mostly off the current curves (its part
-    of the outline is now hidden) is dropped, and stretches of the curves no moved stroke
-    covers (an outline that grew at a joint seam or came into view) are synthesized on their
-    own and kept with the bone's strokes. Only what changed changes.
-    """
-    if not before.strokes:
-        return None
-    rotation, translation = bone_rigid_motion(before.made_at, pose, before.bone)
-    tol = options.tolerance_px
-    dense = [(resample_polyline(c.points, _DENSE_PX, closed=c.closed), c) for c in bone_curves
-             if len(c.points) >= (3 if c.closed else 2)]
-    if not dense:
-        return None
-    curve_tree = cKDTree(np.vstack([d for d, _ in dense]))
-    kept_ref, kept = [], []
-    for stroke in before.strokes:
-        moved = stroke.transformed(rotation, translation)
-        samples = resample_stroke(moved, _DENSE_PX).points
-        near, _ = curve_tree.query(samples, distance_upper_bound=tol + 1.0)
-        if np.mean(near <= tol) >= _KEEP_STROKE_ON_CURVE:
-            kept_ref.append(stroke)
-            kept.append(moved)
+def _carried(before: BoneStrokes, pose: FramePose, outline: _Outline,
+             options: SmoothingOptions) -> _Drawing | None:
+    """The bone's strokes moved from the frame they were drawn in onto this one and re-fitted
+    to the current outline; None when they no longer lie on it."""
+    bone, tol, reach = before.bone, options.tolerance_px, options.reach_px
+    rotation, translation = bone_rigid_motion(before.last_seen, pose, bone)
+    sizes = np.array([len(s.points) for s in before.strokes])
+    points = np.vstack([s.points for s in before.strokes]) @ rotation.T + translation
+    anchors = np.vstack(before.anchors) @ rotation.T + translation
+    foot, dist, at = outline.project(anchors, bone)
+    # Past an end of the bone's outline (a joint seam that moved) a sample may follow the
+    # outline on into the neighbouring bone's curve; else it is cut rather than heaped onto
+    # the end point.
+    past = outline.at_open_end(at) & (dist > tol)
+    valid = dist <= reach
+    if past.any():
+        f2, d2, _ = outline.project(anchors[past])
+        on = (d2 <= reach) & (np.linalg.norm(f2 - foot[past], axis=1) <= reach)
+        foot[past] = np.where(on[:, None], f2, foot[past])
+        valid[past] = on
+    # Equation (8) with the moved outline as C and the current one as B: each sample is
+    # pushed by w_b times its anchor's offset from the current outline.
+    shift = options.push_weight * (foot - anchors)
+    points, anchors = points + shift, anchors + shift
+    kept: list[Stroke] = []
+    kept_anchors: list[np.ndarray] = []
+    cut = np.cumsum(sizes)[:-1]
+    for stroke, pts, anc, ok in zip(before.strokes, np.split(points, cut),
+                                    np.split(anchors, cut), np.split(valid, cut), strict=True):
+        if ok.mean() < _KEEP_STROKE_ON_CURVE:
+            continue  # its part of the outline is hidden or gone
+        edges = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
+        for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+            if b - a >= 2:
+                kept.append(Stroke(pts[a:b], stroke.pressure[a:b], stroke.width,
+                                   stroke.colour))
+                kept_anchors.append(anc[a:b])
     if not kept:
         return None
-    stroke_tree = cKDTree(np.vstack([resample_stroke(s, _DENSE_PX).points for s in kept]))
-    added: list[Stroke] = []
-    min_run = int(np.ceil(_MIN_GAP_PX / _DENSE_PX))
-    pad = int(np.ceil(_GAP_PAD_PX / _DENSE_PX))
-    for points, curve in dense:
-        near, _ = stroke_tree.query(points, distance_upper_bound=tol + 1.0)
-        for run in _uncovered_runs(points, curve.closed, near <= tol, min_run, pad):
-            if len(run) >= 2:
-                added.extend(synthesize([BoneCurve(curve.bone, curve.kind, run, False)]))
-    strokes = tuple(kept + added)
-    if fidelity(strokes, bone_curves, tolerance_px=tol) < options.min_fidelity:
+    _, off, _ = outline.project(np.vstack([s.points for s in kept]))
+    if np.mean(off <= tol) < options.min_fidelity:
         return None
-    if coverage(strokes, bone_curves, tolerance_px=tol) < options.min_coverage:
-        return None
-    back = _inverse(rotation, translation)
-    reference = tuple(kept_ref) + tuple(s.transformed(*back) for s in added)
-    return strokes, BoneStrokes(before.bone, reference, before.made_at, pose)
+    return _Drawing(kept, kept_anchors, before.made_at, True)
+
+
+def _covered(drawings: Mapping[int, _Drawing], outline: _Outline,
+             tolerance_px: float) -> np.ndarray:
+    """(n,) bool per outline segment: drawn by some stroke. Consecutive samples cover the
+    outline between their anchors when that arc is not much longer than the stroke between
+    them."""
+    strokes = [s for d in drawings.values() for s in d.strokes]
+    anchors = [a for d in drawings.values() for a in d.anchors]
+    if not strokes:
+        return np.zeros(len(outline.points), bool)
+    sizes = np.array([len(s.points) for s in strokes])
+    run_id = np.repeat(np.arange(len(sizes)), sizes)
+    points = np.vstack([s.points for s in strokes])
+    _, _, at = outline.project(np.vstack(anchors))
+    step = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return outline.covered(at, run_id, step + 2.0 * tolerance_px)
+
+
+def _fill_gaps(drawings: dict[int, _Drawing], by_bone: Mapping[int, Sequence[BoneCurve]],
+               outline: _Outline, pose: FramePose, synthesize: BoneSynthesis,
+               options: SmoothingOptions) -> None:
+    """Stretches of a reused bone's outline that no stroke draws (an outline that grew at a
+    joint seam or came into view) get strokes of their own; a reused bone whose outline stays
+    too little covered is synthesized anew."""
+    covered = _covered(drawings, outline, options.tolerance_px)
+    filled = set()
+    for piece in outline.uncovered_pieces(covered, _MIN_GAP_PX, _GAP_PAD_PX):
+        drawing = drawings[piece.bone]
+        if drawing.reused:
+            added = list(synthesize([piece]))
+            drawing.strokes.extend(added)
+            drawing.anchors.extend(_anchored(added, outline, piece.bone))
+            filled.add(piece.bone)
+    if filled:
+        covered = _covered(drawings, outline, options.tolerance_px)
+    for bone, drawing in drawings.items():
+        mask = outline.bone_of == bone
+        length = float(outline.segment[mask].sum())
+        if (drawing.reused and length > 0
+                and float(outline.segment[mask & covered].sum()) / length
+                < options.min_coverage):
+            drawings[bone] = _synthesized(bone, by_bone[bone], outline, pose, synthesize)

@@ -35,18 +35,23 @@ def _pose(frame, pixels, local=None, view=None):
     return FramePose(frame, local, view, np.asarray(pixels, float), bones)
 
 
-def test_joint_angle_change_is_the_local_angle_or_the_swing_off_the_image_plane():
+def test_joint_angle_change_is_the_local_angle_or_the_roots_swing_off_the_image_plane():
     pixels = np.zeros((4, 2))
     rest = _pose(0, pixels)
-    local = np.array([_quat([1, 0, 0], 7.0), [0, 0, 0, 1]])
-    assert joint_angle_change(rest, _pose(1, pixels, local=local)) == pytest.approx([7, 0])
-    # A turn in the image plane (about the view axis) is what the 2D motion reproduces.
+    local = np.array([[0, 0, 0, 1], _quat([1, 0, 0], 7.0)])
+    assert joint_angle_change(rest, _pose(1, pixels, local=local)) == pytest.approx([0, 7])
+    # A turn of the body in the image plane (about the view axis) is what the 2D motion
+    # reproduces; a swing of one bone alone (its parents' angles) is not a viewpoint change.
     in_plane = np.stack([_rot([0, 0, 1], 30.0), np.eye(3)])
     assert joint_angle_change(rest, _pose(1, pixels, view=in_plane)) == pytest.approx(
         [0, 0], abs=1e-6)
-    out_of_plane = np.stack([_rot([0, 1, 0], 12.0), np.eye(3)])
+    child_swing = np.stack([np.eye(3), _rot([0, 1, 0], 12.0)])
+    assert joint_angle_change(rest, _pose(1, pixels, view=child_swing)) == pytest.approx(
+        [0, 0], abs=1e-6)
+    # The whole body turning away from the camera changes every bone's outline.
+    out_of_plane = np.stack([_rot([0, 1, 0], 12.0), _rot([0, 1, 0], 12.0)])
     assert joint_angle_change(rest, _pose(1, pixels, view=out_of_plane)) == pytest.approx(
-        [12, 0])
+        [12, 12])
 
 
 def test_bone_rigid_motion_recovers_the_projected_motion():
@@ -127,29 +132,24 @@ def example():
 
 
 def test_smoothing_cuts_flicker_on_the_default_walk_and_keeps_fidelity(example):
-    from sheetanim.animation import iter_animation_frames
-    from sheetanim.animation_setup import job_from_project
-    from sheetanim.camera_paths import CameraPath
-    from sheetanim.default_motions import default_motion
-    from sheetanim.flicker import mean_flicker
-    from sheetanim.stroke_metrics import fidelity
+    from flicker_fixtures import walk_frames
+
+    from sheetanim.flicker import summarize_flicker
 
     project, _, renderer = example
-    walk = default_motion("walk", project.registered_mesh.skeleton)
     results = {}
-    for name, smoothing in (("off", None), ("on", SmoothingOptions())):
-        job = job_from_project(project, walk, size=(512, 512), camera=CameraPath.fixed(30.0),
-                               smoothing=smoothing, colour=False, renderer=renderer,
-                               chunk_frames=walk.frames)
-        fids, frames = [], []
-        for layers in iter_animation_frames(job, range(walk.frames), renderer=renderer):
-            g = layers.geometry
-            fids.append(fidelity(layers.strokes, g.curves))
-            pose = FramePose.from_frame(g.frame, walk.rotations[g.frame],
-                                        walk.global_rotations[g.frame], g.vertices,
-                                        job.mesh.vertex_bones, g.camera)
-            frames.append((layers.lines, g.buffers.bone_ids, pose, g.curves))
-        results[name] = (mean_flicker(frames), float(np.mean(fids)), min(fids))
+    for name, smoothing in (("off", None), ("on", SmoothingOptions()),
+                            ("frame to frame", SmoothingOptions(since="previous"))):
+        frames, fids, reused, _ = walk_frames(project, renderer, smoothing=smoothing)
+        results[name] = (summarize_flicker(frames).mean, float(fids.mean()), fids.min(), reused)
     print(results)
-    assert results["on"][1] >= 0.95 and results["on"][2] >= 0.9
-    assert results["on"][0] < results["off"][0]
+    off = results["off"][0]
+    for name in ("on", "frame to frame"):
+        flicker, mean_fidelity, min_fidelity, reused = results[name]
+        assert mean_fidelity >= 0.95 and min_fidelity >= 0.9, name
+        assert reused > 0.7, name
+    # The paper's reading (joint angle change from one frame to the next) cuts flicker 3x;
+    # the issue's (change since the bone's last synthesis) re-synthesizes a walking leg every
+    # other frame and cuts it about 2.5x.
+    assert results["frame to frame"][0] * 3 <= off
+    assert results["on"][0] * 2 <= off
