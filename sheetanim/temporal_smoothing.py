@@ -418,12 +418,14 @@ class _Outline:
         return out
 
 
-def _anchored(strokes: Sequence[Stroke], outline: _Outline, bone: int) -> tuple[np.ndarray, ...]:
-    """Each stroke sample's nearest point of the bone's outline."""
+def _anchored(strokes: Sequence[Stroke], outline: _Outline,
+              bone: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Each stroke sample's nearest point of the bone's outline, and where it lies on it."""
     if not strokes:
-        return ()
-    foot, _, _ = outline.project(np.vstack([s.points for s in strokes]), bone)
-    return tuple(np.split(foot, np.cumsum([len(s.points) for s in strokes])[:-1]))
+        return [], []
+    foot, _, at = outline.project(np.vstack([s.points for s in strokes]), bone)
+    cut = np.cumsum([len(s.points) for s in strokes])[:-1]
+    return np.split(foot, cut), np.split(at, cut)
 
 
 @dataclass
@@ -432,6 +434,7 @@ class _Drawing:
 
     strokes: list[Stroke]
     anchors: list[np.ndarray]
+    positions: list[np.ndarray]  # where each anchor lies on the frame's outline
     made_at: FramePose
     reused: bool
 
@@ -440,10 +443,10 @@ def _synthesized(bone: int, bone_curves: Sequence[BoneCurve], outline: _Outline 
                  pose: FramePose, synthesize: BoneSynthesis) -> _Drawing:
     strokes = list(synthesize(bone_curves))
     if outline is not None and outline.has(bone):
-        anchors = list(_anchored(strokes, outline, bone))
-    else:
-        anchors = [s.points for s in strokes]
-    return _Drawing(strokes, anchors, pose, False)
+        anchors, positions = _anchored(strokes, outline, bone)
+    else:  # nothing to anchor to: no outline to cover either
+        anchors, positions = [s.points for s in strokes], []
+    return _Drawing(strokes, anchors, positions, pose, False)
 
 
 def smooth_frame(curves: FrameCurves, pose: FramePose, previous: Mapping[int, BoneStrokes] | None,
@@ -519,19 +522,26 @@ def _carried(before: BoneStrokes, pose: FramePose, outline: _Outline,
     past = outline.at_open_end(at) & (dist > tol)
     valid = dist <= reach
     if past.any():
-        f2, d2, _ = outline.project(anchors[past])
+        f2, d2, a2 = outline.project(anchors[past])
         on = (d2 <= reach) & (np.linalg.norm(f2 - foot[past], axis=1) <= reach)
         foot[past] = np.where(on[:, None], f2, foot[past])
+        at[past] = np.where(on, a2, at[past])
         valid[past] = on
     # Equation (8) with the moved outline as C and the current one as B: each sample is
     # pushed by w_b times its anchor's offset from the current outline.
     shift = options.push_weight * (foot - anchors)
     points, anchors = points + shift, anchors + shift
+    # Distance to the outline, bounded by the distance to the sample's own outline point.
+    off = np.linalg.norm(points - foot, axis=1)
+    if np.mean(off[valid] <= tol) < options.min_fidelity if valid.any() else True:
+        return None
     kept: list[Stroke] = []
     kept_anchors: list[np.ndarray] = []
+    kept_at: list[np.ndarray] = []
     cut = np.cumsum(sizes)[:-1]
-    for stroke, pts, anc, ok in zip(before.strokes, np.split(points, cut),
-                                    np.split(anchors, cut), np.split(valid, cut), strict=True):
+    for stroke, pts, anc, pos, ok in zip(before.strokes, np.split(points, cut),
+                                         np.split(anchors, cut), np.split(at, cut),
+                                         np.split(valid, cut), strict=True):
         if ok.mean() < _KEEP_STROKE_ON_CURVE:
             continue  # its part of the outline is hidden or gone
         edges = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
@@ -540,12 +550,10 @@ def _carried(before: BoneStrokes, pose: FramePose, outline: _Outline,
                 kept.append(Stroke(pts[a:b], stroke.pressure[a:b], stroke.width,
                                    stroke.colour))
                 kept_anchors.append(anc[a:b])
+                kept_at.append(pos[a:b])
     if not kept:
         return None
-    _, off, _ = outline.project(np.vstack([s.points for s in kept]))
-    if np.mean(off <= tol) < options.min_fidelity:
-        return None
-    return _Drawing(kept, kept_anchors, before.made_at, True)
+    return _Drawing(kept, kept_anchors, kept_at, before.made_at, True)
 
 
 def _covered(drawings: Mapping[int, _Drawing], outline: _Outline,
@@ -553,14 +561,14 @@ def _covered(drawings: Mapping[int, _Drawing], outline: _Outline,
     """(n,) bool per outline segment: drawn by some stroke. Consecutive samples cover the
     outline between their anchors when that arc is not much longer than the stroke between
     them."""
-    strokes = [s for d in drawings.values() for s in d.strokes]
-    anchors = [a for d in drawings.values() for a in d.anchors]
+    strokes = [s for d in drawings.values() if d.positions for s in d.strokes]
+    positions = [p for d in drawings.values() for p in d.positions]
     if not strokes:
         return np.zeros(len(outline.points), bool)
     sizes = np.array([len(s.points) for s in strokes])
     run_id = np.repeat(np.arange(len(sizes)), sizes)
     points = np.vstack([s.points for s in strokes])
-    _, _, at = outline.project(np.vstack(anchors))
+    at = np.concatenate(positions)
     step = np.linalg.norm(np.diff(points, axis=0), axis=1)
     return outline.covered(at, run_id, step + 2.0 * tolerance_px)
 
@@ -577,8 +585,10 @@ def _fill_gaps(drawings: dict[int, _Drawing], by_bone: Mapping[int, Sequence[Bon
         drawing = drawings[piece.bone]
         if drawing.reused:
             added = list(synthesize([piece]))
+            anchors, positions = _anchored(added, outline, piece.bone)
             drawing.strokes.extend(added)
-            drawing.anchors.extend(_anchored(added, outline, piece.bone))
+            drawing.anchors.extend(anchors)
+            drawing.positions.extend(positions)
             filled.add(piece.bone)
     if filled:
         covered = _covered(drawings, outline, options.tolerance_px)
