@@ -36,15 +36,19 @@ Interpretations of the paper (its plain text lost some formatting):
 * Closed curves are cut at their sharpest turn and extended by O samples past the cut, so the
   closing seam overlaps like any other.
 
-Speed (hand-written, no library does this): for one start s and one window the running sums
-of coordinates, squared norms, dot and cross products grow by one term per extra sample, so
+Speed (hand-written, no library does this): a segment is a run of contour samples, so every
+window is fitted once per contour start (:class:`ContourWindows`; strokes drawn in several
+passes share most windows), and ties between identical windows go to the first placement in
+drawing order, as in the reference. For one start s and one window the running sums of
+coordinates, squared norms, dot and cross products grow by one term per extra sample, so
 every window length of a placement costs O(1) (:mod:`sheetanim.rigid_fit` gives the closed
-form). Placements are abandoned early, exactly: a window's residual is at least its first
-L samples' residual plus a lower bound on the rest's, and a part costing more than some
-cheaper cover of the same samples by a chain (found from windows already computed: starts
-run from the end) is never in an optimal chain. See :func:`_window_costs`. On body
-contours many placements stay competitive (straight-ish limbs match much of the contour), so
-the pruning saves less than on random curves; the benchmark reports the time.
+form). Windows are dropped early, exactly: a longer part's residual is at least its first
+samples' residual, and a part costing more than a chain of parts over the same samples is
+never in an optimal chain (starts run from the end, so those chains are known). See
+:func:`_window_costs`. On body contours many windows stay competitive for 10 to 20 samples
+(straight-ish limbs match much of the contour), so pruning saves less than on random curves;
+the benchmark reports the time. Curves of a frame run on threads (the kernel releases the
+GIL); one curve's starts depend on each other and run on one thread.
 """
 
 from __future__ import annotations
@@ -52,7 +56,6 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import Executor, ThreadPoolExecutor
-from contextlib import nullcontext
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -112,6 +115,10 @@ class SynthesisTables:
         O = round(O_avg), samples.
     longest : int
         Longest segment, samples.
+    contour_points : (m, 2) float64
+        The style's contour.
+    segment_starts : (S,) int64
+        Contour sample each segment starts at.
     """
 
     segment_points: np.ndarray
@@ -119,6 +126,13 @@ class SynthesisTables:
     sample_counts: np.ndarray
     overlap: int
     longest: int
+    contour_points: np.ndarray
+    segment_starts: np.ndarray
+
+    @property
+    def contour_samples(self) -> int:
+        """m, samples on the style's contour."""
+        return len(self.contour_points)
 
     @classmethod
     def from_style(cls, style: StrokeStyle) -> SynthesisTables:
@@ -139,7 +153,9 @@ class SynthesisTables:
                              f"{style.average_overlap}", argument="style")
         return cls(np.ascontiguousarray(np.concatenate(segments)),
                    np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
-                   np.concatenate(counts).astype(np.int64), overlap, int(lengths.max()))
+                   np.concatenate(counts).astype(np.int64), overlap, int(lengths.max()),
+                   np.ascontiguousarray(style.contour, dtype=np.float64),
+                   np.array([s.segment_start for s in style.strokes], dtype=np.int64))
 
     @cached_property
     def stroke_of(self) -> np.ndarray:
@@ -148,13 +164,55 @@ class SynthesisTables:
                          np.diff(self.segment_offsets))
 
     @cached_property
-    def window_moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Window-only sums for the kernel, built once: segment points relative to their
-        segment's first point ``(P + longest, 2)``, and per length L (rows 0 .. longest) and
-        start g the window's coordinate sums ``(longest + 1, P)`` x 2 and centred second
-        moment (``inf`` for windows that leave their segment or hold < 2 stroke samples)."""
-        return _window_moments(self.segment_points, self.segment_offsets, self.sample_counts,
-                               self.longest)
+    def contour_windows(self) -> ContourWindows:
+        """The windows of every segment, listed once per contour start (built once)."""
+        return ContourWindows.from_tables(self)
+
+
+@dataclass(frozen=True, eq=False)
+class ContourWindows:
+    """Every usable window, keyed by where it starts on the contour and its length.
+
+    A segment C_i is a run of the style's contour samples, so windows of different strokes
+    that start at the same contour sample are the same points and fit every part equally
+    well (strokes drawn in several passes share most of them); the kernel fits each contour
+    window once. Of the placements ``(i, j)`` a window stands for, the first in drawing
+    order that may replace a part (:func:`window_usable`) is the one (3) chooses.
+
+    Parameters
+    ----------
+    relative : (m + longest, 2) float64
+        Contour samples (repeated past the end, so windows wrap) relative to the contour's
+        first sample.
+    sum_x, sum_y : (longest + 1, m) float64
+        Per length L and contour start c, the window's coordinate sums, relative to its first
+        sample (small numbers: the raw-sum formulas' cancellation stays harmless).
+    moment : (longest + 1, m) float64
+        Its centred second moment where some placement may use it, else ``inf``.
+    fit_moment : (longest + 1, m) float64
+        The same wherever the window lies inside some segment, usable or not (a lower bound
+        on longer usable windows' residuals comes from it), else ``inf``.
+    placement : (longest + 1, m) int64
+        First usable placement: global segment sample ``g`` (``segment_offsets[i] + j``),
+        -1 where none.
+    reach : (m,) int64
+        Longest window from c inside some segment.
+    """
+
+    relative: np.ndarray
+    sum_x: np.ndarray
+    sum_y: np.ndarray
+    moment: np.ndarray
+    fit_moment: np.ndarray
+    placement: np.ndarray
+    reach: np.ndarray
+
+    @classmethod
+    def from_tables(cls, tables: SynthesisTables) -> ContourWindows:
+        m = int(tables.contour_samples)
+        starts = np.asarray(tables.segment_starts, dtype=np.int64)
+        return cls(*_contour_windows(tables.contour_points, m, starts, tables.segment_offsets,
+                                     tables.sample_counts, tables.longest))
 
 
 def sample_penalty(break_penalty: float, spacing: float) -> float:
@@ -278,63 +336,88 @@ def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
 
 
 @numba.njit(cache=True, nogil=True)
-def _window_moments(seg, offsets, counts, window):
-    """Per window length L and start g: the window's coordinate sums, centred second moment
-    (``inf`` where the window is not usable, see :func:`window_usable`), with each
-    segment's points taken relative to its first point (small numbers: the raw-sum formula's
-    cancellation stays harmless)."""
-    p = seg.shape[0]
-    rel = np.zeros((p + window, 2))
-    sx = np.zeros((window + 1, p))
-    sy = np.zeros((window + 1, p))
-    moment = np.full((window + 1, p), np.inf)
-    for i in range(offsets.shape[0] - 1):
+def _contour_windows(contour, m, starts, offsets, counts, window):
+    """:class:`ContourWindows` arrays (see there). Hand-written running sums."""
+    rel = np.zeros((m + window, 2))
+    for t in range(m + window):
+        rel[t, 0] = contour[t % m, 0] - contour[0, 0]
+        rel[t, 1] = contour[t % m, 1] - contour[0, 1]
+    placement = np.full((window + 1, m), -1, np.int64)
+    reach = np.zeros(m, np.int64)
+    # Later strokes first, so the first placement in drawing order is written last.
+    for i in range(offsets.shape[0] - 2, -1, -1):
         g0, g1 = offsets[i], offsets[i + 1]
-        for g in range(g0, g1):
-            rel[g, 0] = seg[g, 0] - seg[g0, 0]
-            rel[g, 1] = seg[g, 1] - seg[g0, 1]
-        for g in range(g0, g1):
-            ax = ay = sq = 0.0
-            for length in range(1, min(window, g1 - g) + 1):
-                cx, cy = rel[g + length - 1, 0], rel[g + length - 1, 1]
-                ax += cx
-                ay += cy
-                sq += cx * cx + cy * cy
-                sx[length, g] = ax
-                sy[length, g] = ay
-                c0 = g + i
+        for g in range(g1 - 1, g0 - 1, -1):
+            c = (starts[i] + g - g0) % m
+            c0 = g + i
+            reach[c] = max(reach[c], g1 - g)
+            for length in range(2, min(window, g1 - g) + 1):
                 if (counts[c0 + length] - counts[c0] >= 2 and counts[c0 + 1] > counts[c0]
                         and counts[c0 + length] > counts[c0 + length - 1]):
-                    moment[length, g] = sq - (ax * ax + ay * ay) / length
-    return rel, sx, sy, moment
+                    placement[length, c] = g
+    sx = np.zeros((window + 1, m))
+    sy = np.zeros((window + 1, m))
+    moment = np.full((window + 1, m), np.inf)
+    fit = np.full((window + 1, m), np.inf)
+    for c in range(m):
+        ax = ay = sq = 0.0
+        for length in range(1, reach[c] + 1):
+            cx = rel[c + length - 1, 0] - rel[c, 0]
+            cy = rel[c + length - 1, 1] - rel[c, 1]
+            ax += cx
+            ay += cy
+            sq += cx * cx + cy * cy
+            sx[length, c] = ax
+            sy[length, c] = ay
+            fit[length, c] = sq - (ax * ax + ay * ay) / length
+            if placement[length, c] >= 0:
+                moment[length, c] = fit[length, c]
+    return rel, sx, sy, moment, fit, placement, reach
 
 
 @numba.njit(cache=True, nogil=True)
-def _window_costs(b, offsets, rel, sx, sy, moment, window, lmin, s0, s1, best, arg):
-    """d1 of equation (3) for every part ``b[s:s+length]`` with ``s0 <= s < s1``, written
-    to ``best[s, length]``, and the segment sample ``arg[s, length]`` its best window starts
-    at (the first on ties).
+def _window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, overlap,
+                  penalty, best, arg):
+    """d1 of equation (3) for every part ``b[s:s+length]``, written to ``best[s, length]``,
+    and the placement ``arg[s, length]`` of its best window (the first in drawing order on
+    ties), wherever that part may be in an optimal chain; elsewhere ``best`` holds a value
+    above the part's least chain cost (see :func:`best_pieces`).
 
-    Hand-written. For one boundary start s the dot and cross sums of every placement grow
-    by one term per extra sample (running sums along the diagonals of the boundary x contour
-    grid), so each length costs one contiguous, vectorisable pass over the segment starts
-    that still fit; the window-only sums come from :func:`_window_moments`. Disjoint ranges
-    of s may run on separate threads (no GIL).
+    Hand-written. Starts run from the end of the curve. For one start s the dot and cross
+    sums of every contour window grow by one term per extra sample (running sums along the
+    diagonals of the boundary x contour grid), so each length costs O(1) per window; the
+    window-only sums come from :class:`ContourWindows`. Windows are dropped, exactly, once
+    they cannot be in an optimal chain: the best rigid fit of a longer part is at least that
+    of its first samples (a minimum over more squared distances), and a part costing more
+    than some chain of parts over the same samples is never in an optimal chain (the chain
+    replaces it). ``chain[s, L]``, the least cost of a chain covering ``b[s:s+L]`` from s
+    (first part starting at s, last ending at s + L), is known for later starts, so once a
+    first part from s is known every longer ``chain[s, L']`` has an upper bound, and a window
+    whose residual exceeds all of them up to its reach is dropped.
     """
     n = b.shape[0]
-    p = sx.shape[1]
-    strokes = offsets.shape[0] - 1
+    m = sx.shape[1]
     relx = np.ascontiguousarray(rel[:, 0])
     rely = np.ascontiguousarray(rel[:, 1])
-    dot = np.empty(p)
-    cross = np.empty(p)
-    r = np.empty(p)
-    for s in range(s0, s1):
+    chain = np.full((n + 1, window + 1), np.inf)
+    active = np.empty(m, np.int64)
+    dot = np.empty(m)
+    cross = np.empty(m)
+    upper = np.empty(window + 1)
+    bound = np.empty(window + 1)  # bound[L']: max of upper over (length, L']
+    for s in range(n - 1, -1, -1):
         lmax = min(window, n - s)
         if lmax < lmin:
             continue
-        dot[:] = 0.0
-        cross[:] = 0.0
+        count = 0
+        for c in range(m):
+            if reach[c] >= lmin:
+                active[count] = c
+                dot[count] = 0.0
+                cross[count] = 0.0
+                count += 1
+        upper[:] = np.inf
+        bound[:] = np.inf
         sbx = sby = sq = 0.0
         for length in range(1, lmax + 1):
             bx = b[s + length - 1, 0] - b[s, 0]
@@ -344,29 +427,61 @@ def _window_costs(b, offsets, rel, sx, sy, moment, window, lmin, s0, s1, best, a
             sq += bx * bx + by * by
             inv = 1.0 / length
             spread = sq - (sbx * sbx + sby * sby) * inv
-            cx = relx[length - 1:]
-            cy = rely[length - 1:]
             wx = sx[length]
             wy = sy[length]
             wm = moment[length]
+            wf = fit[length]
+            wp = placement[length]
             low, at = np.inf, -1
-            for i in range(strokes):
-                g0, g1 = offsets[i], offsets[i + 1] - length + 1
-                for g in range(g0, g1):
-                    dot[g] += cx[g] * bx + cy[g] * by
-                    cross[g] += cx[g] * by - cy[g] * bx
-                if length < lmin:
+            kept = 0
+            if length < lmin:  # no residual needed yet, nothing known to drop windows by
+                for q in range(count):
+                    c = active[q]
+                    if length > reach[c]:
+                        continue
+                    cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
+                    active[kept] = c
+                    dot[kept] = dot[q] + (cx * bx + cy * by)
+                    cross[kept] = cross[q] + (cx * by - cy * bx)
+                    kept += 1
+                count = kept
+                continue
+            for q in range(count):
+                c = active[q]
+                if length > reach[c]:
                     continue
-                for g in range(g0, g1):
-                    d = dot[g] - (wx[g] * sbx + wy[g] * sby) * inv
-                    x = cross[g] - (wx[g] * sby - wy[g] * sbx) * inv
-                    r[g] = max(spread + wm[g] - 2.0 * np.sqrt(d * d + x * x), 0.0)
-                for g in range(g0, g1):
-                    if r[g] < low:
-                        low, at = r[g], g
+                cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
+                dt = dot[q] + (cx * bx + cy * by)
+                cr = cross[q] + (cx * by - cy * bx)
+                d = dt - (wx[c] * sbx + wy[c] * sby) * inv
+                x = cr - (wx[c] * sby - wy[c] * sbx) * inv
+                root = 2.0 * np.sqrt(d * d + x * x)
+                r = max(spread + wm[c] - root, 0.0)
+                if r < low or (r == low and r < np.inf and wp[c] < wp[at]):
+                    low, at = r, c
+                limit = bound[min(lmax, reach[c])]
+                if spread + wf[c] - root > limit + 1e-9 * (1.0 + limit):
+                    continue
+                active[kept] = c
+                dot[kept] = dt
+                cross[kept] = cr
+                kept += 1
+            count = kept
             if at >= 0:
                 best[s, length] = low
-                arg[s, length] = at
+                arg[s, length] = wp[at]
+                upper[length] = min(upper[length], low)
+                after = chain[s + length - overlap]
+                for l2 in range(length + 1, lmax + 1):
+                    upper[l2] = min(upper[l2], low + penalty + after[l2 - length + overlap])
+            top = 0.0
+            bound[length] = 0.0
+            for l2 in range(length + 1, lmax + 1):
+                top = max(top, upper[l2])
+                bound[l2] = top
+            if count == 0:
+                break
+        chain[s, :lmax + 1] = upper[:lmax + 1]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -395,26 +510,25 @@ def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
                 break_penalty: float, *, executor: Executor | None = None, workers: int = 1
                 ) -> tuple[list[tuple[int, int, int, int]], float]:
     """The optimal chain of parts of an open ``boundary`` and its cost (equations 3 to 5, 9);
-    ``break_penalty`` in the residual's unit (:func:`sample_penalty`). With an ``executor``
-    the window costs are computed in ``workers`` ranges of starts on its threads.
+    ``break_penalty`` in the residual's unit (:func:`sample_penalty`).
+
+    Parts left out by the kernel's pruning (:func:`_window_costs`) cost more than a chain
+    over the same samples, so every chain through one is beaten by a chain without it: the
+    least cost and the chosen pieces are those of the full tables. ``executor`` and
+    ``workers`` are accepted for compatibility; one curve's starts depend on each other and
+    run on one thread (:func:`synthesize_curves` spreads curves over threads).
 
     Raises SheetanimError when no chain covers the boundary (no window holds two samples).
     """
+    del executor, workers
     lmin = min_part_samples(tables.overlap)
-    rel, sx, sy, moment = tables.window_moments
+    w = tables.contour_windows
     n = len(boundary)
     best = np.full((n, window + 1), np.inf)
     arg = np.full((n, window + 1), -1, np.int64)
-    args = (boundary, tables.segment_offsets, rel, sx, sy, moment, window, lmin)
-    chunks = 1 if executor is None else max(1, min(int(workers), n // 64))
-    if chunks == 1:
-        _window_costs(*args, 0, n, best, arg)
-    else:
-        # Later starts have shorter parts left: equal shares of the start range suffice.
-        cuts = np.linspace(0, n, chunks + 1).astype(np.int64)
-        for done in [executor.submit(_window_costs, *args, int(a), int(b), best, arg)
-                     for a, b in zip(cuts[:-1], cuts[1:], strict=True)]:
-            done.result()
+    _window_costs(boundary, w.relative, w.sum_x, w.sum_y, w.moment, w.fit_moment,
+                  w.placement, w.reach, window, lmin, tables.overlap, float(break_penalty),
+                  best, arg)
     cost, start = _chain(best, window, lmin, tables.overlap, float(break_penalty))
     if not np.isfinite(cost[n]):
         raise SheetanimError(f"no chain of captured strokes covers this {n}-sample boundary")
@@ -539,9 +653,9 @@ def synthesize_curves(boundaries, style: StrokeStyle, *, workers: int | None = N
                       **options) -> tuple[Stroke, ...]:
     """Strokes for many boundaries (from :func:`sampled_boundaries`), in their order.
 
-    The kernels release the GIL, so each curve's window costs are split over ``workers``
-    threads (default the CPU count; 1 runs everything in this thread). ``options`` go to
-    :func:`synthesize_curve`.
+    The kernels release the GIL, so the curves are synthesized on ``workers`` threads
+    (default the CPU count; 1 runs everything in this thread), longest first. ``options`` go
+    to :func:`synthesize_curve`.
     """
     boundaries = list(boundaries)
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
@@ -549,12 +663,18 @@ def synthesize_curves(boundaries, style: StrokeStyle, *, workers: int | None = N
         raise InputError(f"expected at least one worker, got {workers}", argument="workers")
     if isinstance(style, StrokeStyle) and style.strokes:
         options.setdefault("tables", style.synthesis_tables)
-    out: list[Stroke] = []
-    with ThreadPoolExecutor(max_workers=workers) if workers > 1 else nullcontext() as pool:
-        for boundary, closed in boundaries:
-            out.extend(synthesize_curve(boundary, style, closed=closed, executor=pool,
-                                        workers=workers, **options).strokes)
-    return tuple(out)
+
+    def one(item: tuple[np.ndarray, bool]) -> SynthesisResult:
+        return synthesize_curve(item[0], style, closed=item[1], **options)
+
+    if workers == 1 or len(boundaries) < 2:
+        results = [one(item) for item in boundaries]
+    else:
+        order = sorted(range(len(boundaries)), key=lambda k: -len(boundaries[k][0]))
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            done = dict(zip(order, pool.map(one, [boundaries[k] for k in order]), strict=True))
+        results = [done[k] for k in range(len(boundaries))]
+    return tuple(s for r in results for s in r.strokes)
 
 
 def synthesize_frame(curves: FrameCurves, style: StrokeStyle, **options) -> tuple[Stroke, ...]:
