@@ -6,7 +6,8 @@ Registers the bundled example (examples/hero_sheet.png) and renders the shared C
 with the default ``long`` style, sheet colours, temporal smoothing, a front camera:
 
 * frames per second of :func:`sheetanim.animation_export.export_animation` writing composited
-  PNGs, at 512 and 1024 px, with one worker and with two (process start-up included);
+  PNGs, at 512 and 1024 px, with one worker and with two: over the whole call (process
+  start-up included) and in the steady state (first finished frame to last);
 * peak memory of rendering 1000 frames (at 128 px, frames streamed to a null writer) in a
   fresh process: ``ru_maxrss``, and the RSS after 100 and after 1000 frames (flat = streaming);
 * the share of time per stage.
@@ -77,13 +78,21 @@ def export_speed(size: int, frames: int, workers: int) -> dict:
     from sheetanim.animation_export import ExportOptions, export_animation
     from sheetanim.render import FrameRenderer
 
+    stamps: list[float] = []
     with FrameRenderer() as renderer, tempfile.TemporaryDirectory() as tmp:
         job = setup(renderer, size, frames, start=100)
         report = export_animation(job, tmp, ExportOptions(("png",)), workers=workers,
-                                  renderer=renderer)
+                                  renderer=renderer,
+                                  progress=lambda done, total: stamps.append(time.perf_counter()))
+    # Steady state: from the first finished frame to the last, so process start-up (spawn,
+    # imports, GL context) is left out; stamps[0] is the call before any frame.
+    frame_stamps = stamps[1:]
+    steady = ((len(frame_stamps) - 1) / (frame_stamps[-1] - frame_stamps[0])
+              if len(frame_stamps) > 1 else float("nan"))
     total = sum(v for k, v in report.stages.items() if k != "assemble") or 1.0
     return {"size_px": size, "workers": workers, "frames": report.frames,
             "seconds": round(report.seconds, 3), "fps": round(report.fps, 3),
+            "steady_fps": round(steady, 3),
             "reused_share": round(report.reused_share, 3),
             "stage_seconds": report.stages,
             "stage_share": {k: round(v / total, 3) for k, v in report.stages.items()
@@ -123,11 +132,12 @@ def peak_memory(frames: int, size: int) -> dict:
 
 def main() -> None:
     quick = "--quick" in sys.argv
-    frames = 24 if quick else 48
+    frames = 24 if quick else 96
     runs = [export_speed(size, frames, workers) for size in (512, 1024) for workers in (1, 2)]
     for r in runs:
         print(f"{r['size_px']:5d} px, {r['workers']} worker(s): {r['fps']:.2f} frames/s "
-              f"({r['frames']} frames in {r['seconds']:.1f} s), strokes reused for "
+              f"({r['frames']} frames in {r['seconds']:.1f} s; {r['steady_fps']:.2f} frames/s "
+              "after start-up), strokes reused for "
               f"{100 * r['reused_share']:.0f}% of bones; shares {r['stage_share']}", flush=True)
     memory = peak_memory(200 if quick else 1000, 128)
     print(f"{memory['frames']} frames at {memory['size_px']} px: peak RSS "

@@ -40,6 +40,7 @@ from sheetanim.details import BoundDetails, place_details
 from sheetanim.errors import InputError
 from sheetanim.frame_geometry import FrameGeometry, iter_frame_geometry
 from sheetanim.frame_redraws import FrameDrawings, redrawn_strokes
+from sheetanim.layer_compositing import composite_layers
 from sheetanim.motion import Motion
 from sheetanim.render import FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
@@ -205,35 +206,6 @@ class FrameLayers:
 
     def layers(self) -> dict[str, np.ndarray | None]:
         return {"lines": self.lines, "colour": self.colour, "details": self.details}
-
-
-def composite_layers(layers: Sequence[np.ndarray | None]) -> np.ndarray:
-    """Straight-alpha RGBA layers composited bottom to top ("over"); None layers skipped."""
-    present = [np.asarray(layer) for layer in layers if layer is not None]
-    if not present:
-        raise InputError("expected at least one layer", argument="layers")
-    shape = present[0].shape
-    drawn = np.zeros(shape[:2], bool)
-    for layer in present:
-        if layer.shape != shape or layer.dtype != np.uint8:
-            raise InputError(f"expected uint8 layers of shape {shape}, got {layer.dtype} "
-                             f"{layer.shape}", argument="layers")
-        drawn |= layer[..., 3] > 0
-    # The figure covers a small part of the frame; pixels no layer touches stay transparent.
-    ys, xs = np.nonzero(drawn)
-    rgb = np.zeros((len(ys), 3), np.float32)  # premultiplied
-    alpha = np.zeros(len(ys), np.float32)
-    for layer in present:
-        pixels = layer[ys, xs]
-        a = pixels[:, 3].astype(np.float32) / 255.0
-        keep = 1.0 - a
-        rgb = rgb * keep[:, None] + pixels[:, :3].astype(np.float32) * a[:, None]
-        alpha = alpha * keep + a
-    out = np.zeros(shape[:2] + (4,), np.uint8)
-    seen = alpha > 1e-6
-    out[ys[seen], xs[seen], :3] = np.clip(np.rint(rgb[seen] / alpha[seen, None]), 0, 255)
-    out[ys, xs, 3] = np.clip(np.rint(alpha * 255.0), 0, 255).astype(np.uint8)
-    return out
 
 
 def curve_strokes(curves: Sequence[BoneCurve], width: float = 2.0,

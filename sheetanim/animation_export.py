@@ -162,10 +162,25 @@ def _render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path,
         report(layers.frame, layers.reused_bones, layers.drawn_bones)
 
 
+def _one_core_each() -> None:
+    """Keep a worker process to one thread per library: the workers already fill the cores,
+    and each library's own thread pool on top (Mesa llvmpipe's rasteriser, OpenCV, numba)
+    only adds contention. A user's explicit setting (environment) wins."""
+    os.environ.setdefault("LP_NUM_THREADS", "1")  # read when Mesa loads, after this
+    import cv2
+    import numba
+
+    if "OPENCV_NUM_THREADS" not in os.environ:
+        cv2.setNumThreads(1)
+    if "NUMBA_NUM_THREADS" not in os.environ:
+        numba.set_num_threads(1)
+
+
 def _worker_main(job: AnimationJob, folder: str, options: ExportOptions, done: set[int],
                  tasks, results) -> None:
     """A worker process: its own renderer, chunks from ``tasks`` until a None."""
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    _one_core_each()
     timings: dict[str, float] = {}
     try:
         with FrameRenderer() as renderer:

@@ -406,7 +406,11 @@ def render_colour_layer(geometry: FrameGeometry, mesh: RiggedMesh, colours: Vert
     box = np.ascontiguousarray(rgba[r0:r1, c0:c1, :3])
     # Bilateral: smooths the interpolation's speckle but keeps part boundaries (shirt/arm)
     # sharp; the background's black is far in colour, so it barely bleeds into dark fills.
-    smooth = cv2.bilateralFilter(box, d=2 * pad - 1, sigmaColor=24.0, sigmaSpace=smoothing_px)
+    # A window of +-2 sigma: the wider one (+-3 sigma) differs by at most one level and takes
+    # 3x as long.
+    reach = int(np.ceil(2 * smoothing_px))
+    smooth = cv2.bilateralFilter(box, d=2 * reach + 1, sigmaColor=24.0,
+                                 sigmaSpace=smoothing_px)
     out = rgba.copy()
     region = inside[r0:r1, c0:c1]
     out[r0:r1, c0:c1, :3] = np.where(region[..., None], smooth, box)

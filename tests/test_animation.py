@@ -4,7 +4,6 @@ from animation_fixtures import registered_example
 
 from sheetanim.animation import (
     AnimationJob,
-    composite_layers,
     curve_strokes,
     iter_animation_frames,
     scaled_style,
@@ -12,20 +11,6 @@ from sheetanim.animation import (
 from sheetanim.animation_export import ExportOptions, export_animation, parse_frame_range
 from sheetanim.errors import InputError
 from sheetanim.io.frame_writers import frame_path, read_manifest
-
-
-def test_composite_is_over_from_bottom_to_top():
-    bottom = np.zeros((2, 2, 4), np.uint8)
-    bottom[...] = (200, 0, 0, 255)
-    top = np.zeros((2, 2, 4), np.uint8)
-    top[0, 0] = (0, 0, 200, 128)
-    out = composite_layers([bottom, None, top])
-    assert tuple(out[1, 1]) == (200, 0, 0, 255)
-    assert np.allclose(out[0, 0], (99, 0, 100, 255), atol=1)
-    clear = composite_layers([np.zeros((2, 2, 4), np.uint8), top])
-    assert tuple(clear[0, 0]) == (0, 0, 200, 128) and clear[1, 1, 3] == 0
-    with pytest.raises(InputError):
-        composite_layers([None])
 
 
 def test_scaled_style_scales_geometry_and_keeps_the_capture():
