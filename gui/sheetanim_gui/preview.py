@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass
+from collections import OrderedDict
+from dataclasses import dataclass, replace
 
 import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt, QThread, Signal
@@ -47,6 +48,11 @@ from sheetanim_gui.frame_preview import (
 )
 from sheetanim_gui.jobs import error_message
 from sheetanim_gui.qt_images import qimage
+
+#: Pipeline frames kept (latest used first out) and rendered ahead of the current one while
+#: the thread is idle, so scrubbing over them shows each at once.
+CACHED_FRAMES = 24
+PREFETCH_FRAMES = 8
 
 #: Ink of strokes drawn over a frame with the pen and the detail pen (RGBA, 0..1).
 PEN_INK = (0.1, 0.1, 0.12, 1.0)
@@ -99,6 +105,8 @@ class PreviewRenderer(QThread):
         self._stopping = False
         self._styles: dict[int, object] = {}
         self._jobs: dict[tuple[int, bool], object] = {}
+        self._cache: OrderedDict[tuple, PreviewResult] = OrderedDict()
+        self._last: PreviewRequest | None = None  # what to render ahead around
 
     def request(self, request: PreviewRequest) -> None:
         with self._wake:
@@ -121,6 +129,9 @@ class PreviewRenderer(QThread):
     def _next(self):
         with self._wake:
             while self._pending is None and not self._tasks and not self._stopping:
+                ahead = self._ahead()
+                if ahead is not None:
+                    return ahead
                 self._wake.wait()
             if self._stopping:
                 return None
@@ -151,6 +162,22 @@ class PreviewRenderer(QThread):
         finally:
             if renderer is not None:
                 renderer.close()
+
+    @staticmethod
+    def _key(request: PreviewRequest, frame: int, styled: bool) -> tuple:
+        return (id(request.source), frame, request.view, styled)
+
+    def _ahead(self) -> PreviewRequest | None:
+        """The next frame near the last request not cached yet (plain lines), or None."""
+        last = self._last
+        if last is None or last.source is None:
+            return None
+        frames = last.scene.motion.frames
+        for step in range(1, PREFETCH_FRAMES + 1):
+            for frame in (last.frame + step, last.frame - step):
+                if 0 <= frame < frames and self._key(last, frame, False) not in self._cache:
+                    return replace(last, frame=frame, styled=False, serial=-1)
+        return None
 
     def _task(self, task, renderer) -> None:
         function, done = task
@@ -194,16 +221,31 @@ class PreviewRenderer(QThread):
 
     def _draw_job(self, request: PreviewRequest, renderer, start: float) -> None:
         """The frame through the animation pipeline: plain lines first, then (when asked) the
-        style's strokes."""
+        style's strokes. Results are cached; a request with ``serial`` -1 renders ahead
+        (cached, not shown)."""
+        ahead = request.serial < 0
+        if not ahead:
+            self._last = request
+        if any(k[0] != id(request.source) for k in self._cache):
+            self._cache.clear()  # the document changed
         for styled in (False, True) if request.styled else (False,):
             if styled and self._superseded():
                 return
-            layers = job_frame(self._job(request, renderer, styled), request.scene,
-                               request.frame, request.view, renderer)
-            if styled and self._superseded():
+            key = self._key(request, request.frame, styled)
+            cached = self._cache.get(key)
+            if cached is None:
+                layers = job_frame(self._job(request, renderer, styled), request.scene,
+                                   request.frame, request.view, renderer)
+                cached = PreviewResult(request, over_white(layers.composite), styled, 0.0,
+                                       layers)
+                self._cache[key] = cached
+                while len(self._cache) > CACHED_FRAMES:
+                    self._cache.popitem(last=False)
+            self._cache.move_to_end(key)
+            if ahead or (styled and self._superseded()):
                 return
-            self.frameReady.emit(PreviewResult(request, over_white(layers.composite), styled,
-                                               time.perf_counter() - start, layers))
+            self.frameReady.emit(replace(cached, request=request,
+                                         seconds=time.perf_counter() - start))
 
 
 class FrameDisplay(QWidget):
