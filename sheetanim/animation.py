@@ -46,7 +46,7 @@ from sheetanim.render import FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.stroke_raster import render_strokes
 from sheetanim.stroke_synthesis import sampled_boundaries, synthesize_curves
-from sheetanim.strokes import CapturedStroke, Stroke, StrokeStyle
+from sheetanim.strokes import Stroke, StrokeStyle
 from sheetanim.temporal_smoothing import FramePose, SmoothingOptions, smooth_frame
 
 LAYERS = ("lines", "colour", "details")
@@ -55,21 +55,10 @@ CURVE_LINE_COLOUR = (0.1, 0.1, 0.12, 1.0)
 
 
 def scaled_style(style: StrokeStyle, factor: float) -> StrokeStyle:
-    """A captured style moved to another pixel scale (capture is scale-covariant: the contour,
-    spacing, stroke samples and widths scale; indices into the contour stay)."""
-    if not (np.isfinite(factor) and factor > 0):
-        raise InputError(f"expected a positive scale factor, got {factor!r}",
-                         argument="factor")
-
-    def scale(stroke: Stroke) -> Stroke:
-        return Stroke(stroke.points * factor, stroke.pressure, stroke.width * factor,
-                      stroke.colour)
-
-    captured = tuple(CapturedStroke(scale(c.stroke), c.segment_start, c.segment_length,
-                                    c.sample_indices, c.overlap, c.sample_positions)
-                     for c in style.strokes)
-    return StrokeStyle(style.contour * factor, style.spacing * factor, captured,
-                       style.average_overlap, tuple(scale(s) for s in style.details))
+    """A captured style moved to another pixel scale (:meth:`StrokeStyle.scaled`: capture is
+    scale-covariant; the contour, spacing, stroke samples, widths and the style's b_p scale,
+    indices into the contour stay)."""
+    return style.scaled(factor)
 
 
 @dataclass(frozen=True, eq=False)

@@ -145,6 +145,10 @@ class StrokeStyle:
         O_avg, in contour samples.
     details : tuple of Stroke
         Strokes drawn away from the contour (glasses, pockets): not style strokes.
+    break_penalty : float, optional
+        The style's own b_p (equation 5), px^3 (a squared distance integrated along the
+        curve; :func:`sheetanim.stroke_synthesis.sample_penalty`); None uses the synthesis
+        default. Calibrated styles carry the value that gives their stroke lengths.
     """
 
     contour: np.ndarray
@@ -152,6 +156,7 @@ class StrokeStyle:
     strokes: tuple[CapturedStroke, ...]
     average_overlap: float = 0.0
     details: tuple[Stroke, ...] = ()
+    break_penalty: float | None = None
 
     def __post_init__(self) -> None:
         contour = _frozen(self.contour)
@@ -162,6 +167,31 @@ class StrokeStyle:
         object.__setattr__(self, "contour", contour)
         object.__setattr__(self, "strokes", tuple(self.strokes))
         object.__setattr__(self, "details", tuple(self.details))
+        if self.break_penalty is not None:
+            if not (np.isfinite(self.break_penalty) and self.break_penalty >= 0):
+                raise InputError(f"expected a non-negative break penalty, got "
+                                 f"{self.break_penalty!r}", argument="break_penalty")
+            object.__setattr__(self, "break_penalty", float(self.break_penalty))
+
+    def scaled(self, factor: float) -> StrokeStyle:
+        """The style at another pixel scale (capture is scale-covariant: the contour, spacing,
+        stroke samples and widths scale by ``factor``, b_p (px^3) by ``factor**3``; indices
+        into the contour and overlaps in samples stay)."""
+        if not (np.isfinite(factor) and factor > 0):
+            raise InputError(f"expected a positive scale factor, got {factor!r}",
+                             argument="factor")
+
+        def scale(stroke: Stroke) -> Stroke:
+            return Stroke(stroke.points * factor, stroke.pressure, stroke.width * factor,
+                          stroke.colour)
+
+        captured = tuple(CapturedStroke(scale(c.stroke), c.segment_start, c.segment_length,
+                                        c.sample_indices, c.overlap, c.sample_positions)
+                         for c in self.strokes)
+        penalty = None if self.break_penalty is None else self.break_penalty * factor ** 3
+        return StrokeStyle(self.contour * factor, self.spacing * factor, captured,
+                           self.average_overlap, tuple(scale(s) for s in self.details),
+                           penalty)
 
     @cached_property
     def synthesis_tables(self):
