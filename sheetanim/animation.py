@@ -14,7 +14,7 @@ Stages are plain functions of the frame's geometry, each optional:
   temporal smoothing (:mod:`sheetanim.temporal_smoothing`), or without a style the bone curves
   themselves as plain strokes;
 * colour: the posed figure filled from the vertex colours
-  (:func:`sheetanim.colour_transfer.render_colour_layer`);
+  (:func:`sheetanim.colour_transfer.smooth_colour_layer` over the render pass's colour buffer);
 * details: bound detail strokes placed and depth-tested
   (:func:`sheetanim.details.place_details`).
 
@@ -35,7 +35,7 @@ import numpy as np
 from sheetanim.bone_curves import BoneCurve
 from sheetanim.camera import Camera
 from sheetanim.camera_paths import CameraPath, camera_for_frame
-from sheetanim.colour_transfer import VertexColours, render_colour_layer
+from sheetanim.colour_transfer import VertexColours, smooth_colour_layer
 from sheetanim.details import BoundDetails, place_details
 from sheetanim.errors import InputError
 from sheetanim.frame_geometry import FrameGeometry, iter_frame_geometry
@@ -255,8 +255,10 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
     state = None
     stream = None
     try:
+        # The colour fill comes from the same render pass as depth and bone ids.
+        fill = None if job.colours is None else job.colours.colours.astype(np.float32)
         stream = iter_frame_geometry(job.mesh, job.motion, job.camera_at, frames=frames,
-                                     renderer=renderer)
+                                     renderer=renderer, vertex_colours=fill)
         while True:
             t0 = time.perf_counter()
             geometry = next(stream, None)
@@ -290,7 +292,7 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
             timings["strokes"] += t2 - t1
             colour = None
             if job.colours is not None:
-                colour = render_colour_layer(geometry, job.mesh, job.colours, renderer)
+                colour = smooth_colour_layer(geometry.buffers.colour)
             t3 = time.perf_counter()
             timings["colour"] += t3 - t2
             detail_strokes: tuple[Stroke, ...] = ()

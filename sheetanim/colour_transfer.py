@@ -395,9 +395,36 @@ def render_colour_layer(geometry: FrameGeometry, mesh: RiggedMesh, colours: Vert
                          argument="smoothing_px")
     rgba = renderer.render_colours(geometry.vertices, mesh.faces,
                                    colours.colours.astype(np.float32), geometry.camera)
+    return smooth_colour_layer(rgba, smoothing_px)
+
+
+def smooth_colour_layer(rgba: np.ndarray, smoothing_px: float = 1.5) -> np.ndarray:
+    """The smoothing pass over a figure filled from vertex colours.
+
+    Parameters
+    ----------
+    rgba : (H, W, 4) uint8
+        Straight RGBA, alpha 0 outside the figure (:meth:`FrameRenderer.render_colours`, or
+        the ``colour`` buffer of a bone pass given the vertex colours).
+    smoothing_px : float
+        Spatial sigma of the edge-aware (bilateral) smoothing inside the figure, pixels;
+        0 returns the fill as it is.
+
+    Returns
+    -------
+    (H, W, 4) uint8
+        A new array; alpha unchanged.
+    """
+    rgba = np.asarray(rgba)
+    if rgba.dtype != np.uint8 or rgba.ndim != 3 or rgba.shape[2] != 4:
+        raise InputError(f"expected an (H, W, 4) uint8 fill, got {rgba.dtype} {rgba.shape}",
+                         argument="rgba")
+    if not (np.isfinite(smoothing_px) and smoothing_px >= 0):
+        raise InputError(f"expected a smoothing of >= 0 px, got {smoothing_px}",
+                         argument="smoothing_px")
     inside = rgba[..., 3] > 0
     if smoothing_px <= 0 or not inside.any():
-        return rgba
+        return rgba.copy()
     rows = np.flatnonzero(inside.any(axis=1))
     cols = np.flatnonzero(inside.any(axis=0))
     pad = int(np.ceil(3 * smoothing_px)) + 1

@@ -56,6 +56,7 @@ def iter_frame_geometry(
     renderer: FrameRenderer | None = None,
     pipelined: bool = True,
     batch: int = 32,
+    vertex_colours: np.ndarray | None = None,
     **curve_options,
 ) -> Iterator[FrameGeometry]:
     """Skin, render and trace frames of ``motion`` one after another.
@@ -75,6 +76,9 @@ def iter_frame_geometry(
         Trace curves on a worker thread while the next frame renders.
     batch : int
         Frames skinned together (one vectorised call) ahead of rendering.
+    vertex_colours : (V, 4) float32, optional
+        Straight RGBA per vertex: each frame's ``buffers.colour`` is filled in the same
+        render pass (see :meth:`~sheetanim.render.FrameRenderer.render`).
     **curve_options
         Passed to :func:`~sheetanim.bone_curves.extract_bone_curves`.
 
@@ -98,7 +102,8 @@ def iter_frame_geometry(
             verts = skin(mesh, motion.rotations[chunk], motion.root_positions[chunk])
             for frame, v in zip(chunk, verts, strict=True):
                 cam = camera(int(frame), v) if callable(camera) else camera
-                buffers = renderer.render(v, mesh.faces, mesh.face_bones, cam)
+                buffers = renderer.render(v, mesh.faces, mesh.face_bones, cam,
+                                          vertex_colours=vertex_colours)
                 traced = (pool.submit(extract_bone_curves, buffers, **curve_options) if pool
                           else extract_bone_curves(buffers, **curve_options))
                 if pending is not None:

@@ -12,6 +12,10 @@ shader program into a single-sample framebuffer with two colour targets: exact v
 (``R32F``) and the bone of the face under each pixel (``R16I``, looked up in a buffer texture
 by ``gl_PrimitiveID``, so vertices stay shared and only positions are uploaded per frame).
 
+Given per-vertex colours, :meth:`FrameRenderer.render` also interpolates them into a third
+target (``RGBA8``) in the same pass: an animation frame's colour fill costs no second
+rasterisation, which is most of a pass in software GL.
+
 A second program (:meth:`FrameRenderer.render_colours`, :meth:`FrameRenderer.render_surface`)
 draws the same way with the same depth test, interpolating per-vertex RGBA colours into an
 ``RGBA8`` target and writing the face under each pixel (``R32I``, ``gl_PrimitiveID``); it keeps
@@ -33,30 +37,53 @@ from sheetanim.errors import InputError, SheetanimError
 BACKGROUND_BONE = -1
 """Bone id of pixels that no face covers."""
 
-_VERTEX_SHADER = """
+# The bone pass; with PAINTED defined it also interpolates per-vertex colours into a third
+# target, so a frame's colour fill costs no second rasterisation (most of a software pass).
+_BONE_VERTEX_SOURCE = """
 #version 410 core
+//DEFINES
 layout(location = 0) in vec3 position;
 uniform mat4 world_to_camera;
 uniform mat4 projection;
 out float view_depth;
+#ifdef PAINTED
+layout(location = 1) in vec4 colour;
+out vec4 vertex_colour;
+#endif
 void main() {
     vec4 cam = world_to_camera * vec4(position, 1.0);
     view_depth = -cam.z;
+#ifdef PAINTED
+    vertex_colour = colour;
+#endif
     gl_Position = projection * cam;
 }
 """
 
-_FRAGMENT_SHADER = """
+_BONE_FRAGMENT_SOURCE = """
 #version 410 core
+//DEFINES
 uniform isamplerBuffer face_bones;
 in float view_depth;
 layout(location = 0) out float depth_out;
 layout(location = 1) out int bone_out;
+#ifdef PAINTED
+in vec4 vertex_colour;
+layout(location = 2) out vec4 colour_out;
+#endif
 void main() {
     depth_out = view_depth;
     bone_out = texelFetch(face_bones, gl_PrimitiveID).r;
+#ifdef PAINTED
+    colour_out = vertex_colour;
+#endif
 }
 """
+
+_VERTEX_SHADER, _PAINTED_VERTEX_SHADER = (
+    _BONE_VERTEX_SOURCE.replace("//DEFINES", d) for d in ("", "#define PAINTED"))
+_FRAGMENT_SHADER, _PAINTED_FRAGMENT_SHADER = (
+    _BONE_FRAGMENT_SOURCE.replace("//DEFINES", d) for d in ("", "#define PAINTED"))
 
 
 _COLOUR_VERTEX_SHADER = """
@@ -105,10 +132,14 @@ class FrameBuffers:
         view axis, metres); ``inf`` where no surface was drawn.
     bone_ids : (H, W) int16
         Bone (joint index) of the face seen at each pixel, ``-1`` for background.
+    colour : (H, W, 4) uint8 or None
+        Straight RGBA of the per-vertex colours interpolated across faces (alpha 0 on the
+        background), when the pass was given vertex colours.
     """
 
     depth: np.ndarray
     bone_ids: np.ndarray
+    colour: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         depth = np.asarray(self.depth, dtype=np.float32)
@@ -116,7 +147,14 @@ class FrameBuffers:
         if depth.ndim != 2 or ids.shape != depth.shape:
             raise InputError(f"expected equal (H, W) buffers, got {depth.shape} and {ids.shape}",
                              argument="depth/bone_ids")
-        for name, value in (("depth", depth), ("bone_ids", ids)):
+        values = [("depth", depth), ("bone_ids", ids)]
+        if self.colour is not None:
+            colour = np.asarray(self.colour, dtype=np.uint8)
+            if colour.shape != depth.shape + (4,):
+                raise InputError(f"expected an (H, W, 4) colour buffer, got {colour.shape}",
+                                 argument="colour")
+            values.append(("colour", colour))
+        for name, value in values:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
 
@@ -184,8 +222,12 @@ class FrameRenderer:
         self._face_bones_host: np.ndarray | None = None
         self._faces_host: np.ndarray | None = None
         self._program = self._build_program()
+        self._locations = {self._program: self._uniform_locations(self._program)}
         self._vao = GL.glGenVertexArrays(1)
-        self._vbo, self._ebo, self._tbo = GL.glGenBuffers(3)
+        self._vbo, self._ebo, self._tbo, self._painted_cbo = GL.glGenBuffers(4)
+        self._painted_program = None
+        self._painted_framebuffers: dict[tuple[int, int], tuple[int, ...]] = {}
+        self._painted_cbo_vertices = 0
         self._bone_texture = GL.glGenTextures(1)
         self._vbo_bytes = 0
         self._index_count = 0
@@ -216,6 +258,12 @@ class FrameRenderer:
             gl.glDeleteFramebuffers(1, [fbo])
             gl.glDeleteRenderbuffers(3, [colour_depth, colour_bone, depth_rb])
         self._framebuffers.clear()
+        for fbo, *renderbuffers in self._painted_framebuffers.values():
+            gl.glDeleteFramebuffers(1, [fbo])
+            gl.glDeleteRenderbuffers(len(renderbuffers), renderbuffers)
+        self._painted_framebuffers.clear()
+        if self._painted_program is not None:
+            gl.glDeleteProgram(self._painted_program)
         for fbo, colour_rb, face_rb, depth_rb in self._colour_framebuffers.values():
             gl.glDeleteFramebuffers(1, [fbo])
             gl.glDeleteRenderbuffers(3, [colour_rb, face_rb, depth_rb])
@@ -225,7 +273,7 @@ class FrameRenderer:
             gl.glDeleteVertexArrays(1, [self._colour_vao])
             gl.glDeleteProgram(self._colour_program)
         gl.glDeleteTextures([self._bone_texture])
-        gl.glDeleteBuffers(3, [self._vbo, self._ebo, self._tbo])
+        gl.glDeleteBuffers(4, [self._vbo, self._ebo, self._tbo, self._painted_cbo])
         gl.glDeleteVertexArrays(1, [self._vao])
         gl.glDeleteProgram(self._program)
         # Destroy only this context: pyrender's delete_context() also calls eglTerminate on
@@ -260,11 +308,13 @@ class FrameRenderer:
                 f"GL program did not link: {gl.glGetProgramInfoLog(program)!r}")
         for shader in shaders:
             gl.glDeleteShader(shader)
-        if vertex_source is _VERTEX_SHADER:
-            self._loc_view = gl.glGetUniformLocation(program, "world_to_camera")
-            self._loc_proj = gl.glGetUniformLocation(program, "projection")
-            self._loc_bones = gl.glGetUniformLocation(program, "face_bones")
         return program
+
+    def _uniform_locations(self, program: int) -> tuple[int, int, int]:
+        """(world_to_camera, projection, face_bones) uniform locations of a bone program."""
+        gl = self._gl
+        return tuple(int(gl.glGetUniformLocation(program, name))
+                     for name in ("world_to_camera", "projection", "face_bones"))
 
     def _begin_pass(self, framebuffer: int, width: int, height: int) -> None:
         """Bind ``framebuffer`` with the state every pass shares: exact ids, no blending."""
@@ -308,13 +358,37 @@ class FrameRenderer:
             raise RenderUnavailableError(f"GL framebuffer incomplete (status {status})")
         return (fbo, *renderbuffers)
 
-    def _framebuffer(self, width: int, height: int) -> int:
+    def _framebuffer(self, width: int, height: int, painted: bool = False) -> int:
         key = (width, height)
+        gl = self._gl
+        if painted:
+            if key not in self._painted_framebuffers:
+                self._painted_framebuffers[key] = self._build_framebuffer(
+                    width, height, (gl.GL_R32F, gl.GL_R16I, gl.GL_RGBA8))
+            return self._painted_framebuffers[key][0]
         if key not in self._framebuffers:
-            gl = self._gl
             self._framebuffers[key] = self._build_framebuffer(width, height,
                                                               (gl.GL_R32F, gl.GL_R16I))
         return self._framebuffers[key][0]
+
+    def _bind_vertex_colours(self, colours: np.ndarray | None) -> int:
+        """Attach (or detach) per-vertex colours to the bone pass; returns its program."""
+        gl = self._gl
+        gl.glBindVertexArray(self._vao)
+        if colours is None:
+            gl.glDisableVertexAttribArray(1)
+            return self._program
+        if self._painted_program is None:
+            self._painted_program = self._build_program(_PAINTED_VERTEX_SHADER,
+                                                        _PAINTED_FRAGMENT_SHADER)
+            self._locations[self._painted_program] = self._uniform_locations(
+                self._painted_program)
+        data = np.ascontiguousarray(colours, dtype=np.float32)
+        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._painted_cbo)
+        gl.glBufferData(gl.GL_ARRAY_BUFFER, max(data.nbytes, 16), data, gl.GL_DYNAMIC_DRAW)
+        gl.glEnableVertexAttribArray(1)
+        gl.glVertexAttribPointer(1, 4, gl.GL_FLOAT, gl.GL_FALSE, 16, ctypes.c_void_p(0))
+        return self._painted_program
 
     def _upload_topology(self, faces: np.ndarray, face_bones: np.ndarray, n_vertices: int):
         """Upload indices and per-face bones once per mesh; reused while they do not change."""
@@ -344,7 +418,7 @@ class FrameRenderer:
     # ----------------------------------------------------------------- rendering
 
     def render(self, vertices: np.ndarray, faces: np.ndarray, face_bones: np.ndarray,
-               camera: Camera) -> FrameBuffers:
+               camera: Camera, vertex_colours: np.ndarray | None = None) -> FrameBuffers:
         """Draw one posed mesh.
 
         Parameters
@@ -357,6 +431,9 @@ class FrameRenderer:
             Bone (joint index) of each face, 0..32766.
         camera : Camera
             Viewpoint and image size.
+        vertex_colours : (V, 4) float32, optional
+            Straight RGBA per vertex in [0, 1]: also fills :attr:`FrameBuffers.colour` in
+            the same pass (as :meth:`render_colours` would).
 
         Returns
         -------
@@ -368,28 +445,36 @@ class FrameRenderer:
         if not isinstance(camera, Camera):
             raise InputError(f"expected a Camera, got {type(camera).__name__}",
                              argument="camera")
+        colours = None
+        if vertex_colours is not None:
+            colours = _check_colours(vertex_colours, len(v))
         gl = self._gl
         self._platform.make_current()
         width, height = camera.width, camera.height
         self._upload_topology(f, b, len(v))
-        self._begin_pass(self._framebuffer(width, height), width, height)
+        self._begin_pass(self._framebuffer(width, height, colours is not None), width, height)
         depth = np.full((height, width), np.inf, dtype=np.float32)
         bone_ids = np.full((height, width), BACKGROUND_BONE, dtype=np.int16)
+        rgba = None if colours is None else np.zeros((height, width, 4), dtype=np.uint8)
         x0, y0, x1, y1 = _screen_box(v, camera)
         if x1 <= x0 or y1 <= y0 or not self._index_count:
-            return FrameBuffers(depth, bone_ids)
+            return FrameBuffers(depth, bone_ids, rgba)
         # Software GL pays per pixel for clearing, rasterising and reading back, so all
         # three are confined to the mesh's screen box; the rest is background by definition.
         gl.glEnable(gl.GL_SCISSOR_TEST)
         gl.glScissor(x0, y0, x1 - x0, y1 - y0)
         gl.glClearBufferfv(gl.GL_COLOR, 0, np.array([np.inf, 0, 0, 0], dtype=np.float32))
         gl.glClearBufferiv(gl.GL_COLOR, 1, np.array([BACKGROUND_BONE, 0, 0, 0], dtype=np.int32))
+        if colours is not None:
+            gl.glClearBufferfv(gl.GL_COLOR, 2, np.zeros(4, dtype=np.float32))
         gl.glClearBufferfv(gl.GL_DEPTH, 0, np.array([1.0], dtype=np.float32))
-        gl.glUseProgram(self._program)
-        self._camera_uniforms(self._loc_view, self._loc_proj, camera)
+        program = self._bind_vertex_colours(colours)
+        loc_view, loc_proj, loc_bones = self._locations[program]
+        gl.glUseProgram(program)
+        self._camera_uniforms(loc_view, loc_proj, camera)
         gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self._bone_texture)
-        gl.glUniform1i(self._loc_bones, 0)
+        gl.glUniform1i(loc_bones, 0)
         gl.glBindVertexArray(self._vao)
         positions = np.ascontiguousarray(v, dtype=np.float32)
         gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._vbo)
@@ -406,8 +491,12 @@ class FrameRenderer:
         gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT1)
         gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RED_INTEGER, gl.GL_SHORT,
                         bone_ids[y0:, x0:].ctypes.data)
+        if rgba is not None:
+            gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT2)
+            gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE,
+                            rgba[y0:, x0:].ctypes.data)
         gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, 0)
-        return FrameBuffers(depth, bone_ids)
+        return FrameBuffers(depth, bone_ids, rgba)
 
     # ----------------------------------------------------------------- colour and face ids
 
@@ -432,11 +521,8 @@ class FrameRenderer:
         (H, W, 4) uint8
             Straight RGBA; alpha 0 where no face covers the pixel.
         """
-        colours = np.asarray(vertex_colours, dtype=np.float32)
-        if colours.shape != (len(np.asarray(vertices)), 4) or not np.all(np.isfinite(colours)):
-            raise InputError(f"expected finite ({len(np.asarray(vertices))}, 4) RGBA per vertex, "
-                             f"got {colours.shape}", argument="vertex_colours")
-        return self._colour_pass(vertices, faces, np.clip(colours, 0.0, 1.0), camera)[0]
+        colours = _check_colours(vertex_colours, len(np.asarray(vertices)))
+        return self._colour_pass(vertices, faces, colours, camera)[0]
 
     def render_face_ids(self, vertices: np.ndarray, faces: np.ndarray,
                         camera: Camera) -> np.ndarray:
@@ -531,6 +617,15 @@ class FrameRenderer:
                                      ctypes.c_void_p(0))
         self._colour_index_count = indices.size
         self._colour_key = key
+
+
+def _check_colours(vertex_colours: np.ndarray, n_vertices: int) -> np.ndarray:
+    """(V, 4) float32 in [0, 1], or InputError."""
+    colours = np.asarray(vertex_colours, dtype=np.float32)
+    if colours.shape != (n_vertices, 4) or not np.all(np.isfinite(colours)):
+        raise InputError(f"expected finite ({n_vertices}, 4) RGBA per vertex, got "
+                         f"{colours.shape}", argument="vertex_colours")
+    return np.clip(colours, 0.0, 1.0)
 
 
 def _screen_box(vertices: np.ndarray, camera: Camera) -> tuple[int, int, int, int]:

@@ -14,6 +14,7 @@ from sheetanim.colour_transfer import (
     line_mask,
     project_vertex_colours,
     render_colour_layer,
+    smooth_colour_layer,
 )
 from sheetanim.default_motions import default_motion
 from sheetanim.errors import InputError
@@ -172,6 +173,15 @@ def test_walk_frame_colour_layer_and_smoothing(hero, both, renderer):
     for bone, region in (("chest", "shirt"), ("right_hip", "trousers")):
         pixels = geometry.buffers.bone_ids == sk.index(bone)
         assert np.mean(_region(smooth[pixels][:, :3]) == region) > 0.9
+    # The fill rendered in the geometry pass itself gives the same layer.
+    painted = next(iter_frame_geometry(mesh, walk, cam, frames=[8], renderer=renderer,
+                                       vertex_colours=both.colours.astype(np.float32)))
+    np.testing.assert_array_equal(smooth_colour_layer(painted.buffers.colour), smooth)
+    np.testing.assert_array_equal(smooth_colour_layer(painted.buffers.colour, 0), sharp)
+    with pytest.raises(InputError, match="uint8"):
+        smooth_colour_layer(sharp[..., :3])
+    with pytest.raises(InputError, match="smoothing"):
+        smooth_colour_layer(sharp, -1.0)
 
 
 def test_bad_input(hero, both, renderer):

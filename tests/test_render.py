@@ -234,3 +234,24 @@ def test_colour_pass_bad_input(renderer, sphere):
         renderer.render_face_ids(v, f + len(v), cam)
     empty = renderer.render_face_ids(np.zeros((0, 3)), np.zeros((0, 3), int), cam)
     assert np.all(empty == -1)
+
+
+def test_bone_pass_with_vertex_colours_equals_the_two_passes(renderer, sphere):
+    v, f, bones = sphere
+    rng = np.random.default_rng(1)
+    colours = rng.random((len(v), 4)).astype(np.float32)
+    colours[:, 3] = 1.0
+    for cam in (Camera.orthographic_view(np.zeros(3), 1.25, 30, 10, 200, 150),
+                Camera.orthographic_view(np.zeros(3), 0.8, -60, 0, 96, 96)):
+        painted = renderer.render(v, f, bones, cam, vertex_colours=colours)
+        plain = renderer.render(v, f, bones, cam)
+        assert plain.colour is None and painted.colour.shape == (cam.height, cam.width, 4)
+        np.testing.assert_array_equal(painted.depth, plain.depth)
+        np.testing.assert_array_equal(painted.bone_ids, plain.bone_ids)
+        np.testing.assert_array_equal(painted.colour,
+                                      renderer.render_colours(v, f, colours, cam))
+        assert not painted.colour.flags.writeable
+    with pytest.raises(InputError, match="RGBA per vertex"):
+        renderer.render(v, f, bones, cam, vertex_colours=colours[:, :3])
+    with pytest.raises(InputError, match="colour"):
+        FrameBuffers(plain.depth, plain.bone_ids, np.zeros((2, 2, 4), np.uint8))
