@@ -36,7 +36,10 @@ def _over(premultiplied: np.ndarray, layer: np.ndarray) -> None:
 
 
 @numba.njit(cache=True, nogil=True)
-def _to_straight(premultiplied: np.ndarray, out: np.ndarray) -> None:
+def premultiplied_to_straight(premultiplied: np.ndarray, out: np.ndarray) -> None:
+    """Write ``premultiplied`` (h, w, 4) float32 (colour 0..255 times alpha, alpha 0..1) into
+    ``out`` (h, w, 4) uint8 as straight RGBA, rounded; pixels with no alpha are left as
+    they are."""
     height, width = premultiplied.shape[:2]
     for y in range(height):
         for x in range(width):
@@ -87,5 +90,5 @@ def composite_layers(layers: Sequence[np.ndarray | None]) -> np.ndarray:
     premultiplied = np.zeros(out[box].shape, np.float32)
     for layer in present:
         _over(premultiplied, layer[box])
-    _to_straight(premultiplied, out[box])
+    premultiplied_to_straight(premultiplied, out[box])
     return out

@@ -1,10 +1,16 @@
 """Strokes rendered to a transparent RGBA layer, anti-aliased, width following pen pressure.
 
-Each stroke is the union of round-capped segments: a filled quad per segment (width from the
-pressure at its two ends) and a disc at every sample, drawn with ``cv2.fillConvexPoly`` and
-``cv2.circle`` at sub-pixel precision into a 4x supersampled coverage mask of the stroke's
-bounding box, then box-filtered down (``cv2.resize`` INTER_AREA). Strokes are composited over
-each other in order with their colour and alpha; the layer stays transparent elsewhere.
+Each stroke is the union of round-capped segments whose radius runs linearly from one
+sample's half width to the next. A pixel's coverage by a segment is the overlap of the pixel's
+width with the segment's cross-section along the line to the nearest point of its axis (the
+box filter across the edge, exact for straight edges, and right for hairlines thinner than a
+pixel); a stroke's coverage is the most any of its segments gives. Strokes are composited
+over each other in order with their colour and alpha; the layer stays transparent elsewhere.
+
+Hand-written (numba): OpenCV fills polygons and discs only with 8-connected edges or its own
+1-pixel anti-aliasing without sub-pixel widths, so matching widths needed a 4x supersampled
+mask and a Python call per segment and disc (~15 ms a 1024 px frame); the distance kernel
+draws the same frame in ~1 ms.
 """
 
 from __future__ import annotations
@@ -12,14 +18,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import cv2
+import numba
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.layer_compositing import premultiplied_to_straight
 from sheetanim.strokes import Stroke
-
-_SHIFT = 4  # fractional bits of OpenCV's fixed-point drawing coordinates
-_ONE = 1 << _SHIFT
 
 
 def _normals(points: np.ndarray) -> np.ndarray:
@@ -70,7 +74,7 @@ def stroke_outline(stroke: Stroke, scale: float = 1.0, min_width_px: float = 0.5
 
 
 def render_strokes(strokes: Sequence[Stroke], size: tuple[int, int], *, scale: float = 1.0,
-                   supersample: int = 4, min_width_px: float = 0.5) -> np.ndarray:
+                   min_width_px: float = 0.5) -> np.ndarray:
     """Draw strokes on a transparent layer.
 
     Parameters
@@ -81,8 +85,6 @@ def render_strokes(strokes: Sequence[Stroke], size: tuple[int, int], *, scale: f
         (width, height) of the strokes' pixel frame.
     scale : float
         Output pixels per stroke pixel: the layer is ``round(size * scale)``.
-    supersample : int
-        Sub-samples per pixel along each axis, 1..8.
     min_width_px : float
         Narrowest drawn width, output pixels (keeps zero-pressure tips visible as hairlines).
 
@@ -100,9 +102,6 @@ def render_strokes(strokes: Sequence[Stroke], size: tuple[int, int], *, scale: f
     if not (1 <= width <= 32768 and 1 <= height <= 32768):
         raise InputError(f"expected an output of 1..32768 px a side, got {width}x{height}",
                          argument="size")
-    if not (isinstance(supersample, int | np.integer) and 1 <= supersample <= 8):
-        raise InputError(f"expected a supersampling of 1..8, got {supersample!r}",
-                         argument="supersample")
     out = np.zeros((height, width, 4), dtype=np.uint8)
     shapes = []
     for n, stroke in enumerate(strokes):
@@ -119,11 +118,8 @@ def render_strokes(strokes: Sequence[Stroke], size: tuple[int, int], *, scale: f
     x1, y1 = max(s.box[2] for s in shapes), max(s.box[3] for s in shapes)
     premultiplied = np.zeros((y1 - y0, x1 - x0, 4), dtype=np.float32)
     for group in _opaque_runs(shapes):
-        _composite(premultiplied, (x0, y0), group, supersample)
-    ys, xs = np.nonzero(premultiplied[..., 3] > 1e-6)
-    drawn = premultiplied[ys, xs]
-    drawn[:, :3] /= np.maximum(drawn[:, 3:], 1e-6)
-    out[y0:y1, x0:x1][ys, xs] = np.clip(np.rint(drawn * 255.0), 0, 255).astype(np.uint8)
+        _composite(premultiplied, (x0, y0), group)
+    premultiplied_to_straight(premultiplied, out[y0:y1, x0:x1])
     return out
 
 
@@ -168,87 +164,67 @@ def _opaque_runs(shapes: list[_StrokeShape]) -> list[list[_StrokeShape]]:
     return runs
 
 
-SHARP_TURN_DEG = 40.0
-"""Turns sharper than this split a stroke's outline into separately filled pieces."""
+@numba.njit(cache=True, nogil=True)
+def _segments_coverage(coverage: np.ndarray, points: np.ndarray, radii: np.ndarray) -> None:
+    """Raise ``coverage`` (h, w) to each segment's coverage; points (n, 2) in its pixels."""
+    height, width = coverage.shape
+    n = len(points)
+    for i in range(max(n - 1, 1)):
+        j = min(i + 1, n - 1)
+        ax, ay, bx, by = points[i, 0], points[i, 1], points[j, 0], points[j, 1]
+        ra, rb = radii[i], radii[j]
+        dx, dy = bx - ax, by - ay
+        length2 = dx * dx + dy * dy
+        reach = max(ra, rb) + 1.0
+        x0 = max(int(np.floor(min(ax, bx) - reach)), 0)
+        x1 = min(int(np.ceil(max(ax, bx) + reach)) + 1, width)
+        y0 = max(int(np.floor(min(ay, by) - reach)), 0)
+        y1 = min(int(np.ceil(max(ay, by) + reach)) + 1, height)
+        for y in range(y0, y1):
+            py = y + 0.5 - ay
+            for x in range(x0, x1):
+                px = x + 0.5 - ax
+                t = 0.0
+                if length2 > 0.0:
+                    t = min(max((px * dx + py * dy) / length2, 0.0), 1.0)
+                ex, ey = px - t * dx, py - t * dy
+                d = np.sqrt(ex * ex + ey * ey)
+                r = ra + t * (rb - ra)
+                c = min(d + r, 0.5) - max(d - r, -0.5)
+                if c > coverage[y, x]:
+                    coverage[y, x] = min(c, 1.0)
 
 
-def _draw_coverage(coverage: np.ndarray, shape: _StrokeShape, origin: tuple[int, int],
-                   ss: int) -> None:
-    """Fill one stroke into a supersampled mask whose pixel 0 is ``origin``.
+@numba.njit(cache=True, nogil=True)
+def _blend(premultiplied: np.ndarray, coverage: np.ndarray, colour: np.ndarray) -> None:
+    """Blend ``colour`` (4,) (straight, 0..1) at ``coverage`` over ``premultiplied``, in place.
 
-    A quad per segment between the samples' sides (offset by the half width along the
-    mitred normal, so neighbouring quads share an edge and tile the stroke); discs make the
-    round caps and fill the joints of turns sharper than :data:`SHARP_TURN_DEG`.
+    ``premultiplied`` holds colour in 0..255 units times alpha, and alpha in 0..1.
     """
-    # Output coordinate x lies at x * ss - 0.5 in the supersampled image's pixel-centre frame.
-    local = (shape.points - origin) * ss - 0.5
-    # OpenCV fills every sub-pixel its edge touches: one sub-pixel too wide, so pull each edge
-    # in by half a sub-pixel.
-    sub_radii = np.maximum(shape.radii * ss - 0.5, 0.25)
-    step = np.diff(local, axis=0)
-    length = np.linalg.norm(step, axis=1)
-    moving = length > 1e-9
-    local, sub_radii = local[np.r_[True, moving]], sub_radii[np.r_[True, moving]]
-    step, length = step[moving], length[moving]
-    ends = [0, len(local) - 1]
-    if len(step):
-        direction = step / length[:, None]
-        seg_normals = np.column_stack([-direction[:, 1], direction[:, 0]])
-        cos_turn = np.einsum("ij,ij->i", direction[:-1], direction[1:])
-        sharp = np.flatnonzero(cos_turn < np.cos(np.radians(SHARP_TURN_DEG))) + 1
-        normals = np.vstack([seg_normals[:1], seg_normals[:-1] + seg_normals[1:],
-                             seg_normals[-1:]])
-        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-        # Mitre: keep the perpendicular width on both segments at a joint.
-        cos_half = np.ones(len(local))
-        cos_half[1:-1] = np.sqrt(np.clip((1.0 + cos_turn) / 2.0, 0.0, 1.0))
-        offset = normals * (sub_radii / np.maximum(cos_half, 0.5))[:, None]
-        left, right = local + offset, local - offset
-        # Sharp-turn joints take each segment's own normal (the discs there fill the joint).
-        joint_off = seg_normals * sub_radii[:-1, None]
-        start_left, start_right = left[:-1].copy(), right[:-1].copy()
-        end_left, end_right = left[1:].copy(), right[1:].copy()
-        ends = [0, *sharp.tolist(), len(local) - 1]
-        start_left[sharp] = local[sharp] + joint_off[sharp]
-        start_right[sharp] = local[sharp] - joint_off[sharp]
-        before = sharp - 1
-        end_off = seg_normals[before] * sub_radii[sharp, None]
-        end_left[before] = local[sharp] + end_off
-        end_right[before] = local[sharp] - end_off
-        # Neighbouring quads share their mitred edges, so they tile the stroke without gaps.
-        quads = np.rint(np.stack([start_left, end_left, end_right, start_right], axis=1)
-                        * _ONE).astype(np.int32)
-        for quad in quads:
-            cv2.fillConvexPoly(coverage, quad, 255, lineType=cv2.LINE_8, shift=_SHIFT)
-    for i in sorted(set(ends)):
-        centre = np.rint(local[i] * _ONE).astype(np.int64)
-        radius = max(int(np.rint(sub_radii[i] * _ONE)), 1)
-        cv2.circle(coverage, (int(centre[0]), int(centre[1])), radius, 255, thickness=-1,
-                   lineType=cv2.LINE_8, shift=_SHIFT)
+    height, width = coverage.shape
+    for y in range(height):
+        for x in range(width):
+            c = coverage[y, x]
+            if c <= 0.0:
+                continue
+            a = np.float32(c * colour[3])
+            keep = np.float32(1.0) - a
+            for k in range(3):
+                premultiplied[y, x, k] = premultiplied[y, x, k] * keep + a * np.float32(
+                    colour[k] * 255.0)
+            premultiplied[y, x, 3] = premultiplied[y, x, 3] * keep + a
 
 
-def _composite(premultiplied: np.ndarray, origin: tuple[int, int], run: list[_StrokeShape],
-               ss: int) -> None:
+def _composite(premultiplied: np.ndarray, origin: tuple[int, int],
+               run: list[_StrokeShape]) -> None:
     """Draw a run of strokes into one coverage mask and blend it over ``premultiplied``.
 
     ``premultiplied`` holds the layer's pixels from ``origin`` (output pixels) on.
     """
     x0, y0 = min(s.box[0] for s in run), min(s.box[1] for s in run)
     x1, y1 = max(s.box[2] for s in run), max(s.box[3] for s in run)
-    coverage = np.zeros(((y1 - y0) * ss, (x1 - x0) * ss), dtype=np.uint8)
+    coverage = np.zeros((y1 - y0, x1 - x0), dtype=np.float32)
     for shape in run:
-        _draw_coverage(coverage, shape, (x0, y0), ss)
-    cover = cv2.resize(coverage, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
-    # Only covered pixels change (elsewhere the blend multiplies by exactly 1 and adds 0), and
-    # strokes cover a sliver of their box: blend just those.
-    ys, xs = np.nonzero(cover)
-    if not len(ys):
-        return
-    colour = run[0].colour
-    a = cover[ys, xs].astype(np.float32) * np.float32(colour[3] / 255.0)
+        _segments_coverage(coverage, shape.points - [x0, y0], shape.radii)
     region = premultiplied[y0 - origin[1]:y1 - origin[1], x0 - origin[0]:x1 - origin[0]]
-    pixels = region[ys, xs]
-    keep = 1.0 - a
-    pixels[:, :3] = pixels[:, :3] * keep[:, None] + a[:, None] * np.float32(colour[:3])
-    pixels[:, 3] = pixels[:, 3] * keep + a
-    region[ys, xs] = pixels
+    _blend(region, coverage, np.asarray(run[0].colour, np.float64))

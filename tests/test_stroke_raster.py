@@ -72,7 +72,5 @@ def test_bad_input():
     with pytest.raises(InputError):
         render_strokes([], (10, 10), scale=-1)
     with pytest.raises(InputError):
-        render_strokes([], (10, 10), supersample=0)
-    with pytest.raises(InputError):
         render_strokes(["stroke"], (10, 10))
     assert render_strokes([], (10, 10)).max() == 0

@@ -155,7 +155,7 @@ def styled_strokes(scene: PreviewScene, frame: int, view: FrameView,
 
 def draw_strokes(strokes: tuple[Stroke, ...], size: int) -> np.ndarray:
     """(size, size, 3) uint8: strokes over white."""
-    layer = render_strokes(strokes, (size, size), supersample=2).astype(np.float32)
+    layer = render_strokes(strokes, (size, size)).astype(np.float32)
     alpha = layer[..., 3:4] / 255.0
     return np.clip(layer[..., :3] * alpha + 255.0 * (1.0 - alpha), 0, 255).astype(np.uint8)
 
