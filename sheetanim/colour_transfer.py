@@ -26,6 +26,7 @@ from scipy.sparse.csgraph import dijkstra
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.frame_geometry import FrameGeometry
+from sheetanim.layer_compositing import drawn_box
 from sheetanim.render import FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.shape_fitting import blended_transforms
@@ -422,23 +423,21 @@ def smooth_colour_layer(rgba: np.ndarray, smoothing_px: float = 1.5) -> np.ndarr
     if not (np.isfinite(smoothing_px) and smoothing_px >= 0):
         raise InputError(f"expected a smoothing of >= 0 px, got {smoothing_px}",
                          argument="smoothing_px")
-    inside = rgba[..., 3] > 0
-    if smoothing_px <= 0 or not inside.any():
+    box = drawn_box(rgba[..., 3])
+    if smoothing_px <= 0 or box is None:
         return rgba.copy()
-    rows = np.flatnonzero(inside.any(axis=1))
-    cols = np.flatnonzero(inside.any(axis=0))
     pad = int(np.ceil(3 * smoothing_px)) + 1
-    r0, r1 = max(rows[0] - pad, 0), min(rows[-1] + pad + 1, rgba.shape[0])
-    c0, c1 = max(cols[0] - pad, 0), min(cols[-1] + pad + 1, rgba.shape[1])
-    box = np.ascontiguousarray(rgba[r0:r1, c0:c1, :3])
+    r0, r1 = max(box[0].start - pad, 0), min(box[0].stop + pad, rgba.shape[0])
+    c0, c1 = max(box[1].start - pad, 0), min(box[1].stop + pad, rgba.shape[1])
+    fill = cv2.cvtColor(rgba[r0:r1, c0:c1], cv2.COLOR_RGBA2RGB)
     # Bilateral: smooths the interpolation's speckle but keeps part boundaries (shirt/arm)
     # sharp; the background's black is far in colour, so it barely bleeds into dark fills.
     # A window of +-2 sigma: the wider one (+-3 sigma) differs by at most one level and takes
     # 3x as long.
     reach = int(np.ceil(2 * smoothing_px))
-    smooth = cv2.bilateralFilter(box, d=2 * reach + 1, sigmaColor=24.0,
+    smooth = cv2.bilateralFilter(fill, d=2 * reach + 1, sigmaColor=24.0,
                                  sigmaSpace=smoothing_px)
     out = rgba.copy()
-    region = inside[r0:r1, c0:c1]
-    out[r0:r1, c0:c1, :3] = np.where(region[..., None], smooth, box)
+    inside = rgba[r0:r1, c0:c1, 3:] > 0
+    np.copyto(out[r0:r1, c0:c1, :3], smooth, where=inside)
     return out

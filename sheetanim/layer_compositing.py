@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import cv2
 import numba
 import numpy as np
 
@@ -53,11 +54,10 @@ def premultiplied_to_straight(premultiplied: np.ndarray, out: np.ndarray) -> Non
 
 def drawn_box(alpha: np.ndarray) -> tuple[slice, slice] | None:
     """The rows and columns holding every non-zero pixel of ``alpha`` (H, W), or None."""
-    rows = np.flatnonzero(alpha.any(axis=1))
-    if not len(rows):
+    x, y, w, h = cv2.boundingRect(np.ascontiguousarray(alpha, dtype=np.uint8))
+    if w == 0 or h == 0:
         return None
-    cols = np.flatnonzero(alpha.any(axis=0))
-    return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+    return slice(y, y + h), slice(x, x + w)
 
 
 def composite_layers(layers: Sequence[np.ndarray | None]) -> np.ndarray:
