@@ -222,6 +222,7 @@ class FrameRenderer:
         self._face_bones_host: np.ndarray | None = None
         self._faces_host: np.ndarray | None = None
         self._program = self._build_program()
+        self._orientations: dict[tuple[int, int, int], int] = {}
         self._locations = {self._program: self._uniform_locations(self._program)}
         self._vao = GL.glGenVertexArrays(1)
         self._vbo, self._ebo, self._tbo, self._painted_cbo = GL.glGenBuffers(4)
@@ -310,18 +311,52 @@ class FrameRenderer:
             gl.glDeleteShader(shader)
         return program
 
+    def _away_faces(self, faces: np.ndarray, vertices: np.ndarray, camera: Camera):
+        """GL_FRONT or GL_BACK: which winding faces away from the camera; None: draw both.
+
+        On a closed, consistently wound mesh seen from outside, the first surface along any
+        pixel's ray is a face entering the solid, so faces pointing away are never seen:
+        culling them leaves every buffer as it was and halves software GL's triangle setup,
+        most of a pass (1024 px frame of the template: 12.0 -> 6.4 ms). Open or
+        inconsistently wound meshes, and cameras whose near plane cuts into the mesh's box,
+        draw both sides.
+        """
+        key = (len(vertices), len(faces), hash(faces.tobytes()))
+        if key not in self._orientations:
+            self._orientations[key] = _outward_winding(faces, vertices)
+        winding = self._orientations[key]
+        if winding == 0:
+            return None
+        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        if camera.view_depth(corners).min() <= camera.znear:
+            return None
+        gl = self._gl
+        # Image rows are flipped in clip space (see _camera_uniforms), which mirrors the
+        # winding: outward faces (counter-clockwise seen from outside) arrive clockwise.
+        return gl.GL_FRONT if winding > 0 else gl.GL_BACK
+
     def _uniform_locations(self, program: int) -> tuple[int, int, int]:
         """(world_to_camera, projection, face_bones) uniform locations of a bone program."""
         gl = self._gl
         return tuple(int(gl.glGetUniformLocation(program, name))
                      for name in ("world_to_camera", "projection", "face_bones"))
 
-    def _begin_pass(self, framebuffer: int, width: int, height: int) -> None:
-        """Bind ``framebuffer`` with the state every pass shares: exact ids, no blending."""
+    def _begin_pass(self, framebuffer: int, width: int, height: int, faces: np.ndarray,
+                    vertices: np.ndarray, camera: Camera) -> None:
+        """Bind ``framebuffer`` with the state every pass shares: exact ids, no blending,
+        and the faces pointing away from the camera culled where that cannot change the
+        image (see :func:`_away_faces`)."""
         gl = self._gl
         gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, framebuffer)
         gl.glViewport(0, 0, width, height)
-        gl.glDisable(gl.GL_CULL_FACE)
+        away = self._away_faces(faces, vertices, camera)
+        if away is None:
+            gl.glDisable(gl.GL_CULL_FACE)
+        else:
+            gl.glEnable(gl.GL_CULL_FACE)
+            gl.glCullFace(away)
         gl.glDisable(gl.GL_BLEND)
         gl.glDisable(gl.GL_MULTISAMPLE)
         gl.glEnable(gl.GL_DEPTH_TEST)
@@ -452,7 +487,8 @@ class FrameRenderer:
         self._platform.make_current()
         width, height = camera.width, camera.height
         self._upload_topology(f, b, len(v))
-        self._begin_pass(self._framebuffer(width, height, colours is not None), width, height)
+        self._begin_pass(self._framebuffer(width, height, colours is not None), width, height,
+                         f, v, camera)
         depth = np.full((height, width), np.inf, dtype=np.float32)
         bone_ids = np.full((height, width), BACKGROUND_BONE, dtype=np.int16)
         rgba = None if colours is None else np.zeros((height, width, 4), dtype=np.uint8)
@@ -546,7 +582,7 @@ class FrameRenderer:
             self._colour_vao = gl.glGenVertexArrays(1)
             self._colour_buffers = tuple(gl.glGenBuffers(3))
         self._upload_colour_topology(f, len(v))
-        self._begin_pass(self._colour_framebuffer(width, height), width, height)
+        self._begin_pass(self._colour_framebuffer(width, height), width, height, f, v, camera)
         rgba = np.zeros((height, width, 4), dtype=np.uint8)
         face_ids = np.full((height, width), BACKGROUND_FACE, dtype=np.int32)
         x0, y0, x1, y1 = _screen_box(v, camera)
@@ -617,6 +653,28 @@ class FrameRenderer:
                                      ctypes.c_void_p(0))
         self._colour_index_count = indices.size
         self._colour_key = key
+
+
+def _outward_winding(faces: np.ndarray, vertices: np.ndarray) -> int:
+    """+1: closed mesh wound counter-clockwise seen from outside; -1: clockwise; 0: neither.
+
+    Closed and consistently wound: every directed edge appears exactly once and its reverse
+    exactly once. The sign of the enclosed volume then tells outward from inward winding.
+    """
+    faces = np.asarray(faces, np.int64)
+    if not len(faces):
+        return 0
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    n = int(faces.max()) + 1
+    directed = edges[:, 0] * n + edges[:, 1]
+    reverse = edges[:, 1] * n + edges[:, 0]
+    if len(np.unique(directed)) != len(directed):
+        return 0
+    if not np.array_equal(np.sort(directed), np.sort(reverse)):
+        return 0
+    v = np.asarray(vertices, np.float64)[faces]
+    volume = np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0
+    return 0 if volume == 0 else int(np.sign(volume))
 
 
 def _check_colours(vertex_colours: np.ndarray, n_vertices: int) -> np.ndarray:

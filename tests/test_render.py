@@ -255,3 +255,20 @@ def test_bone_pass_with_vertex_colours_equals_the_two_passes(renderer, sphere):
         renderer.render(v, f, bones, cam, vertex_colours=colours[:, :3])
     with pytest.raises(InputError, match="colour"):
         FrameBuffers(plain.depth, plain.bone_ids, np.zeros((2, 2, 4), np.uint8))
+
+
+def test_culling_faces_that_point_away_changes_nothing(renderer, sphere):
+    from sheetanim.render import _outward_winding
+
+    v, f, bones = sphere
+    assert _outward_winding(f, v) == 1
+    assert _outward_winding(f[:, ::-1], v) == -1
+    cam = Camera.orthographic_view(np.zeros(3), 1.25, 30, 20, 160, 120)
+    back = np.flatnonzero(v[f].mean(axis=1) @ cam.pose[:3, 2] < -0.9)[:1]
+    open_faces = np.delete(f, back, axis=0)  # a hole at the back: drawn without culling
+    assert _outward_winding(open_faces, v) == 0
+    both_sides = renderer.render(v, open_faces, np.delete(bones, back), cam)
+    for faces in (f, f[:, ::-1]):  # outward and inward wound: either is culled correctly
+        culled = renderer.render(v, faces, bones, cam)
+        np.testing.assert_array_equal(culled.bone_ids, both_sides.bone_ids)
+        np.testing.assert_allclose(culled.depth, both_sides.depth, atol=1e-5)
