@@ -95,6 +95,18 @@ def arc_relation(first: tuple[int, int], second: tuple[int, int], count: int,
     return 0, int(gap)
 
 
+def stroke_overlap(first: tuple[int, int], second: tuple[int, int], count: int,
+                   closed: bool = True) -> tuple[int, int]:
+    """Overlap of two strokes' runs of closest curve samples, and the gap between them.
+
+    As :func:`arc_relation`, except that runs sharing a single sample count as abutting
+    (overlap 0, gap 0): two strokes that meet end to end, or a traced line cut into pieces
+    at a corner, both snap their shared end to one curve sample without running past it.
+    """
+    shared, gap = arc_relation(first, second, count, closed)
+    return (0, 0) if shared == 1 else (shared, gap)
+
+
 def _tied_indices(points: np.ndarray, tree: cKDTree, count: int,
                   contour: np.ndarray) -> np.ndarray:
     """Closest contour sample of every stroke sample, kept on one stretch of the contour.
@@ -214,7 +226,7 @@ def capture_strokes(strokes: Sequence[Stroke], contour: np.ndarray, *, spacing: 
             length = 2
         overlap = 0
         if previous is not None:
-            shared, gap = arc_relation(previous, (start, length), count)
+            shared, gap = stroke_overlap(previous, (start, length), count)
             if gap <= range_samples:
                 overlap = shared
                 counted += 1

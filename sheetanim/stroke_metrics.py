@@ -8,8 +8,8 @@
   and the two-sample Kolmogorov-Smirnov statistic) and their mean overlap against the captured
   style's. Overlap is measured as in capture (:mod:`sheetanim.stroke_capture`): each stroke's
   run of closest curve samples, and the samples it shares with the previous stroke when that one
-  lies on the same curve within range; in pixels, so styles and frames sampled at other rates
-  compare.
+  lies on the same curve within range (one shared sample is abutting, no overlap); in pixels,
+  so styles and frames sampled at other rates compare.
 
 Distances use ``scipy.spatial.cKDTree`` over densely resampled curves (a point-to-polyline
 distance accurate to a quarter pixel).
@@ -26,7 +26,7 @@ from scipy.stats import ks_2samp
 
 from sheetanim.errors import InputError
 from sheetanim.polyline_sampling import resample_polyline, resample_stroke
-from sheetanim.stroke_capture import OVERLAP_RANGE_PX, arc_relation, covering_arc
+from sheetanim.stroke_capture import OVERLAP_RANGE_PX, covering_arc, stroke_overlap
 from sheetanim.strokes import Stroke, StrokeStyle
 
 _DENSE_PX = 0.5
@@ -126,7 +126,7 @@ def stroke_overlaps(strokes: Sequence[Stroke], curves, *, spacing: float = 2.0,
         local = idx[owner[idx] == curve] - offset[curve]
         run = covering_arc(local, len(points), closed)
         if previous is not None and previous[0] == curve:
-            shared, gap = arc_relation(previous[1], run, len(points), closed)
+            shared, gap = stroke_overlap(previous[1], run, len(points), closed)
             if gap * spacing <= overlap_range_px:
                 out[n] = shared * spacing
         previous = (curve, run)

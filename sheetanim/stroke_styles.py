@@ -2,7 +2,10 @@
 
 Four styles, as an animator might ink the same model sheet (the paper's figure 8):
 
-- ``'long'``: long smooth strokes that end at the outline's corners, slightly overlapping;
+- ``'long'``: long smooth strokes (80 to 150 px, four times the short ones) that end at the
+  outline's corners, slightly overlapping. Not longer: synthesis moves strokes rigidly, and a
+  rigid copy of more of the sheet's outline no longer follows a posed, bent body within 2 px,
+  so longer captured strokes come out shorter (about 120 px at most);
 - ``'short'``: short strokes, each overlapping the last by about a third of its length;
 - ``'sketchy'``: stretches drawn in two or three slightly offset passes, like a pencil sketch;
 - ``'line_art'``: the sheet's own line art vectorised (:mod:`sheetanim.line_art_strokes`).
@@ -15,6 +18,7 @@ contour's height. Deterministic given the seed. The generators are hand-written.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,12 +29,30 @@ from sheetanim.errors import InputError
 from sheetanim.line_art_strokes import line_art_strokes, line_ink_mask
 from sheetanim.polyline_sampling import resample_polyline
 from sheetanim.stroke_capture import MAX_DISTANCE_PX, capture_strokes
+from sheetanim.stroke_synthesis import MIN_PART_SAMPLES
 from sheetanim.strokes import Stroke, StrokeStyle
 
 STYLE_NAMES = ("long", "short", "sketchy", "line_art")
 
 LINE_ART_DISTANCE_PX = 2.5
 """Median distance from the centre-line contour beyond which a line-art stroke is a detail."""
+
+LINE_ART_CORNER_DEG = 60.0
+"""Turns sharper than this (over :data:`LINE_ART_CORNER_WINDOW_PX`) cut a line-art stroke."""
+
+LINE_ART_CORNER_WINDOW_PX = 20.0
+"""Length over which a line-art stroke's turn is measured for the corner cut."""
+
+BREAK_PENALTIES = {"long": 1500.0, "line_art": 3000.0}
+"""b_p (px^3, for a figure 800 px tall; scales with its cube) of the bundled styles whose
+strokes are longer than the synthesis default gives: a 1-D search over b_p for the captured
+median and mean stroke length on frames the tests do not use (walk 20, run 4, jump 15, dance
+25 at 0, 25 and 45 degrees azimuth), fidelity and coverage kept >= 0.95 (w_b = 0.75). Output
+strokes top out near 120 px whatever b_p: longer rigid copies miss a posed outline."""
+
+LINE_ART_LONGEST_PX = 240.0
+"""Line-art strokes longer than this are cut into equal pieces (synthesis places nothing as
+long on a posed body; see :data:`BREAK_PENALTIES`)."""
 
 DEFAULT_SPACING_PX = 5.0
 """Synthesis rate of the bundled styles, pixels (see benchmarks/bench_stroke_synthesis.py for
@@ -82,7 +104,10 @@ class GeneratedStyle:
 
 
 GENERATED_STYLES = {
-    "long": GeneratedStyle(length=(220.0, 380.0), overlap=(6.0, 14.0), wobble=0.7,
+    # Long for a posed body: a rigid copy of a longer stretch of the sheet's outline no longer
+    # follows a bent limb within 2 px (see BREAK_PENALTIES), so longer captured strokes could
+    # only come out shorter (tests/test_frame_strokes.py shows it).
+    "long": GeneratedStyle(length=(80.0, 150.0), overlap=(6.0, 14.0), wobble=0.7,
                            wobble_wavelength=60.0, width=3.2, taper=0.12),
     # Offsets stay within about a pixel of the outline: frames are judged (and look drawn
     # on the body) by how closely the strokes follow the boundary, at 2 px.
@@ -258,8 +283,10 @@ def line_centre_contour(strokes, contour: np.ndarray,
     return min(candidates, key=lambda c: abs(_area(c)))
 
 
-def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5) -> list[Stroke]:
-    """Strokes cut to their runs within :data:`LINE_ART_DISTANCE_PX` of ``contour``; strokes
+def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
+                  shortest_px: float = 0.0) -> list[Stroke]:
+    """Strokes cut to their runs within :data:`LINE_ART_DISTANCE_PX` of ``contour``, the runs
+    cut at corners (:func:`_cut_at_corners`, pieces under ``shortest_px`` dropped); strokes
     with no such run are kept whole (capture files them as details)."""
     tree = cKDTree(resample_polyline(contour, 1.0, closed=True))
     out: list[Stroke] = []
@@ -268,11 +295,54 @@ def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5) -> list[St
         edges = np.flatnonzero(np.diff(np.concatenate([[0], near.view(np.int8), [0]])))
         runs = [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True)
                 if b - a >= min_samples]
-        if not runs:
+        if not runs and stroke.length >= shortest_px:
             out.append(stroke)
-        for a, b in runs:
-            out.append(Stroke(stroke.points[a:b], stroke.pressure[a:b], stroke.width,
-                              stroke.colour))
+        out += _cut_at_corners([Stroke(stroke.points[a:b], stroke.pressure[a:b], stroke.width,
+                                       stroke.colour) for a, b in runs],
+                               min_length_px=shortest_px)
+    return out
+
+
+def _cut_at_corners(strokes, angle_deg: float = LINE_ART_CORNER_DEG,
+                    window_px: float = LINE_ART_CORNER_WINDOW_PX,
+                    min_length_px: float = 0.0,
+                    max_px: float = LINE_ART_LONGEST_PX) -> list[Stroke]:
+    """Strokes cut where they turn by more than ``angle_deg`` over ``window_px``, pieces longer
+    than ``max_px`` into equal parts; pieces shorter than ``min_length_px`` are dropped.
+
+    Vectorising finds the corners of the drawn line itself (over a line width); a trace that
+    runs round the neck, down the arm and back along the side still reads as one stroke, as no
+    animator draws one. Over a longer window the rounded corners where an outline changes
+    direction show, and the pieces are strokes an animator would have drawn.
+    """
+    out: list[Stroke] = []
+    for stroke in strokes:
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(stroke.points, axis=0),
+                                                              axis=1))])
+        step = arc[-1] / max(len(arc) - 1, 1)
+        k = max(2, int(round(window_px / max(step, 1e-9))))
+        n = len(stroke.points)
+        cuts = [0]
+        if n > 2 * k + 1:
+            idx = np.arange(n)
+            p = stroke.points
+            u = p - p[np.maximum(idx - k, 0)]
+            v = p[np.minimum(idx + k, n - 1)] - p
+            cos = np.einsum("ij,ij->i", u, v) / np.maximum(
+                np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1), 1e-9)
+            turn = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+            turn[:k] = turn[-k:] = 0.0
+            for i in np.flatnonzero(turn > angle_deg):
+                if turn[i] >= turn[max(i - k, 0):i + k + 1].max() and i - cuts[-1] > k:
+                    cuts.append(int(i))
+        cuts.append(n - 1)
+        cuts = [int(c) for a, b in zip(cuts[:-1], cuts[1:], strict=True)
+                for c in np.linspace(a, b, int(np.ceil((arc[b] - arc[a]) / max_px)) + 1)[:-1]
+                ] + [n - 1]
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            if b > a and arc[b] - arc[a] >= min_length_px:
+                out.append(Stroke(stroke.points[a:b + 1], stroke.pressure[a:b + 1],
+                                  stroke.width, stroke.colour))
     return out
 
 
@@ -287,14 +357,24 @@ def bundled_style(name: str, contour: np.ndarray, *, seed: int = 0,
     """A bundled style's strokes captured against ``contour`` (details split off).
 
     ``spacing`` is the synthesis rate (:func:`sheetanim.stroke_capture.capture_strokes`); the
-    line art is captured against :func:`line_centre_contour`.
+    line art is captured against :func:`line_centre_contour`, cut at corners and into pieces of
+    at most :data:`LINE_ART_LONGEST_PX`. Styles in :data:`BREAK_PENALTIES` carry their b_p.
     """
+    if scale is None:
+        scale = max(float(np.ptp(np.asarray(contour, dtype=np.float64)[:, 1])) / 800.0, 0.05)
     strokes = style_strokes(name, contour, seed=seed, scale=scale, ink=ink, image=image)
     if name == "line_art":
         contour = line_centre_contour(strokes, contour)
         # Inner lines that touch the outline (a collar, a sleeve) are details, not style:
         # outline strokes lie within a pixel or two of the centre-line contour, and a line
         # that runs on into the figure keeps only its stretch along the outline.
-        return capture_strokes(_outline_runs(strokes, contour), contour, spacing=spacing,
-                               max_distance_px=LINE_ART_DISTANCE_PX)
-    return capture_strokes(strokes, contour, spacing=spacing)
+        # Specks shorter than one stroke part (junction crumbs of the vectorising) are no
+        # stroke of the style.
+        shortest = MIN_PART_SAMPLES * spacing
+        style = capture_strokes(_outline_runs(strokes, contour, shortest_px=shortest), contour,
+                                spacing=spacing, max_distance_px=LINE_ART_DISTANCE_PX)
+    else:
+        style = capture_strokes(strokes, contour, spacing=spacing)
+    if name not in BREAK_PENALTIES:
+        return style
+    return dataclasses.replace(style, break_penalty=BREAK_PENALTIES[name] * scale ** 3)

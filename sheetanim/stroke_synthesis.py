@@ -45,10 +45,12 @@ every window length of a placement costs O(1) (:mod:`sheetanim.rigid_fit` gives 
 form). Windows are dropped early, exactly: a longer part's residual is at least its first
 samples' residual, and a part costing more than a chain of parts over the same samples is
 never in an optimal chain (starts run from the end, so those chains are known). See
-:func:`_window_costs`. On body contours many windows stay competitive for 10 to 20 samples
-(straight-ish limbs match much of the contour), so pruning saves less than on random curves;
-the benchmark reports the time. Curves of a frame run on threads (the kernel releases the
-GIL); one curve's starts depend on each other and run on one thread.
+:func:`sheetanim.stroke_synthesis_kernels.window_costs`. On body contours many windows stay
+competitive for 10 to 20 samples (straight-ish limbs match much of the contour), so pruning
+saves less than on random curves; while most windows are alive they are updated in one dense
+vectorised loop, later only the survivors. The benchmark reports the time. Curves of a frame
+run on threads (the kernels release the GIL); one curve's starts depend on each other and run
+on one thread.
 """
 
 from __future__ import annotations
@@ -59,11 +61,11 @@ from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
 
-import numba
 import numpy as np
 
 from sheetanim.bone_curves import FrameCurves
 from sheetanim.errors import InputError, SheetanimError
+from sheetanim.stroke_synthesis_kernels import chain_costs, contour_windows, window_costs
 from sheetanim.strokes import Stroke, StrokeStyle
 
 MIN_PART_SAMPLES = 3
@@ -72,8 +74,9 @@ MIN_PART_SAMPLES = 3
 DEFAULT_BREAK_PENALTY = 120.0
 """b_p as a squared distance integrated along the curve, px^3 (see :func:`sample_penalty`)."""
 
-DEFAULT_PUSH_WEIGHT_BOUNDARY = 0.5
-"""w_b of equation (8)."""
+DEFAULT_PUSH_WEIGHT_BOUNDARY = 0.75
+"""w_b of equation (8): strokes keep a quarter of their misfit to the boundary (at 0.5 the long
+styles' strokes, long rigid copies, leave the posed outline by more than 2 px)."""
 
 
 
@@ -211,7 +214,7 @@ class ContourWindows:
     def from_tables(cls, tables: SynthesisTables) -> ContourWindows:
         m = int(tables.contour_samples)
         starts = np.asarray(tables.segment_starts, dtype=np.int64)
-        return cls(*_contour_windows(tables.contour_points, m, starts, tables.segment_offsets,
+        return cls(*contour_windows(tables.contour_points, m, starts, tables.segment_offsets,
                                      tables.sample_counts, tables.longest))
 
 
@@ -335,185 +338,15 @@ def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
                            float(cost) * style.spacing)
 
 
-@numba.njit(cache=True, nogil=True)
-def _contour_windows(contour, m, starts, offsets, counts, window):
-    """:class:`ContourWindows` arrays (see there). Hand-written running sums."""
-    rel = np.zeros((m + window, 2))
-    for t in range(m + window):
-        rel[t, 0] = contour[t % m, 0] - contour[0, 0]
-        rel[t, 1] = contour[t % m, 1] - contour[0, 1]
-    placement = np.full((window + 1, m), -1, np.int64)
-    reach = np.zeros(m, np.int64)
-    # Later strokes first, so the first placement in drawing order is written last.
-    for i in range(offsets.shape[0] - 2, -1, -1):
-        g0, g1 = offsets[i], offsets[i + 1]
-        for g in range(g1 - 1, g0 - 1, -1):
-            c = (starts[i] + g - g0) % m
-            c0 = g + i
-            reach[c] = max(reach[c], g1 - g)
-            for length in range(2, min(window, g1 - g) + 1):
-                if (counts[c0 + length] - counts[c0] >= 2 and counts[c0 + 1] > counts[c0]
-                        and counts[c0 + length] > counts[c0 + length - 1]):
-                    placement[length, c] = g
-    sx = np.zeros((window + 1, m))
-    sy = np.zeros((window + 1, m))
-    moment = np.full((window + 1, m), np.inf)
-    fit = np.full((window + 1, m), np.inf)
-    for c in range(m):
-        ax = ay = sq = 0.0
-        for length in range(1, reach[c] + 1):
-            cx = rel[c + length - 1, 0] - rel[c, 0]
-            cy = rel[c + length - 1, 1] - rel[c, 1]
-            ax += cx
-            ay += cy
-            sq += cx * cx + cy * cy
-            sx[length, c] = ax
-            sy[length, c] = ay
-            fit[length, c] = sq - (ax * ax + ay * ay) / length
-            if placement[length, c] >= 0:
-                moment[length, c] = fit[length, c]
-    return rel, sx, sy, moment, fit, placement, reach
-
-
-@numba.njit(cache=True, nogil=True)
-def _window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, overlap,
-                  penalty, best, arg):
-    """d1 of equation (3) for every part ``b[s:s+length]``, written to ``best[s, length]``,
-    and the placement ``arg[s, length]`` of its best window (the first in drawing order on
-    ties), wherever that part may be in an optimal chain; elsewhere ``best`` holds a value
-    above the part's least chain cost (see :func:`best_pieces`).
-
-    Hand-written. Starts run from the end of the curve. For one start s the dot and cross
-    sums of every contour window grow by one term per extra sample (running sums along the
-    diagonals of the boundary x contour grid), so each length costs O(1) per window; the
-    window-only sums come from :class:`ContourWindows`. Windows are dropped, exactly, once
-    they cannot be in an optimal chain: the best rigid fit of a longer part is at least that
-    of its first samples (a minimum over more squared distances), and a part costing more
-    than some chain of parts over the same samples is never in an optimal chain (the chain
-    replaces it). ``chain[s, L]``, the least cost of a chain covering ``b[s:s+L]`` from s
-    (first part starting at s, last ending at s + L), is known for later starts, so once a
-    first part from s is known every longer ``chain[s, L']`` has an upper bound, and a window
-    whose residual exceeds all of them up to its reach is dropped.
-    """
-    n = b.shape[0]
-    m = sx.shape[1]
-    relx = np.ascontiguousarray(rel[:, 0])
-    rely = np.ascontiguousarray(rel[:, 1])
-    chain = np.full((n + 1, window + 1), np.inf)
-    active = np.empty(m, np.int64)
-    dot = np.empty(m)
-    cross = np.empty(m)
-    upper = np.empty(window + 1)
-    bound = np.empty(window + 1)  # bound[L']: max of upper over (length, L']
-    for s in range(n - 1, -1, -1):
-        lmax = min(window, n - s)
-        if lmax < lmin:
-            continue
-        count = 0
-        for c in range(m):
-            if reach[c] >= lmin:
-                active[count] = c
-                dot[count] = 0.0
-                cross[count] = 0.0
-                count += 1
-        upper[:] = np.inf
-        bound[:] = np.inf
-        sbx = sby = sq = 0.0
-        for length in range(1, lmax + 1):
-            bx = b[s + length - 1, 0] - b[s, 0]
-            by = b[s + length - 1, 1] - b[s, 1]
-            sbx += bx
-            sby += by
-            sq += bx * bx + by * by
-            inv = 1.0 / length
-            spread = sq - (sbx * sbx + sby * sby) * inv
-            wx = sx[length]
-            wy = sy[length]
-            wm = moment[length]
-            wf = fit[length]
-            wp = placement[length]
-            low, at = np.inf, -1
-            kept = 0
-            if length < lmin:  # no residual needed yet, nothing known to drop windows by
-                for q in range(count):
-                    c = active[q]
-                    if length > reach[c]:
-                        continue
-                    cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
-                    active[kept] = c
-                    dot[kept] = dot[q] + (cx * bx + cy * by)
-                    cross[kept] = cross[q] + (cx * by - cy * bx)
-                    kept += 1
-                count = kept
-                continue
-            for q in range(count):
-                c = active[q]
-                if length > reach[c]:
-                    continue
-                cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
-                dt = dot[q] + (cx * bx + cy * by)
-                cr = cross[q] + (cx * by - cy * bx)
-                d = dt - (wx[c] * sbx + wy[c] * sby) * inv
-                x = cr - (wx[c] * sby - wy[c] * sbx) * inv
-                root = 2.0 * np.sqrt(d * d + x * x)
-                r = max(spread + wm[c] - root, 0.0)
-                if r < low or (r == low and r < np.inf and wp[c] < wp[at]):
-                    low, at = r, c
-                limit = bound[min(lmax, reach[c])]
-                if spread + wf[c] - root > limit + 1e-9 * (1.0 + limit):
-                    continue
-                active[kept] = c
-                dot[kept] = dt
-                cross[kept] = cr
-                kept += 1
-            count = kept
-            if at >= 0:
-                best[s, length] = low
-                arg[s, length] = wp[at]
-                upper[length] = min(upper[length], low)
-                after = chain[s + length - overlap]
-                for l2 in range(length + 1, lmax + 1):
-                    upper[l2] = min(upper[l2], low + penalty + after[l2 - length + overlap])
-            top = 0.0
-            bound[length] = 0.0
-            for l2 in range(length + 1, lmax + 1):
-                top = max(top, upper[l2])
-                bound[l2] = top
-            if count == 0:
-                break
-        chain[s, :lmax + 1] = upper[:lmax + 1]
-
-
-@numba.njit(cache=True, nogil=True)
-def _chain(best, window, lmin, overlap, penalty):
-    """``D[e]``: least cost of a chain covering ``b[0:e]``; ``start[e]``: its last part's
-    start (see the module docstring for why this equals the paper's interval recursion)."""
-    n = best.shape[0]
-    cost = np.full(n + 1, np.inf)
-    start = np.full(n + 1, -1, np.int64)
-    for e in range(lmin, n + 1):
-        if e <= window and best[0, e] < np.inf:
-            cost[e] = best[0, e]
-            start[e] = 0
-        for s in range(max(1, e - window), e - lmin + 1):
-            prev = cost[s + overlap]
-            if prev == np.inf:
-                continue
-            c = prev + penalty + best[s, e - s]
-            if c < cost[e]:
-                cost[e] = c
-                start[e] = s
-    return cost, start
-
-
 def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
                 break_penalty: float, *, executor: Executor | None = None, workers: int = 1
                 ) -> tuple[list[tuple[int, int, int, int]], float]:
     """The optimal chain of parts of an open ``boundary`` and its cost (equations 3 to 5, 9);
     ``break_penalty`` in the residual's unit (:func:`sample_penalty`).
 
-    Parts left out by the kernel's pruning (:func:`_window_costs`) cost more than a chain
-    over the same samples, so every chain through one is beaten by a chain without it: the
+    Parts left out by the kernel's pruning
+    (:func:`sheetanim.stroke_synthesis_kernels.window_costs`) cost more than a chain over the
+    same samples, so every chain through one is beaten by a chain without it: the
     least cost and the chosen pieces are those of the full tables. ``executor`` and
     ``workers`` are accepted for compatibility; one curve's starts depend on each other and
     run on one thread (:func:`synthesize_curves` spreads curves over threads).
@@ -526,10 +359,10 @@ def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
     n = len(boundary)
     best = np.full((n, window + 1), np.inf)
     arg = np.full((n, window + 1), -1, np.int64)
-    _window_costs(boundary, w.relative, w.sum_x, w.sum_y, w.moment, w.fit_moment,
+    window_costs(boundary, w.relative, w.sum_x, w.sum_y, w.moment, w.fit_moment,
                   w.placement, w.reach, window, lmin, tables.overlap, float(break_penalty),
                   best, arg)
-    cost, start = _chain(best, window, lmin, tables.overlap, float(break_penalty))
+    cost, start = chain_costs(best, window, lmin, tables.overlap, float(break_penalty))
     if not np.isfinite(cost[n]):
         raise SheetanimError(f"no chain of captured strokes covers this {n}-sample boundary")
     pieces = []
@@ -545,8 +378,17 @@ def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
     return pieces[::-1], float(cost[n])
 
 
+def style_break_penalty(style: StrokeStyle, break_penalty: float | None) -> float:
+    """b_p to synthesize with (px^3): the given one, else the style's own, else
+    :data:`DEFAULT_BREAK_PENALTY`."""
+    if break_penalty is not None:
+        return break_penalty
+    own = getattr(style, "break_penalty", None)
+    return DEFAULT_BREAK_PENALTY if own is None else own
+
+
 def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
-                     break_penalty: float = DEFAULT_BREAK_PENALTY,
+                     break_penalty: float | None = None,
                      push_weight_boundary: float = DEFAULT_PUSH_WEIGHT_BOUNDARY,
                      smoothing: bool = True, closed: bool = False,
                      max_window: int | None = None,
@@ -560,8 +402,9 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
         Boundary samples, uniformly spaced at ``style.spacing``, oriented like the style's
         contour (the body on the same side).
     style : StrokeStyle
-    break_penalty : float
-        b_p of equation (5), px^3 (:func:`sample_penalty`).
+    break_penalty : float, optional
+        b_p of equation (5), px^3 (:func:`sample_penalty`); default the style's own
+        (:attr:`StrokeStyle.break_penalty`), else :data:`DEFAULT_BREAK_PENALTY`.
     push_weight_boundary : float
         w_b of equation (8) in [0, 1]; w_c = 1 - w_b.
     smoothing : bool
@@ -580,6 +423,7 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
     -------
     SynthesisResult
     """
+    break_penalty = style_break_penalty(style, break_penalty)
     b, tables, window = check_options(boundary, style, break_penalty, push_weight_boundary,
                                       max_window, tables)
     cut = None

@@ -16,7 +16,6 @@ import numpy as np
 from sheetanim.errors import SheetanimError
 from sheetanim.rigid_fit import fit_rigid_many
 from sheetanim.stroke_synthesis import (
-    DEFAULT_BREAK_PENALTY,
     DEFAULT_PUSH_WEIGHT_BOUNDARY,
     SynthesisResult,
     build_result,
@@ -24,6 +23,7 @@ from sheetanim.stroke_synthesis import (
     min_part_samples,
     open_at_sharpest_turn,
     sample_penalty,
+    style_break_penalty,
     window_usable,
 )
 from sheetanim.strokes import StrokeStyle
@@ -93,11 +93,12 @@ def best_pieces_reference(boundary: np.ndarray, style: StrokeStyle, window: int,
 
 
 def synthesize_curve_reference(boundary: np.ndarray, style: StrokeStyle, *,
-                               break_penalty: float = DEFAULT_BREAK_PENALTY,
+                               break_penalty: float | None = None,
                                push_weight_boundary: float = DEFAULT_PUSH_WEIGHT_BOUNDARY,
                                smoothing: bool = True, closed: bool = False,
                                max_window: int | None = None) -> SynthesisResult:
     """Same arguments and result as :func:`sheetanim.stroke_synthesis.synthesize_curve`."""
+    break_penalty = style_break_penalty(style, break_penalty)
     b, tables, window = check_options(boundary, style, break_penalty, push_weight_boundary,
                                       max_window)
     cut = None

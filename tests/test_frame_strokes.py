@@ -4,6 +4,7 @@ sheet-scale camera, rendering and bad input."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
@@ -19,8 +20,10 @@ from sheetanim.frame_strokes import (
     render_frame_strokes,
     sheet_scale_camera,
 )
+from sheetanim.polyline_sampling import resample_polyline
+from sheetanim.stroke_capture import capture_strokes
 from sheetanim.stroke_metrics import coverage, fidelity, style_distance
-from sheetanim.stroke_styles import STYLE_NAMES, bundled_style
+from sheetanim.stroke_styles import BREAK_PENALTIES, STYLE_NAMES, bundled_style
 from sheetanim.stroke_synthesis import sampled_boundaries, synthesize_curve
 from sheetanim.stroke_synthesis_reference import synthesize_curve_reference
 from sheetanim.strokes import Stroke
@@ -93,19 +96,26 @@ def pooled_style_distance(example, name):
             abs(out_overlap - cap_overlap) / max(cap_overlap, 2.0))
 
 
-@pytest.mark.parametrize("name", ["short", "sketchy"])
+@pytest.mark.parametrize("name", STYLE_NAMES)
 def test_stroke_lengths_and_overlap_stay_within_15_percent(example, name):
     median, mean, overlap = pooled_style_distance(example, name)
     assert median <= 0.15 and mean <= 0.15 and overlap <= 0.15, (median, mean, overlap)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: long captured strokes (~300 px) do not fit "
-                   "a posed body rigidly, and line art overlaps nothing; output strokes come out "
-                   "shorter (long) or longer than the captured median (line art)")
-@pytest.mark.parametrize("name", ["long", "line_art"])
-def test_long_and_line_art_lengths_within_15_percent(example, name):
-    median, mean, overlap = pooled_style_distance(example, name)
-    assert median <= 0.15 and mean <= 0.15 and overlap <= 0.15
+def test_strokes_longer_than_a_posed_outline_allows_come_out_shorter(example):
+    """The known limit: captured strokes of 350 px (the sheet's outline cut in even pieces) are
+    longer than any rigid copy that follows a posed body within 2 px, so at the long style's
+    b_p the output covers the frame with strokes about a third as long."""
+    _, styles, frames, _ = example
+    loop = resample_polyline(styles["long"].contour, 1.0, closed=True)
+    starts = np.arange(0, len(loop) - 350, 340)
+    strokes = [Stroke.from_points(loop[a:a + 350]) for a in starts]
+    style = dataclasses.replace(capture_strokes(strokes, loop, spacing=5.0),
+                                break_penalty=BREAK_PENALTIES["long"])
+    out = frame_strokes(frames[0], style)
+    lengths = np.array([s.length for s in out])
+    assert np.median(lengths) < 0.5 * 350
+    assert coverage(out, frames[0].curves) >= 0.95
 
 
 def test_fast_equals_reference_at_the_default_rate(example):

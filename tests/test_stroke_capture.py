@@ -4,7 +4,12 @@ import numpy as np
 import pytest
 
 from sheetanim.errors import InputError
-from sheetanim.stroke_capture import arc_relation, capture_strokes, covering_arc
+from sheetanim.stroke_capture import (
+    arc_relation,
+    capture_strokes,
+    covering_arc,
+    stroke_overlap,
+)
 from sheetanim.strokes import Stroke
 
 RADIUS = 100.0
@@ -72,11 +77,19 @@ def test_overlap_and_running_average():
 
 def test_far_strokes_are_details():
     detail = Stroke.from_points([[190, 190], [210, 210]])
-    style = capture_strokes([arc_stroke(0, 1), detail, arc_stroke(1, 2)], circle(),
+    style = capture_strokes([arc_stroke(0, 1), detail, arc_stroke(0.9, 2)], circle(),
                             max_distance_px=8.0)
     assert len(style.strokes) == 2 and style.details == (detail,)
     # The detail does not break the chain of neighbours: stroke 2 follows stroke 1.
-    assert style.strokes[1].overlap >= 1
+    assert style.strokes[1].overlap >= 2
+
+
+def test_strokes_that_only_meet_end_to_end_do_not_overlap():
+    # Both snap their shared end to one contour sample: abutting, not overlapping.
+    style = capture_strokes([arc_stroke(0, 1), arc_stroke(1, 2)], circle())
+    assert style.strokes[1].overlap == 0 and style.average_overlap == 0.0
+    assert stroke_overlap((0, 10), (9, 10), 100) == (0, 0)
+    assert stroke_overlap((0, 10), (8, 10), 100) == (2, -2)
 
 
 def test_strays_on_a_thin_part_stay_on_the_drawn_side():

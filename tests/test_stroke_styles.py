@@ -57,7 +57,8 @@ def test_styles_differ_as_named(example_sheet):
     styles = {name: bundled_style(name, contour, seed=0) for name in ("long", "short",
                                                                        "sketchy")}
     length = {n: np.median([c.stroke.length for c in s.strokes]) for n, s in styles.items()}
-    assert length["long"] > 4 * length["short"]
+    # Long strokes stay short enough to follow a posed body (see GENERATED_STYLES['long']).
+    assert length["long"] > 2.5 * length["short"]
     assert styles["short"].average_overlap * styles["short"].spacing >= 0.2 * length["short"]
     # Sketchy: most of the outline is drawn two or more times.
     samples = len(styles["sketchy"].contour)
@@ -65,8 +66,9 @@ def test_styles_differ_as_named(example_sheet):
     for c in styles["sketchy"].strokes:
         passes[(c.segment_start + np.arange(c.segment_length)) % samples] += 1
     assert np.mean(passes >= 2) >= 0.7
-    # Long strokes barely overlap.
-    assert styles["long"].average_overlap * styles["long"].spacing < 0.1 * length["long"]
+    # Long strokes overlap by a small share of their length, far less than short ones.
+    share = {n: styles[n].average_overlap * styles[n].spacing / length[n] for n in styles}
+    assert share["long"] < 0.2 and share["long"] < 0.6 * share["short"]
 
 
 def test_deterministic_with_a_seed(template_contour):

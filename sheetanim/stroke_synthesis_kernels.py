@@ -1,0 +1,245 @@
+"""Numba kernels of :mod:`sheetanim.stroke_synthesis`: the contour windows' running sums, every
+part's best window (equation 3) with exact pruning, and the chain recursion (4, 5, 9).
+
+Hand-written (no library fits every window of one curve against every part of another). The
+module docstring of :mod:`sheetanim.stroke_synthesis` explains what is computed and why the
+pruning is exact; here is how it is made fast:
+
+* For one start s, every window's dot and cross sums grow by one term per extra sample, so
+  each (window, length) costs O(1): a handful of multiplies and one square root.
+* While many windows are alive (the first lengths of a part, and every length of short
+  styles), all contour windows are updated in one dense loop over contiguous arrays, which
+  LLVM vectorises (no gathers, no branches); the first least placement is found in a second
+  vectorised pass. Once few windows survive the chain bounds, the survivors are compacted
+  into a list and the rest of the lengths run over the list only.
+* Dense and sparse phases compute the same residuals with the same operations in the same
+  order, so the result does not depend on where the switch happens.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+DENSE_SURVIVOR_SHARE = 0.5
+"""The dense loop gives way to the survivor list once fewer than this share of the contour's
+windows stay alive (a list entry costs several dense ones: gathers and branches)."""
+
+
+@numba.njit(cache=True, nogil=True)
+def contour_windows(contour, m, starts, offsets, counts, window):
+    """:class:`sheetanim.stroke_synthesis.ContourWindows` arrays (see there)."""
+    rel = np.zeros((m + window, 2))
+    for t in range(m + window):
+        rel[t, 0] = contour[t % m, 0] - contour[0, 0]
+        rel[t, 1] = contour[t % m, 1] - contour[0, 1]
+    placement = np.full((window + 1, m), -1, np.int64)
+    reach = np.zeros(m, np.int64)
+    # Later strokes first, so the first placement in drawing order is written last.
+    for i in range(offsets.shape[0] - 2, -1, -1):
+        g0, g1 = offsets[i], offsets[i + 1]
+        for g in range(g1 - 1, g0 - 1, -1):
+            c = (starts[i] + g - g0) % m
+            c0 = g + i
+            reach[c] = max(reach[c], g1 - g)
+            for length in range(2, min(window, g1 - g) + 1):
+                if (counts[c0 + length] - counts[c0] >= 2 and counts[c0 + 1] > counts[c0]
+                        and counts[c0 + length] > counts[c0 + length - 1]):
+                    placement[length, c] = g
+    sx = np.zeros((window + 1, m))
+    sy = np.zeros((window + 1, m))
+    moment = np.full((window + 1, m), np.inf)
+    fit = np.full((window + 1, m), np.inf)
+    for c in range(m):
+        ax = ay = sq = 0.0
+        for length in range(1, reach[c] + 1):
+            cx = rel[c + length - 1, 0] - rel[c, 0]
+            cy = rel[c + length - 1, 1] - rel[c, 1]
+            ax += cx
+            ay += cy
+            sq += cx * cx + cy * cy
+            sx[length, c] = ax
+            sy[length, c] = ay
+            fit[length, c] = sq - (ax * ax + ay * ay) / length
+            if placement[length, c] >= 0:
+                moment[length, c] = fit[length, c]
+    return rel, sx, sy, moment, fit, placement, reach
+
+
+@numba.njit(cache=True, nogil=True)
+def _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound):
+    """Chains whose first part is ``b[s:s+length]`` (cost ``low``) bound ``chain[s, L']``;
+    ``bound[L']`` becomes the largest bound over ``(length, L']``."""
+    if low < np.inf:
+        upper[length] = min(upper[length], low)
+        after = chain[s + length - overlap]
+        for l2 in range(length + 1, lmax + 1):
+            upper[l2] = min(upper[l2], low + penalty + after[l2 - length + overlap])
+    top = 0.0
+    bound[length] = 0.0
+    for l2 in range(length + 1, lmax + 1):
+        top = max(top, upper[l2])
+        bound[l2] = top
+
+
+@numba.njit(cache=True, nogil=True)
+def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, overlap,
+                 penalty, best, arg, survivor_share=DENSE_SURVIVOR_SHARE):
+    """d1 of equation (3) for every part ``b[s:s+length]``, written to ``best[s, length]``,
+    and the placement ``arg[s, length]`` of its best window (the first in drawing order on
+    ties), wherever that part may be in an optimal chain; elsewhere ``best`` holds a value
+    above the part's least chain cost.
+
+    Starts run from the end of the curve. Windows are dropped, exactly, once they cannot be
+    in an optimal chain: the best rigid fit of a longer part is at least that of its first
+    samples (a minimum over more squared distances), and a part costing more than some chain
+    of parts over the same samples is never in an optimal chain (the chain replaces it).
+    ``chain[s, L]``, the least cost of a chain covering ``b[s:s+L]`` from s, is known for
+    later starts, so once a first part from s is known every longer ``chain[s, L']`` has an
+    upper bound, and a window whose residual exceeds all of them up to its reach is dropped.
+    The bounds only tighten as the length grows, so testing late drops no window that an
+    earlier test would have kept: the dense phase tests once, when it hands over.
+    """
+    n = b.shape[0]
+    m = sx.shape[1]
+    relx = np.ascontiguousarray(rel[:, 0])
+    rely = np.ascontiguousarray(rel[:, 1])
+    chain = np.full((n + 1, window + 1), np.inf)
+    active = np.empty(m, np.int64)
+    dot = np.empty(m)
+    cross = np.empty(m)
+    full_dot = np.empty(m)
+    full_cross = np.empty(m)
+    residual = np.empty(m)
+    fit_residual = np.empty(m)
+    reach_at = np.empty(m, np.int64)
+    upper = np.empty(window + 1)
+    bound = np.empty(window + 1)  # bound[L']: max of upper over (length, L']
+    handover = max(int(survivor_share * m), 1)
+    no_placement = np.iinfo(np.int64).max
+    for s in range(n - 1, -1, -1):
+        lmax = min(window, n - s)
+        if lmax < lmin:
+            continue
+        for c in range(m):
+            full_dot[c] = 0.0
+            full_cross[c] = 0.0
+            reach_at[c] = min(lmax, reach[c])
+        upper[:] = np.inf
+        bound[:] = np.inf
+        dense = True
+        count = 0
+        sbx = sby = sq = 0.0
+        for length in range(1, lmax + 1):
+            bx = b[s + length - 1, 0] - b[s, 0]
+            by = b[s + length - 1, 1] - b[s, 1]
+            sbx += bx
+            sby += by
+            sq += bx * bx + by * by
+            inv = 1.0 / length
+            spread = sq - (sbx * sbx + sby * sby) * inv
+            wx = sx[length]
+            wy = sy[length]
+            wm = moment[length]
+            wf = fit[length]
+            wp = placement[length]
+            low, at = np.inf, -1
+            if dense:
+                if length < lmin:  # no residual needed yet
+                    for c in range(m):
+                        cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
+                        full_dot[c] += cx * bx + cy * by
+                        full_cross[c] += cx * by - cy * bx
+                    continue
+                survivors = 0
+                for c in range(m):  # every window, vectorised
+                    cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
+                    dt = full_dot[c] + (cx * bx + cy * by)
+                    cr = full_cross[c] + (cx * by - cy * bx)
+                    full_dot[c] = dt
+                    full_cross[c] = cr
+                    d = dt - (wx[c] * sbx + wy[c] * sby) * inv
+                    x = cr - (wx[c] * sby - wy[c] * sbx) * inv
+                    root = 2.0 * np.sqrt(d * d + x * x)
+                    residual[c] = max(spread + wm[c] - root, 0.0)
+                    fr = spread + wf[c] - root
+                    fit_residual[c] = fr
+                    limit = bound[reach_at[c]]
+                    survivors += (fr <= limit + 1e-9 * (1.0 + limit)) & (reach[c] > length)
+                for c in range(m):
+                    low = min(low, residual[c])
+                if low < np.inf:
+                    first = no_placement
+                    for c in range(m):
+                        first = min(first, wp[c] if residual[c] == low else no_placement)
+                    best[s, length] = low
+                    arg[s, length] = first
+                _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound)
+                if survivors == 0:
+                    break
+                if survivors <= handover:
+                    dense = False
+                    for c in range(m):
+                        limit = bound[reach_at[c]]
+                        if reach[c] > length and \
+                                fit_residual[c] <= limit + 1e-9 * (1.0 + limit):
+                            active[count] = c
+                            dot[count] = full_dot[c]
+                            cross[count] = full_cross[c]
+                            count += 1
+                    if count == 0:
+                        break
+                continue
+            kept = 0
+            for q in range(count):
+                c = active[q]
+                if length > reach[c]:
+                    continue
+                cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
+                dt = dot[q] + (cx * bx + cy * by)
+                cr = cross[q] + (cx * by - cy * bx)
+                d = dt - (wx[c] * sbx + wy[c] * sby) * inv
+                x = cr - (wx[c] * sby - wy[c] * sbx) * inv
+                root = 2.0 * np.sqrt(d * d + x * x)
+                r = max(spread + wm[c] - root, 0.0)
+                if r < low or (r == low and r < np.inf and wp[c] < wp[at]):
+                    low, at = r, c
+                limit = bound[reach_at[c]]
+                if spread + wf[c] - root > limit + 1e-9 * (1.0 + limit):
+                    continue
+                active[kept] = c
+                dot[kept] = dt
+                cross[kept] = cr
+                kept += 1
+            count = kept
+            if at >= 0:
+                best[s, length] = low
+                arg[s, length] = wp[at]
+            _update_bounds(s, length, lmax, low if at >= 0 else np.inf, penalty, overlap,
+                           chain, upper, bound)
+            if count == 0:
+                break
+        chain[s, :lmax + 1] = upper[:lmax + 1]
+
+
+@numba.njit(cache=True, nogil=True)
+def chain_costs(best, window, lmin, overlap, penalty):
+    """``D[e]``: least cost of a chain covering ``b[0:e]``; ``start[e]``: its last part's
+    start (see :mod:`sheetanim.stroke_synthesis` for why this equals the paper's interval
+    recursion)."""
+    n = best.shape[0]
+    cost = np.full(n + 1, np.inf)
+    start = np.full(n + 1, -1, np.int64)
+    for e in range(lmin, n + 1):
+        if e <= window and best[0, e] < np.inf:
+            cost[e] = best[0, e]
+            start[e] = 0
+        for s in range(max(1, e - window), e - lmin + 1):
+            prev = cost[s + overlap]
+            if prev == np.inf:
+                continue
+            c = prev + penalty + best[s, e - s]
+            if c < cost[e]:
+                cost[e] = c
+                start[e] = s
+    return cost, start
