@@ -113,6 +113,56 @@ def test_uncovered_curve_is_filled_and_strokes_off_the_curve_dropped():
     assert second.strokes[1].points[:, 0].max() == pytest.approx(90, abs=1)
 
 
+def _limb(t):
+    """Frame ``t`` of a limb turning 3 degrees a frame about (50, 50) while it foreshortens
+    (a swing out of the image plane): its closed outline and its vertices' pixels."""
+    angle = np.radians(3.0 * t)
+    length = 30.0 + 12.0 * np.cos(2 * np.pi * t / 45)
+    s = np.linspace(0, 2 * np.pi, 120, endpoint=False)
+    local = np.column_stack([length * (1 + np.cos(s)), 9.0 * np.sin(s)])
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    outline = local @ rot.T + 50.0
+    inside = np.column_stack([np.repeat(np.linspace(0, 2, 9), 3) * length,
+                              np.tile([-6.0, 0.0, 6.0], 9)]) @ rot.T + 50.0
+    curves = FrameCurves((BoneCurve(1, "silhouette", outline, True),), 100, 100)
+    local_rotations = np.array([[0, 0, 0, 1], _quat([0, 0, 1], 3.0 * t)])
+    pose = FramePose(t, local_rotations, np.tile(np.eye(3), (2, 1, 1)),
+                     np.vstack([[[50.0, 50.0]], inside]), np.array([0] + [1] * len(inside)))
+    return curves, pose
+
+
+def test_strokes_carried_along_a_slow_long_turn_stay_on_the_outline():
+    """Under the frame-to-frame test a bone turning 3 degrees a frame is never past the
+    threshold; over 90 frames (270 degrees, the outline changing shape) the re-fit and the
+    guards must keep its strokes on the outline, in few pieces."""
+    from sheetanim.stroke_metrics import coverage, fidelity
+
+    def synthesize(curves):
+        out = []
+        for c in curves:
+            p = c.points
+            n = len(p)
+            cuts = [0, n // 3, 2 * n // 3, n] if c.closed else [0, n]
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+                idx = np.arange(a, b + 3 if c.closed else b) % n
+                wobble = 0.8 * np.sin(np.linspace(0, np.pi, len(idx)))[:, None]
+                out.append(Stroke.from_points(p[idx] + wobble * [0.0, 1.0]))
+        return tuple(out)
+
+    state, reused = None, 0
+    for t in range(91):
+        curves, pose = _limb(t)
+        smoothed = smooth_frame(curves, pose, state, synthesize, SmoothingOptions())
+        state = smoothed.state
+        reused += 1 in smoothed.reused
+        assert fidelity(smoothed.strokes, curves) >= 0.95, t
+        assert coverage(smoothed.strokes, curves) >= 0.9, t
+        # Cut apart and gap-filled, its 3 lines must not break into ever more pieces.
+        assert len(smoothed.strokes) <= 5, t
+    assert joint_angle_change(_limb(0)[1], _limb(90)[1])[1] == pytest.approx(90.0)
+    assert reused >= 60  # mostly carried, so the guards did the work, not the threshold
+
+
 def test_options_are_checked():
     with pytest.raises(InputError):
         SmoothingOptions(threshold_deg=-1)
@@ -138,18 +188,19 @@ def test_smoothing_cuts_flicker_on_the_default_walk_and_keeps_fidelity(example):
 
     project, _, renderer = example
     results = {}
-    for name, smoothing in (("off", None), ("on", SmoothingOptions()),
-                            ("frame to frame", SmoothingOptions(since="previous"))):
+    for name, smoothing in (("off", None), ("default", SmoothingOptions()),
+                            ("since strokes", SmoothingOptions(since="strokes"))):
         frames, fids, reused, _ = walk_frames(project, renderer, smoothing=smoothing)
         results[name] = (summarize_flicker(frames).mean, float(fids.mean()), fids.min(), reused)
     print(results)
     off = results["off"][0]
-    for name in ("on", "frame to frame"):
+    for name in ("default", "since strokes"):
         flicker, mean_fidelity, min_fidelity, reused = results[name]
         assert mean_fidelity >= 0.95 and min_fidelity >= 0.9, name
         assert reused > 0.7, name
-    # The paper's reading (joint angle change from one frame to the next) cuts flicker 3x;
-    # the issue's (change since the bone's last synthesis) re-synthesizes a walking leg every
-    # other frame and cuts it about 2.5x.
-    assert results["frame to frame"][0] * 3 <= off
-    assert results["on"][0] * 2 <= off
+    # The default (the paper's frame-to-frame test) cuts flicker at least 3x (issue 5); the
+    # change since the bone's last synthesis re-synthesizes a walking leg every other frame
+    # and cuts it about 2.5x.
+    assert SmoothingOptions().since == "previous"
+    assert results["default"][0] * 3 <= off
+    assert results["since strokes"][0] * 2 <= off
