@@ -25,7 +25,9 @@ def skeleton_coverage(strokes, ink, tolerance=2.0):
     dense = np.vstack([resample_stroke(s, 0.5).points for s in strokes])
     d, _ = cKDTree(dense).query(np.column_stack([cols, rows]))
     layer = render_strokes(strokes, (ink.shape[1], ink.shape[0]))
-    return float(np.mean(d <= tolerance)), float(np.mean(layer[..., 3][skel] > 127))
+    # "Under" = at least 40% covered: pressure-floor tips are drawn 0.5 px wide, which covers
+    # a pixel on their axis exactly half, so a 50% cut would split them by rounding alone.
+    return float(np.mean(d <= tolerance)), float(np.mean(layer[..., 3][skel] > 100))
 
 
 def on_ink(strokes, ink):
@@ -102,7 +104,7 @@ def test_real_drawings_are_covered(shared_data, name):
     strokes = line_art_strokes(ink, image=image)
     cover, under = skeleton_coverage(strokes, ink)
     # Measured: within 2 px 0.90 / 0.96 / 0.87 / 0.84, under the drawn strokes 0.98 / 0.96 /
-    # 0.92 / 0.90 (char1..4); what is missed is pruned spurs and hair scribbles.
+    # 0.91 / 0.90 (char1..4); what is missed is pruned spurs and hair scribbles.
     assert under >= 0.90
     assert cover >= 0.80
     assert on_ink(strokes, ink) >= 0.98
