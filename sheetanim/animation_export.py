@@ -20,6 +20,7 @@ SVGs on request, then MP4, GIF and a sprite sheet assembled from the PNGs.
 from __future__ import annotations
 
 import hashlib
+import json
 import multiprocessing as mp
 import os
 import queue
@@ -31,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sheetanim import __version__
 from sheetanim.animation import AnimationJob, FrameLayers, iter_animation_frames
 from sheetanim.errors import InputError, SheetanimError
 from sheetanim.io.frame_writers import (
@@ -124,8 +126,10 @@ def job_fingerprint(job: AnimationJob, options: ExportOptions) -> str:
         job.motion.root_positions, job.motion.skeleton.rest_positions, job.camera, job.size,
         job.frame_range, job.smoothing, job.line_width, job.chunk_frames,
         sorted(job.synthesis_options.items()), options.layers, sorted(options.formats))
+    add(__version__)  # another release may draw the same job differently
     if job.style is not None:
-        add(job.style.contour, job.style.spacing, job.style.average_overlap)
+        add(job.style.contour, job.style.spacing, job.style.average_overlap,
+            job.style.break_penalty)
         for s in job.style.strokes:
             add(s.stroke.points, s.stroke.pressure, s.stroke.width, s.stroke.colour,
                 s.segment_start, s.segment_length, s.sample_indices, s.sample_positions)
@@ -134,6 +138,8 @@ def job_fingerprint(job: AnimationJob, options: ExportOptions) -> str:
     if job.details is not None:
         add(job.details.faces, job.details.barycentric, job.details.offsets,
             job.details.widths, job.details.colours)
+    if job.redraws is not None:
+        add(json.dumps(job.redraws.to_record(), sort_keys=True))
     return digest.hexdigest()[:32]
 
 

@@ -99,6 +99,11 @@ def test_a_redraw_replaces_its_bone_in_its_frame_only(example):
     for curve in others[:5]:
         p = np.floor(curve.points).astype(int)
         assert ink[p[:, 1], p[:, 0]].mean() > 0.9
+    # An export of the job with the redraw does not resume the one without it.
+    from sheetanim.animation_export import ExportOptions, job_fingerprint
+
+    assert job_fingerprint(job, ExportOptions()) != job_fingerprint(_job(example),
+                                                                    ExportOptions())
 
 
 def test_a_redraw_is_placed_at_another_size(example):
