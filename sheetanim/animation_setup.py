@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from sheetanim.animation import DEFAULT_CHUNK_FRAMES, AnimationJob, scaled_style
+from sheetanim.animation import AnimationJob, scaled_style
 from sheetanim.camera_paths import CameraPath
 from sheetanim.colour_transfer import colour_from_sheet, project_vertex_colours
 from sheetanim.details import BoundDetails, bind_details
@@ -112,7 +112,7 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
                      sheet_image: np.ndarray | None = None, colour: bool = True,
                      details: Sequence[tuple[str, Sequence[Stroke]]] = (),
                      lines: bool = True, renderer: FrameRenderer,
-                     chunk_frames: int = DEFAULT_CHUNK_FRAMES) -> AnimationJob:
+                     chunk_frames: int | None = None) -> AnimationJob:
     """Everything a render of ``motion`` needs, from a registered project.
 
     Parameters
@@ -140,7 +140,8 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
     lines : bool
         Draw synthesized strokes; False draws the plain bone curves.
     renderer : FrameRenderer
-    chunk_frames : int
+    chunk_frames : int, optional
+        Default: :func:`sheetanim.animation.automatic_chunk_frames` of the range.
     """
     poses = registered_poses(project)
     mesh = project.registered_mesh

@@ -4,6 +4,7 @@ from animation_fixtures import registered_example
 
 from sheetanim.animation import (
     AnimationJob,
+    automatic_chunk_frames,
     curve_strokes,
     iter_animation_frames,
     scaled_style,
@@ -143,3 +144,8 @@ def test_an_interrupted_export_resumes_where_it_stopped(example, tmp_path):
     assert _files(out) == _files(tmp_path / "clean")
     # Nothing left to do: a third run renders nothing.
     assert export_animation(job, out, ExportOptions(), renderer=example[2]).rendered == 0
+
+
+def test_automatic_chunks_are_long_and_depend_on_the_range_only():
+    assert automatic_chunk_frames(10) == 24 and automatic_chunk_frames(96) == 24
+    assert automatic_chunk_frames(1000) == 250 and automatic_chunk_frames(1001) == 251
