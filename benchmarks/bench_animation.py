@@ -132,7 +132,7 @@ def peak_memory(frames: int, size: int) -> dict:
 
 def main() -> None:
     quick = "--quick" in sys.argv
-    frames = 24 if quick else 96
+    frames = 24 if quick else 240  # enough that worker start-up (~2 s) is a small part
     runs = [export_speed(size, frames, workers) for size in (512, 1024) for workers in (1, 2)]
     for r in runs:
         print(f"{r['size_px']:5d} px, {r['workers']} worker(s): {r['fps']:.2f} frames/s "
