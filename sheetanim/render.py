@@ -1,6 +1,8 @@
 """Offscreen rendering of a posed mesh into a view-depth buffer and a bone-id buffer.
 
-This is the only module that touches OpenGL. GL is loaded lazily, inside
+This is the only module that touches OpenGL; the buffers it returns, its input checks and
+its culling test live in :mod:`sheetanim.frame_buffers`, its GLSL in
+:mod:`sheetanim.render_shaders`. GL is loaded lazily, inside
 :class:`FrameRenderer`, so ``import sheetanim`` never needs a display or EGL.
 
 Why not pyrender's scene renderer: pyrender 0.1.45 always draws into a 4x multisampled
@@ -26,163 +28,32 @@ from __future__ import annotations
 
 import ctypes
 import os
-from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError, SheetanimError
-
-BACKGROUND_BONE = -1
-"""Bone id of pixels that no face covers."""
-
-# The bone pass; with PAINTED defined it also interpolates per-vertex colours into a third
-# target, so a frame's colour fill costs no second rasterisation (most of a software pass).
-_BONE_VERTEX_SOURCE = """
-#version 410 core
-//DEFINES
-layout(location = 0) in vec3 position;
-uniform mat4 world_to_camera;
-uniform mat4 projection;
-out float view_depth;
-#ifdef PAINTED
-layout(location = 1) in vec4 colour;
-out vec4 vertex_colour;
-#endif
-void main() {
-    vec4 cam = world_to_camera * vec4(position, 1.0);
-    view_depth = -cam.z;
-#ifdef PAINTED
-    vertex_colour = colour;
-#endif
-    gl_Position = projection * cam;
-}
-"""
-
-_BONE_FRAGMENT_SOURCE = """
-#version 410 core
-//DEFINES
-uniform isamplerBuffer face_bones;
-in float view_depth;
-layout(location = 0) out float depth_out;
-layout(location = 1) out int bone_out;
-#ifdef PAINTED
-in vec4 vertex_colour;
-layout(location = 2) out vec4 colour_out;
-#endif
-void main() {
-    depth_out = view_depth;
-    bone_out = texelFetch(face_bones, gl_PrimitiveID).r;
-#ifdef PAINTED
-    colour_out = vertex_colour;
-#endif
-}
-"""
-
-_VERTEX_SHADER, _PAINTED_VERTEX_SHADER = (
-    _BONE_VERTEX_SOURCE.replace("//DEFINES", d) for d in ("", "#define PAINTED"))
-_FRAGMENT_SHADER, _PAINTED_FRAGMENT_SHADER = (
-    _BONE_FRAGMENT_SOURCE.replace("//DEFINES", d) for d in ("", "#define PAINTED"))
-
-
-_COLOUR_VERTEX_SHADER = """
-#version 410 core
-layout(location = 0) in vec3 position;
-layout(location = 1) in vec4 colour;
-uniform mat4 world_to_camera;
-uniform mat4 projection;
-out vec4 vertex_colour;
-void main() {
-    vertex_colour = colour;
-    gl_Position = projection * (world_to_camera * vec4(position, 1.0));
-}
-"""
-
-_COLOUR_FRAGMENT_SHADER = """
-#version 410 core
-in vec4 vertex_colour;
-layout(location = 0) out vec4 colour_out;
-layout(location = 1) out int face_out;
-void main() {
-    colour_out = vertex_colour;
-    face_out = gl_PrimitiveID;
-}
-"""
-
-BACKGROUND_FACE = -1
-"""Face id of pixels that no face covers."""
+from sheetanim.frame_buffers import (  # noqa: F401  (re-exported: the render API)
+    BACKGROUND_BONE,
+    BACKGROUND_FACE,
+    FrameBuffers,
+    check_colours,
+    check_mesh,
+    outward_winding,
+    screen_box,
+)
+from sheetanim.render_shaders import (
+    COLOUR_FRAGMENT_SHADER,
+    COLOUR_VERTEX_SHADER,
+    FRAGMENT_SHADER,
+    PAINTED_FRAGMENT_SHADER,
+    PAINTED_VERTEX_SHADER,
+    VERTEX_SHADER,
+)
 
 
 class RenderUnavailableError(SheetanimError):
     """No offscreen OpenGL context could be created."""
-
-
-@dataclass(frozen=True, eq=False)
-class FrameBuffers:
-    """What one render pass saw at every pixel.
-
-    Rows run top to bottom and columns left to right, matching
-    :meth:`sheetanim.camera.Camera.project`.
-
-    Parameters
-    ----------
-    depth : (H, W) float32
-        View-space depth of the nearest surface (distance in front of the camera along its
-        view axis, metres); ``inf`` where no surface was drawn.
-    bone_ids : (H, W) int16
-        Bone (joint index) of the face seen at each pixel, ``-1`` for background.
-    colour : (H, W, 4) uint8 or None
-        Straight RGBA of the per-vertex colours interpolated across faces (alpha 0 on the
-        background), when the pass was given vertex colours.
-    """
-
-    depth: np.ndarray
-    bone_ids: np.ndarray
-    colour: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        depth = np.asarray(self.depth, dtype=np.float32)
-        ids = np.asarray(self.bone_ids, dtype=np.int16)
-        if depth.ndim != 2 or ids.shape != depth.shape:
-            raise InputError(f"expected equal (H, W) buffers, got {depth.shape} and {ids.shape}",
-                             argument="depth/bone_ids")
-        values = [("depth", depth), ("bone_ids", ids)]
-        if self.colour is not None:
-            colour = np.asarray(self.colour, dtype=np.uint8)
-            if colour.shape != depth.shape + (4,):
-                raise InputError(f"expected an (H, W, 4) colour buffer, got {colour.shape}",
-                                 argument="colour")
-            values.append(("colour", colour))
-        for name, value in values:
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
-
-    @property
-    def height(self) -> int:
-        return self.depth.shape[0]
-
-    @property
-    def width(self) -> int:
-        return self.depth.shape[1]
-
-    @cached_property
-    def mask(self) -> np.ndarray:
-        """(H, W) bool: pixels covered by the mesh."""
-        return self.bone_ids >= 0
-
-
-def _check_mesh(vertices: np.ndarray, faces: np.ndarray, face_bones: np.ndarray):
-    v = np.asarray(vertices)
-    f = np.asarray(faces)
-    b = np.asarray(face_bones)
-    if v.ndim != 2 or v.shape[1] != 3:
-        raise InputError(f"expected (V, 3) positions, got {v.shape}", argument="vertices")
-    if f.ndim != 2 or f.shape[1] != 3 or (f.size and (f.min() < 0 or f.max() >= len(v))):
-        raise InputError(f"expected (T, 3) indices into {len(v)} vertices", argument="faces")
-    if b.shape != (len(f),) or (b.size and (b.min() < 0 or b.max() >= np.iinfo(np.int16).max)):
-        raise InputError(f"expected ({len(f)},) bone indices in 0..32766", argument="face_bones")
-    return v, f, b
 
 
 class FrameRenderer:
@@ -287,8 +158,8 @@ class FrameRenderer:
 
     # ----------------------------------------------------------------- GL setup
 
-    def _build_program(self, vertex_source: str = _VERTEX_SHADER,
-                       fragment_source: str = _FRAGMENT_SHADER) -> int:
+    def _build_program(self, vertex_source: str = VERTEX_SHADER,
+                       fragment_source: str = FRAGMENT_SHADER) -> int:
         gl = self._gl
         shaders = []
         for kind, source in ((gl.GL_VERTEX_SHADER, vertex_source),
@@ -323,7 +194,7 @@ class FrameRenderer:
         """
         key = (len(vertices), len(faces), hash(faces.tobytes()))
         if key not in self._orientations:
-            self._orientations[key] = _outward_winding(faces, vertices)
+            self._orientations[key] = outward_winding(faces, vertices)
         winding = self._orientations[key]
         if winding == 0:
             return None
@@ -347,7 +218,7 @@ class FrameRenderer:
                     vertices: np.ndarray, camera: Camera) -> None:
         """Bind ``framebuffer`` with the state every pass shares: exact ids, no blending,
         and the faces pointing away from the camera culled where that cannot change the
-        image (see :func:`_away_faces`)."""
+        image (see :meth:`_away_faces`)."""
         gl = self._gl
         gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, framebuffer)
         gl.glViewport(0, 0, width, height)
@@ -414,8 +285,8 @@ class FrameRenderer:
             gl.glDisableVertexAttribArray(1)
             return self._program
         if self._painted_program is None:
-            self._painted_program = self._build_program(_PAINTED_VERTEX_SHADER,
-                                                        _PAINTED_FRAGMENT_SHADER)
+            self._painted_program = self._build_program(PAINTED_VERTEX_SHADER,
+                                                        PAINTED_FRAGMENT_SHADER)
             self._locations[self._painted_program] = self._uniform_locations(
                 self._painted_program)
         data = np.ascontiguousarray(colours, dtype=np.float32)
@@ -476,13 +347,13 @@ class FrameRenderer:
         """
         if self._closed:
             raise SheetanimError("FrameRenderer is closed")
-        v, f, b = _check_mesh(vertices, faces, face_bones)
+        v, f, b = check_mesh(vertices, faces, face_bones)
         if not isinstance(camera, Camera):
             raise InputError(f"expected a Camera, got {type(camera).__name__}",
                              argument="camera")
         colours = None
         if vertex_colours is not None:
-            colours = _check_colours(vertex_colours, len(v))
+            colours = check_colours(vertex_colours, len(v))
         gl = self._gl
         self._platform.make_current()
         width, height = camera.width, camera.height
@@ -492,7 +363,7 @@ class FrameRenderer:
         depth = np.full((height, width), np.inf, dtype=np.float32)
         bone_ids = np.full((height, width), BACKGROUND_BONE, dtype=np.int16)
         rgba = None if colours is None else np.zeros((height, width, 4), dtype=np.uint8)
-        x0, y0, x1, y1 = _screen_box(v, camera)
+        x0, y0, x1, y1 = screen_box(v, camera)
         if x1 <= x0 or y1 <= y0 or not self._index_count:
             return FrameBuffers(depth, bone_ids, rgba)
         # Software GL pays per pixel for clearing, rasterising and reading back, so all
@@ -557,7 +428,7 @@ class FrameRenderer:
         (H, W, 4) uint8
             Straight RGBA; alpha 0 where no face covers the pixel.
         """
-        colours = _check_colours(vertex_colours, len(np.asarray(vertices)))
+        colours = check_colours(vertex_colours, len(np.asarray(vertices)))
         return self._colour_pass(vertices, faces, colours, camera)[0]
 
     def render_face_ids(self, vertices: np.ndarray, faces: np.ndarray,
@@ -569,7 +440,7 @@ class FrameRenderer:
     def _colour_pass(self, vertices, faces, colours, camera) -> tuple[np.ndarray, np.ndarray]:
         if self._closed:
             raise SheetanimError("FrameRenderer is closed")
-        v, f, _ = _check_mesh(vertices, faces, np.zeros(len(np.asarray(faces)), np.int64))
+        v, f, _ = check_mesh(vertices, faces, np.zeros(len(np.asarray(faces)), np.int64))
         if not isinstance(camera, Camera):
             raise InputError(f"expected a Camera, got {type(camera).__name__}",
                              argument="camera")
@@ -577,15 +448,15 @@ class FrameRenderer:
         self._platform.make_current()
         width, height = camera.width, camera.height
         if self._colour_program is None:
-            self._colour_program = self._build_program(_COLOUR_VERTEX_SHADER,
-                                                       _COLOUR_FRAGMENT_SHADER)
+            self._colour_program = self._build_program(COLOUR_VERTEX_SHADER,
+                                                       COLOUR_FRAGMENT_SHADER)
             self._colour_vao = gl.glGenVertexArrays(1)
             self._colour_buffers = tuple(gl.glGenBuffers(3))
         self._upload_colour_topology(f, len(v))
         self._begin_pass(self._colour_framebuffer(width, height), width, height, f, v, camera)
         rgba = np.zeros((height, width, 4), dtype=np.uint8)
         face_ids = np.full((height, width), BACKGROUND_FACE, dtype=np.int32)
-        x0, y0, x1, y1 = _screen_box(v, camera)
+        x0, y0, x1, y1 = screen_box(v, camera)
         if x1 <= x0 or y1 <= y0 or not self._colour_index_count:
             return rgba, face_ids
         gl.glEnable(gl.GL_SCISSOR_TEST)
@@ -653,52 +524,3 @@ class FrameRenderer:
                                      ctypes.c_void_p(0))
         self._colour_index_count = indices.size
         self._colour_key = key
-
-
-def _outward_winding(faces: np.ndarray, vertices: np.ndarray) -> int:
-    """+1: closed mesh wound counter-clockwise seen from outside; -1: clockwise; 0: neither.
-
-    Closed and consistently wound: every directed edge appears exactly once and its reverse
-    exactly once. The sign of the enclosed volume then tells outward from inward winding.
-    """
-    faces = np.asarray(faces, np.int64)
-    if not len(faces):
-        return 0
-    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    n = int(faces.max()) + 1
-    directed = edges[:, 0] * n + edges[:, 1]
-    reverse = edges[:, 1] * n + edges[:, 0]
-    if len(np.unique(directed)) != len(directed):
-        return 0
-    if not np.array_equal(np.sort(directed), np.sort(reverse)):
-        return 0
-    v = np.asarray(vertices, np.float64)[faces]
-    volume = np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0
-    return 0 if volume == 0 else int(np.sign(volume))
-
-
-def _check_colours(vertex_colours: np.ndarray, n_vertices: int) -> np.ndarray:
-    """(V, 4) float32 in [0, 1], or InputError."""
-    colours = np.asarray(vertex_colours, dtype=np.float32)
-    if colours.shape != (n_vertices, 4) or not np.all(np.isfinite(colours)):
-        raise InputError(f"expected finite ({n_vertices}, 4) RGBA per vertex, got "
-                         f"{colours.shape}", argument="vertex_colours")
-    return np.clip(colours, 0.0, 1.0)
-
-
-def _screen_box(vertices: np.ndarray, camera: Camera) -> tuple[int, int, int, int]:
-    """Pixel box ``(x0, y0, x1, y1)`` (exclusive ends) holding every rasterised pixel.
-
-    The whole image when a perspective camera has vertices at or behind its near plane,
-    where projected coordinates do not bound the triangles.
-    """
-    if len(vertices) == 0:
-        return 0, 0, 0, 0
-    if not camera.is_orthographic and camera.view_depth(vertices).min() <= camera.znear:
-        return 0, 0, camera.width, camera.height
-    px = camera.project(vertices)
-    lo = np.floor(px.min(axis=0)).astype(int) - 1
-    hi = np.ceil(px.max(axis=0)).astype(int) + 1
-    lo = np.clip(lo, 0, [camera.width, camera.height])
-    hi = np.clip(hi, 0, [camera.width, camera.height])
-    return int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])
