@@ -83,6 +83,28 @@ def _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound):
 
 
 @numba.njit(cache=True, nogil=True)
+def _least(values, m):
+    """Least of ``values[:m]`` (eight running minima, so the loop vectorises; min is exact in
+    any order)."""
+    l0 = l1 = l2 = l3 = l4 = l5 = l6 = l7 = np.inf
+    c = 0
+    while c + 8 <= m:
+        l0 = min(l0, values[c])
+        l1 = min(l1, values[c + 1])
+        l2 = min(l2, values[c + 2])
+        l3 = min(l3, values[c + 3])
+        l4 = min(l4, values[c + 4])
+        l5 = min(l5, values[c + 5])
+        l6 = min(l6, values[c + 6])
+        l7 = min(l7, values[c + 7])
+        c += 8
+    while c < m:
+        l0 = min(l0, values[c])
+        c += 1
+    return min(min(min(l0, l1), min(l2, l3)), min(min(l4, l5), min(l6, l7)))
+
+
+@numba.njit(cache=True, nogil=True)
 def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, overlap,
                  penalty, best, arg, survivor_share=DENSE_SURVIVOR_SHARE):
     """d1 of equation (3) for every part ``b[s:s+length]``, written to ``best[s, length]``,
@@ -111,6 +133,15 @@ def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, ov
     full_dot = np.empty(m)
     full_cross = np.empty(m)
     residual = np.empty(m)
+    roots = np.empty(m)
+    # Each window's last point relative to its first, per length (contiguous for the dense
+    # loops; the same subtraction as the survivor list's).
+    steps_x = np.zeros((window + 1, m))
+    steps_y = np.zeros((window + 1, m))
+    for length in range(1, window + 1):
+        for c in range(m):
+            steps_x[length, c] = relx[c + length - 1] - relx[c]
+            steps_y[length, c] = rely[c + length - 1] - rely[c]
     fit_residual = np.empty(m)
     reach_at = np.empty(m, np.int64)
     upper = np.empty(window + 1)
@@ -143,31 +174,28 @@ def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, ov
             wm = moment[length]
             wf = fit[length]
             wp = placement[length]
+            step_x = steps_x[length]
+            step_y = steps_y[length]
             low, at = np.inf, -1
             if dense:
                 if length < lmin:  # no residual needed yet
                     for c in range(m):
-                        cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
-                        full_dot[c] += cx * bx + cy * by
-                        full_cross[c] += cx * by - cy * bx
+                        full_dot[c] += step_x[c] * bx + step_y[c] * by
+                        full_cross[c] += step_x[c] * by - step_y[c] * bx
                     continue
-                survivors = 0
-                for c in range(m):  # every window, vectorised
-                    cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
-                    dt = full_dot[c] + (cx * bx + cy * by)
-                    cr = full_cross[c] + (cx * by - cy * bx)
+                # Split into simple loops: LLVM vectorises each (one loop doing all of it
+                # needs too many aliasing checks and stays scalar).
+                for c in range(m):
+                    dt = full_dot[c] + (step_x[c] * bx + step_y[c] * by)
+                    cr = full_cross[c] + (step_x[c] * by - step_y[c] * bx)
                     full_dot[c] = dt
                     full_cross[c] = cr
                     d = dt - (wx[c] * sbx + wy[c] * sby) * inv
                     x = cr - (wx[c] * sby - wy[c] * sbx) * inv
                     root = 2.0 * np.sqrt(d * d + x * x)
+                    roots[c] = root
                     residual[c] = max(spread + wm[c] - root, 0.0)
-                    fr = spread + wf[c] - root
-                    fit_residual[c] = fr
-                    limit = bound[reach_at[c]]
-                    survivors += (fr <= limit + 1e-9 * (1.0 + limit)) & (reach[c] > length)
-                for c in range(m):
-                    low = min(low, residual[c])
+                low = _least(residual, m)
                 if low < np.inf:
                     first = no_placement
                     for c in range(m):
@@ -175,6 +203,12 @@ def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, ov
                     best[s, length] = low
                     arg[s, length] = first
                 _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound)
+                survivors = 0
+                for c in range(m):
+                    fr = spread + wf[c] - roots[c]
+                    fit_residual[c] = fr
+                    limit = bound[reach_at[c]]
+                    survivors += (fr <= limit + 1e-9 * (1.0 + limit)) & (reach[c] > length)
                 if survivors == 0:
                     break
                 if survivors <= handover:
