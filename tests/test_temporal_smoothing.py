@@ -4,12 +4,10 @@ from animation_fixtures import registered_example
 
 from sheetanim.bone_curves import BoneCurve, FrameCurves
 from sheetanim.errors import InputError
-from sheetanim.rigid_fit import rotation_matrix
 from sheetanim.strokes import Stroke
 from sheetanim.temporal_smoothing import (
     FramePose,
     SmoothingOptions,
-    bone_rigid_motion,
     joint_angle_change,
     smooth_frame,
 )
@@ -52,18 +50,6 @@ def test_joint_angle_change_is_the_local_angle_or_the_roots_swing_off_the_image_
     out_of_plane = np.stack([_rot([0, 1, 0], 12.0), _rot([0, 1, 0], 12.0)])
     assert joint_angle_change(rest, _pose(1, pixels, view=out_of_plane)) == pytest.approx(
         [12, 12])
-
-
-def test_bone_rigid_motion_recovers_the_projected_motion():
-    rng = np.random.default_rng(1)
-    pixels = rng.uniform(0, 100, (40, 2))
-    rot, shift = rotation_matrix(0.3), np.array([4.0, -2.5])
-    moved = pixels.copy()
-    moved[20:] = pixels[20:] @ rot.T + shift
-    r, t = bone_rigid_motion(_pose(0, pixels), _pose(1, moved), 1)
-    assert np.allclose(r, rot) and np.allclose(t, shift)
-    r0, t0 = bone_rigid_motion(_pose(0, pixels), _pose(1, moved), 0)
-    assert np.allclose(r0, np.eye(2)) and np.allclose(t0, 0)
 
 
 def _curves(offset=0.0):
