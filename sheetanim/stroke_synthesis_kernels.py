@@ -8,10 +8,12 @@ pruning is exact; here is how it is made fast:
 * For one start s, every window's dot and cross sums grow by one term per extra sample, so
   each (window, length) costs O(1): a handful of multiplies and one square root.
 * While many windows are alive (the first lengths of a part, and every length of short
-  styles), all contour windows are updated in one dense loop over contiguous arrays, which
-  LLVM vectorises (no gathers, no branches); the first least placement is found in a second
-  vectorised pass. Once few windows survive the chain bounds, the survivors are compacted
-  into a list and the rest of the lengths run over the list only.
+  styles), all contour windows are updated in a dense loop over contiguous arrays, which
+  LLVM vectorises (no gathers, no branches, few arrays written: with the least and the
+  survivor test in the same loop it stayed scalar, 1.5 times slower); the least, its first
+  placement and the survivor count are separate passes. Once few windows survive the chain
+  bounds, the survivors are compacted into a list and the rest of the lengths run over the
+  list only.
 * Dense and sparse phases compute the same residuals with the same operations in the same
   order, so the result does not depend on where the switch happens.
 """
@@ -21,7 +23,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-DENSE_SURVIVOR_SHARE = 0.5
+DENSE_SURVIVOR_SHARE = 0.3
 """The dense loop gives way to the survivor list once fewer than this share of the contour's
 windows stay alive (a list entry costs several dense ones: gathers and branches)."""
 
