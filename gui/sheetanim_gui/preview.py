@@ -1,24 +1,21 @@
-"""The animation preview: a render thread with latest-request-wins, and its panel.
+"""The animation preview panel: the frame, its camera controls and the stroke toggle.
 
-:class:`PreviewRenderer` is one QThread that owns one FrameRenderer (created and closed on
-that thread). A request replaces any request not yet started, so scrubbing fast never queues
-stale frames: the thread always renders the newest one next. Other work that needs the GL
-context (binding strokes drawn over a frame to the mesh) is queued as tasks, run first.
+Frames are drawn off the GUI thread (:mod:`sheetanim_gui.preview_rendering`): a quick draft of
+the requested frame first (caption "drafting strokes…"), its styled frame after ("strokes");
+scrubbing fast never queues stale frames.
 
 With the pen or the detail tool, strokes drawn over the preview are drawn over the generated
 frame: the pen redraws the lines of the bones it runs along at that frame, the detail pen adds
-a detail that from then on shows in every frame (:mod:`sheetanim.frame_redraws`).
+a detail that from then on shows in every frame (:mod:`sheetanim.frame_redraws`). They are
+bound to the frame's posed mesh, the same for its draft and styled frames.
 """
 
 from __future__ import annotations
 
-import threading
 import time
-from collections import OrderedDict
-from dataclasses import dataclass, replace
 
 import numpy as np
-from PySide6.QtCore import Qt, QThread, Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QHBoxLayout,
@@ -36,213 +33,12 @@ from sheetanim_gui.frame_preview import (
     FrameView,
     PreviewScene,
     StyleSpec,
-    draw_curves,
-    draw_strokes,
     frame_camera,
-    frame_curves,
     frame_vertices,
-    job_frame,
-    over_white,
-    preview_job,
-    styled_strokes,
 )
 from sheetanim_gui.jobs import error_message
+from sheetanim_gui.preview_rendering import PreviewRenderer, PreviewRequest, PreviewResult
 from sheetanim_gui.qt_images import qimage
-
-#: Pipeline frames kept (latest used first out) and rendered ahead of the current one while
-#: the thread is idle, so scrubbing over them shows each at once.
-CACHED_FRAMES = 24
-PREFETCH_FRAMES = 8
-
-
-
-@dataclass(frozen=True, eq=False)
-class PreviewRequest:
-    """A frame to draw. ``requested`` is ``time.perf_counter()`` at the request.
-
-    ``source`` (an :class:`~sheetanim_gui.export.ExportSource`) is set once the character is
-    registered: the frame then comes out of the animation pipeline (colours, details,
-    redrawn strokes); ``styled`` asks for the stroke style's lines as well.
-    """
-
-    serial: int
-    scene: PreviewScene
-    frame: int
-    view: FrameView
-    style: StyleSpec | None
-    requested: float
-    source: object | None = None
-    styled: bool = False
-
-
-@dataclass(frozen=True, eq=False)
-class PreviewResult:
-    """A drawn frame: (size, size, 3) uint8 RGB ``image``; ``styled`` when drawn in strokes;
-    ``layers`` (FrameLayers) when it came out of the animation pipeline."""
-
-    request: PreviewRequest
-    image: np.ndarray
-    styled: bool
-    seconds: float
-    layers: object | None = None
-
-
-class PreviewRenderer(QThread):
-    """Renders the newest requested frame; emits ``frameReady(PreviewResult)``."""
-
-    frameReady = Signal(object)
-    failed = Signal(str)
-    taskDone = Signal(object)  # (done callable, result, error message or None)
-
-    def __init__(self, parent=None) -> None:
-        super().__init__(parent)
-        self._wake = threading.Condition()
-        self._pending: PreviewRequest | None = None
-        self._tasks: list = []
-        self._stopping = False
-        self._styles: dict[int, object] = {}
-        self._jobs: dict[tuple[int, bool], object] = {}
-        self._cache: OrderedDict[tuple, PreviewResult] = OrderedDict()
-        self._last: PreviewRequest | None = None  # what to render ahead around
-
-    def request(self, request: PreviewRequest) -> None:
-        with self._wake:
-            self._pending = request
-            self._wake.notify()
-
-    def submit(self, function, done) -> None:
-        """Run ``function(renderer)`` on this thread before the next frame; ``done(result)``
-        runs on the GUI thread through ``taskDone``."""
-        with self._wake:
-            self._tasks.append((function, done))
-            self._wake.notify()
-
-    def stop(self) -> None:
-        with self._wake:
-            self._stopping = True
-            self._wake.notify()
-        self.wait()
-
-    def _next(self):
-        with self._wake:
-            while self._pending is None and not self._tasks and not self._stopping:
-                ahead = self._ahead()
-                if ahead is not None:
-                    return ahead
-                self._wake.wait()
-            if self._stopping:
-                return None
-            if self._tasks:
-                return self._tasks.pop(0)
-            request, self._pending = self._pending, None
-            return request
-
-    def _superseded(self) -> bool:
-        with self._wake:
-            return self._pending is not None or self._stopping or bool(self._tasks)
-
-    def run(self) -> None:
-        from sheetanim.render import FrameRenderer
-
-        renderer = None
-        try:
-            while (work := self._next()) is not None:
-                try:
-                    if renderer is None:
-                        renderer = FrameRenderer()
-                    if isinstance(work, PreviewRequest):
-                        self._draw(work, renderer)
-                    else:
-                        self._task(work, renderer)
-                except Exception as error:  # shown in the panel; the thread keeps serving
-                    self.failed.emit(error_message(error))
-        finally:
-            if renderer is not None:
-                renderer.close()
-
-    @staticmethod
-    def _key(request: PreviewRequest, frame: int, styled: bool) -> tuple:
-        return (id(request.source), frame, request.view, styled)
-
-    def _ahead(self) -> PreviewRequest | None:
-        """The next frame near the last request not cached yet (plain lines), or None."""
-        last = self._last
-        if last is None or last.source is None:
-            return None
-        frames = last.scene.motion.frames
-        for step in range(1, PREFETCH_FRAMES + 1):
-            for frame in (last.frame + step, last.frame - step):
-                if 0 <= frame < frames and self._key(last, frame, False) not in self._cache:
-                    return replace(last, frame=frame, styled=False, serial=-1)
-        return None
-
-    def _task(self, task, renderer) -> None:
-        function, done = task
-        try:
-            self.taskDone.emit((done, function(renderer), None))
-        except Exception as error:  # reported by the panel as a dialog
-            self.taskDone.emit((done, None, error_message(error)))
-
-    def _job(self, request: PreviewRequest, renderer, styled: bool):
-        key = (id(request.source), styled)
-        if key not in self._jobs:
-            if not any(k[0] == key[0] for k in self._jobs):
-                self._jobs = {}  # a new document state: older jobs are stale
-            self._jobs[key] = preview_job(request.source, request.scene, request.view,
-                                          renderer, styled)
-        return self._jobs[key]
-
-    def _draw(self, request: PreviewRequest, renderer) -> None:
-        start = time.perf_counter()
-        if request.source is not None:
-            self._draw_job(request, renderer, start)
-            return
-        size = request.view.size
-        curves = frame_curves(request.scene, request.frame, request.view, renderer)
-        self.frameReady.emit(PreviewResult(request, draw_curves(curves, size), False,
-                                           time.perf_counter() - start))
-        if request.style is None or self._superseded():
-            return
-        key = id(request.style)
-        if key not in self._styles:
-            self._styles = {key: request.style.build()}
-        style = self._styles[key]
-        if style is None or self._superseded():
-            return
-        scene = PreviewScene(request.scene.mesh, request.scene.motion, style,
-                             request.style.height_px)
-        strokes = styled_strokes(scene, request.frame, request.view, renderer)
-        if not self._superseded():
-            self.frameReady.emit(PreviewResult(request, draw_strokes(strokes, size), True,
-                                               time.perf_counter() - start))
-
-    def _draw_job(self, request: PreviewRequest, renderer, start: float) -> None:
-        """The frame through the animation pipeline: plain lines first, then (when asked) the
-        style's strokes. Results are cached; a request with ``serial`` -1 renders ahead
-        (cached, not shown)."""
-        ahead = request.serial < 0
-        if not ahead:
-            self._last = request
-        if any(k[0] != id(request.source) for k in self._cache):
-            self._cache.clear()  # the document changed
-        for styled in (False, True) if request.styled else (False,):
-            if styled and self._superseded():
-                return
-            key = self._key(request, request.frame, styled)
-            cached = self._cache.get(key)
-            if cached is None:
-                layers = job_frame(self._job(request, renderer, styled), request.scene,
-                                   request.frame, request.view, renderer)
-                cached = PreviewResult(request, over_white(layers.composite), styled, 0.0,
-                                       layers)
-                self._cache[key] = cached
-                while len(self._cache) > CACHED_FRAMES:
-                    self._cache.popitem(last=False)
-            self._cache.move_to_end(key)
-            if ahead or (styled and self._superseded()):
-                return
-            self.frameReady.emit(replace(cached, request=request,
-                                         seconds=time.perf_counter() - start))
 
 
 class PreviewPanel(QWidget):
@@ -262,10 +58,12 @@ class PreviewPanel(QWidget):
         self._style: StyleSpec | None = None
         self._source = None
         self._pending_since: int | None = None
+        self._shown = (0, False, False)  # (request serial, styled, draft) on screen
         self.binding = 0  # strokes drawn over frames still being bound to the mesh
         self.renderer = PreviewRenderer(self)
         self.renderer.frameReady.connect(self._show)
         self.renderer.failed.connect(self._failed)
+        self.renderer.strokes.failed.connect(self._strokes_failed)
         self.renderer.taskDone.connect(self._task_done)
         self.renderer.start()
 
@@ -285,7 +83,9 @@ class PreviewPanel(QWidget):
         self.angle = QLabel("30°")
         self.angle.setMinimumWidth(36)
         self.styled = QCheckBox("Draw with strokes")
-        self.styled.setToolTip("Redraw each frame with the chosen stroke style (slower)")
+        self.styled.setChecked(True)
+        self.styled.setToolTip("Draw each frame with the chosen stroke style (a quick draft "
+                               "in plain lines shows first)")
         self.styled.toggled.connect(lambda _: self.refresh())
         self.correct = QPushButton("Correct Pose")
         self.correct.setCheckable(True)
@@ -482,14 +282,25 @@ class PreviewPanel(QWidget):
         if self.display.correcting:
             self.display.handles = self.joint_pixels(frame)
             self.display.update()
-        self.renderer.request(PreviewRequest(self._serial, scene, frame, self.frame_view(),
-                                             style, time.perf_counter(), source, styled))
+        request = PreviewRequest(self._serial, scene, frame, self.frame_view(), style,
+                                 time.perf_counter(), source, styled)
+        self.renderer.request(request)
+        cached = self.renderer.cached(request)
+        if cached is not None:  # shown now; the thread's copy of it is then skipped
+            self._show(cached)
 
     def _show(self, result: PreviewResult) -> None:
+        serial, shown = result.request.serial, (result.request.serial, result.styled,
+                                                result.draft)
+        if serial < self._shown[0] or (result.styled and serial != self._serial) \
+                or shown == self._shown:
+            return  # an older request's frame arriving late, or the one on screen
+        self._shown = shown
         self.latencies.append(time.perf_counter() - result.request.requested)
         self.display.image = qimage(result.image)
         redrawn = result.request.frame in self.doc.frame_drawings.redrawn_frames
         self.display.caption = (f"frame {result.request.frame + 1}"
+                                + (" · drafting strokes…" if result.draft else "")
                                 + (" · strokes" if result.styled else "")
                                 + (" · redrawn" if redrawn else ""))
         if self._pending_since is not None and result.request.serial >= self._pending_since \
@@ -503,6 +314,12 @@ class PreviewPanel(QWidget):
         self.display.image = None
         self.display.message = f"Cannot draw this frame: {message}"
         self.display.update()
+
+    def _strokes_failed(self, message: str) -> None:
+        """The styled frame failed: the draft stays, the caption says why."""
+        self.display.caption = f"strokes failed: {message}"
+        self.display.update()
+        self.status.emit(f"Cannot draw this frame's strokes: {message}")
 
     def shutdown(self) -> None:
         self.renderer.stop()

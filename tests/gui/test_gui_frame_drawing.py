@@ -12,7 +12,8 @@ FRAME = 10
 
 
 def _layers(window, qtbot, frame):
-    """The pipeline layers the preview drew ``frame`` with, for the document as it is now."""
+    """The pipeline layers the preview drew ``frame`` with, for the document as it is now
+    (its final frame: styled, not the draft shown while the strokes are drawn)."""
     preview = window.preview
     results = []
     preview.shown.connect(results.append)
@@ -23,7 +24,7 @@ def _layers(window, qtbot, frame):
 
         def drawn():
             return [r for r in results if r.request.frame == frame
-                    and r.request.source is source and r.layers is not None]
+                    and r.request.source is source and r.layers is not None and not r.draft]
 
         qtbot.waitUntil(lambda: bool(drawn()), timeout=60000)
         return drawn()[-1]
