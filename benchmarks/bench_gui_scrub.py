@@ -2,13 +2,21 @@
 
 Run from the repository root: ``.venv/bin/python benchmarks/bench_gui_scrub.py``.
 Opens the main window offscreen on the bundled example sheet, registers it, loads the
-bundled walk and drives the timeline slider at 512 px:
+bundled walk and drives the timeline slider at 512 px with "Draw with strokes" on. The preview
+shows each requested frame progressively: a quick draft (plain lines, colours, details) and
+then the styled frame (stroke synthesis), or the styled frame at once when cached. Reported,
+for each request, the latency to the first frame shown for it (the goal metric) and to its
+styled frame:
 
-- ``step``: one request at a time, waiting for each frame (the latency of a single scrub
-  step: request on the GUI thread -> rendered on the preview thread -> shown);
+Each phase starts at a camera angle not drawn before, so it starts with nothing cached;
+frames near the last request are rendered ahead while the threads are idle, as in use.
+
+- ``step``: one request at a time, waiting for its styled frame before the next (a scrub
+  step, one frame at a time);
 - ``scrub``: a request every 10 ms (faster than frames render), as a fast drag does; stale
-  requests are replaced, so only some frames are drawn; the latency of each shown frame and
-  of the last one are reported.
+  requests are replaced, so only some are drawn and few get their styled frame (a newer
+  request is waiting by the time the draft is shown); the last request's styled frame is
+  waited for.
 
 Goal: a new frame shown within 50 ms of the request. Writes
 ``benchmarks/results/gui_scrub.json``.
@@ -39,10 +47,27 @@ GOAL_MS = 50.0
 
 def _stats(ms: list[float]) -> dict[str, float]:
     a = np.asarray(ms)
+    if not a.size:
+        return {"count": 0}
     return {"count": int(a.size), "median_ms": float(np.median(a)),
             "p90_ms": float(np.percentile(a, 90)), "p99_ms": float(np.percentile(a, 99)),
             "max_ms": float(a.max()), "mean_ms": float(a.mean()),
             "within_goal": float((a <= GOAL_MS).mean())}
+
+
+def _latencies(shown: list[tuple]) -> dict[str, list]:
+    """Per request (serial): ms to its first frame shown, and to its styled frame."""
+    first: dict[int, float] = {}
+    styled: dict[int, float] = {}
+    drafts = 0
+    for serial, _frame, draft, is_styled, ms in shown:
+        if serial not in first:
+            first[serial] = ms
+            drafts += draft
+        if is_styled:
+            styled.setdefault(serial, ms)
+    return {"first": list(first.values()), "styled": list(styled.values()),
+            "first_was_draft": drafts}
 
 
 def main() -> int:
@@ -62,22 +87,32 @@ def main() -> int:
         window.close()
         return 1
     preview, slider = window.preview, window.timeline.slider
+    preview.styled.setChecked(True)
     frames = window.doc.frame_count()
     shown = []
-    preview.shown.connect(lambda r: shown.append((r.request.frame, time.perf_counter()
-                                                  - r.request.requested)))
-    # Warm up: the preview thread creates its renderer on the first frame.
+    preview.shown.connect(lambda r: shown.append(
+        (r.request.serial, r.request.frame, r.draft, r.styled,
+         1000 * (time.perf_counter() - r.request.requested))))
+    # Warm up: the preview threads create their renderers and the job on the first frame.
     slider.setValue(1)
-    _wait(app, lambda: bool(shown), 30)
+    _wait(app, lambda: any(s[3] for s in shown), 60)
+    load = os.getloadavg()
 
-    step = []
-    for n in range(80):
+    def fresh_view(azimuth: int) -> None:
+        """A camera angle not drawn yet (nothing of it cached), its first frame drawn."""
+        preview.set_azimuth(azimuth)
+        serial = preview._serial
+        _wait(app, lambda: any(s[0] == serial and s[3] for s in shown), 60)
         shown.clear()
-        slider.setValue((n * 7 + 2) % frames)
-        _wait(app, lambda: bool(shown), 10)
-        step.append(shown[-1][1] * 1000)
 
-    shown.clear()
+    fresh_view(-60)
+    for n in range(60):
+        slider.setValue((n * 7 + 2) % frames)
+        serial = preview._serial
+        _wait(app, lambda serial=serial: any(s[0] == serial and s[3] for s in shown), 20)
+    step = _latencies(shown)
+
+    fresh_view(60)
     requested = 0
     for n in range(200):
         slider.setValue((n + 3) % frames)
@@ -86,27 +121,46 @@ def main() -> int:
         while time.perf_counter() < end:
             app.processEvents()
             time.sleep(0.001)
-    target = (199 + 3) % frames
-    _wait(app, lambda: bool(shown) and shown[-1][0] == target, 10)
-    scrub = [s[1] * 1000 for s in shown]
+    serial = preview._serial
+    _wait(app, lambda: any(s[0] == serial and s[3] for s in shown), 20)
+    scrub = _latencies(shown)
+    last = [s for s in shown if s[0] == serial]
     result = {
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
+        "load_average": [round(v, 2) for v in load] + [round(v, 2) for v in os.getloadavg()],
         "gl_platform": os.environ.get("PYOPENGL_PLATFORM"),
         "size_px": preview.size_px, "goal_ms": GOAL_MS,
         "mesh": "registered example (hero sheet)", "motion": "bundled walk",
-        "note": "latency = slider moved on the GUI thread -> frame shown on the GUI thread",
-        "step": _stats(step),
-        "scrub": {**_stats(scrub), "requests": requested, "frames_shown": len(shown),
-                  "last_frame_ms": scrub[-1]},
+        "note": "latency = slider moved on the GUI thread -> frame shown on the GUI thread; "
+                "first = the first frame shown for the request (draft or cached styled), "
+                "styled = its styled frame",
     }
+    for name, lat in (("step", step), ("scrub", scrub)):
+        result[name] = {"requests_shown": len(lat["first"]),
+                        "first_was_draft": lat["first_was_draft"],
+                        "first_frame": _stats(lat["first"]),
+                        "styled_frame": _stats(lat["styled"])}
+    result["scrub"].update(requests=requested,
+                           last_request_first_ms=last[0][4] if last else None,
+                           last_request_styled_ms=next((s[4] for s in last if s[3]), None))
     window.close()
+    print(f"load average {result['load_average'][:3]} before, "
+          f"{result['load_average'][3:]} after")
     for name in ("step", "scrub"):
         r = result[name]
-        print(f"{name:>5}: {r['count']:4d} frames shown  median {r['median_ms']:.1f} ms  "
-              f"p90 {r['p90_ms']:.1f}  p99 {r['p99_ms']:.1f}  max {r['max_ms']:.1f}  "
-              f"within {GOAL_MS:.0f} ms: {100 * r['within_goal']:.0f}%")
-    print(f"scrub: {requested} requests, {len(shown)} frames drawn, last frame "
-          f"{result['scrub']['last_frame_ms']:.1f} ms after its request")
+        print(f"{name}: {r['requests_shown']} requests shown, first frame a draft for "
+              f"{r['first_was_draft']}")
+        for kind in ("first_frame", "styled_frame"):
+            k = r[kind]
+            if not k["count"]:
+                print(f"  {kind:>12}: none")
+                continue
+            print(f"  {kind:>12}: {k['count']:4d}  median {k['median_ms']:.1f} ms  "
+                  f"p90 {k['p90_ms']:.1f}  p99 {k['p99_ms']:.1f}  max {k['max_ms']:.1f}  "
+                  f"within {GOAL_MS:.0f} ms: {100 * k['within_goal']:.0f}%")
+    print(f"scrub: {requested} requests; the last one's first frame after "
+          f"{result['scrub']['last_request_first_ms']:.1f} ms, styled after "
+          f"{result['scrub']['last_request_styled_ms'] or float('nan'):.1f} ms")
     out = ROOT / "benchmarks" / "results" / "gui_scrub.json"
     out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"wrote {out}")
