@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
             shown = []
             window.preview.shown.connect(shown.append)
             window.preview.refresh()
-            _wait(app, lambda: bool(shown), 60)
+            _wait(app, lambda: any(not r.draft for r in shown), 60)  # strokes, not a draft
         app.processEvents()
         ok = window.grab().save(str(args.screenshot))
         window.close()

@@ -53,9 +53,10 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         split = QSplitter(Qt.Orientation.Horizontal)
         split.addWidget(self.canvas)
         split.addWidget(self.preview)
-        split.setStretchFactor(0, 3)
-        split.setStretchFactor(1, 2)
-        split.setSizes([860, 460])
+        # About even: the preview's square frame then fills its panel's height.
+        split.setStretchFactor(0, 1)
+        split.setStretchFactor(1, 1)
+        split.setSizes([540, 560])
         self.setCentralWidget(split)
         self.motion_panel = MotionPanel(self.doc)
         self.motion_panel.loadRequested.connect(self.choose_motion)

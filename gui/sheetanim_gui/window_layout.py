@@ -199,7 +199,9 @@ class WindowLayout:
             lambda item: self.canvas.set_layer_visible(
                 item.data(Qt.ItemDataRole.UserRole),
                 item.checkState() == Qt.CheckState.Checked))
-        self.layer_list.setMaximumHeight(170)
+        # As tall as its rows: the Motion dock below takes the rest of the column.
+        rows = self.layer_list.sizeHintForRow(0) * self.layer_list.count()
+        self.layer_list.setFixedHeight(rows + 2 * self.layer_list.frameWidth() + 4)
         right, bottom = (Qt.DockWidgetArea.RightDockWidgetArea,
                          Qt.DockWidgetArea.BottomDockWidgetArea)
         for title, widget, area in (("Layers", self.layer_list, right),
