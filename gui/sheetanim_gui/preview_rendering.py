@@ -384,7 +384,8 @@ class StrokeRenderer(_RenderThread):
 
     def _ahead(self) -> PreviewResult | None:
         last = self._drafts.last
-        if last is None or last.source is None or not last.styled:
+        if last is None or last.source is None or not last.styled \
+                or last.serial != self._drafts.latest:  # a newer request is on its way
             return None
         frames = last.scene.motion.frames
         for step in range(0, PREFETCH_FRAMES + 1):
