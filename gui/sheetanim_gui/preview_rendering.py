@@ -12,9 +12,9 @@ the draft thread: a new request is drafted while an older one's strokes are stil
 
 Both threads are latest-request-wins: a request replaces any not started yet, and a styled
 frame finished for a request replaced since is cached, not shown. While no request is being
-served, the threads render frames near the last request ahead into the cache (drafts and
-styled frames, ±:data:`PREFETCH_FRAMES`; styled frames only after a quiet moment,
-:data:`QUIET_S`). Other work that needs the GL context (binding strokes drawn over a frame to
+served, the stroke thread renders frames near the last request ahead into the cache
+(±:data:`PREFETCH_FRAMES`: drafts first, styled frames after a quiet moment, :data:`QUIET_S`).
+Other work that needs the GL context (binding strokes drawn over a frame to
 the mesh) is queued as tasks on the draft thread, run first.
 """
 
@@ -250,9 +250,6 @@ class PreviewRenderer(_RenderThread):
             self.busy = False
             self._wake.notify_all()  # idle: the stroke thread may render ahead
             while self._pending is None and not self._tasks and not self._stopping:
-                ahead = self._ahead()
-                if ahead is not None:
-                    return ahead
                 self._wake.wait()
             if self._stopping:
                 return None
@@ -280,21 +277,6 @@ class PreviewRenderer(_RenderThread):
         with self._wake:
             return self._pending is not None or self._stopping or bool(self._tasks)
 
-    def _ahead(self) -> PreviewRequest | None:
-        """The next frame near the last request with neither its draft nor its styled frame
-        cached, or None."""
-        last = self.last
-        if last is None or last.source is None:
-            return None
-        frames = last.scene.motion.frames
-        for step in range(1, PREFETCH_FRAMES + 1):
-            for frame in (last.frame + step, last.frame - step):
-                key = FrameCache.key(last, frame)
-                if 0 <= frame < frames and not self.cache.has(last.source, key, False) \
-                        and not self.cache.has(last.source, key, last.styled):
-                    return replace(last, frame=frame, serial=-1)
-        return None
-
     def _serve(self, work, renderer) -> None:
         if not isinstance(work, PreviewRequest):
             function, done = work
@@ -316,41 +298,44 @@ class PreviewRenderer(_RenderThread):
 
     def _draw_job(self, request: PreviewRequest, renderer, start: float) -> None:
         """The frame through the animation pipeline: its cached styled frame, else its draft
-        (the job without its style) and then, unless a newer request waits, the styled frame
-        on the stroke thread."""
-        ahead = request.serial < 0
-        source, key = request.source, FrameCache.key(request)
-        if not ahead:
-            self.last = request
-            self.cache.use(source)
+        and then, unless a newer request waits, the styled frame on the stroke thread."""
+        self.last = request
+        self.cache.use(request.source)
         if request.styled:
-            done = self.cache.get(source, key, True)
+            done = self.cache.get(request.source, FrameCache.key(request), True)
             if done is not None:
-                if not ahead:
-                    self.frameReady.emit(replace(done, request=request,
-                                                 seconds=time.perf_counter() - start))
+                self.frameReady.emit(replace(done, request=request,
+                                             seconds=time.perf_counter() - start))
                 return
-        cached = self.cache.get(source, key, False)
-        if cached is None:
-            job = self.jobs.job(request, renderer)
-            if request.styled:
-                job = replace(job, style=None)  # plain bone-curve lines: no synthesis
-            layers = job_frame(job, request.scene, request.frame, request.view, renderer)
-            cached = PreviewResult(request, over_white(layers.composite), False, 0.0, layers)
-            self.cache.put(source, key, False, cached)
-        if ahead:
-            return
-        draft = replace(cached, request=request, seconds=time.perf_counter() - start,
+        draft = replace(pipeline_frame(request, self.jobs, self.cache, renderer, False),
+                        request=request, seconds=time.perf_counter() - start,
                         draft=request.styled)
         self.frameReady.emit(draft)
         if request.styled and not self.superseded():
             self.strokes.request(draft)
 
 
+def pipeline_frame(request: PreviewRequest, jobs: PreviewJobs, cache: FrameCache, renderer,
+                   styled: bool) -> PreviewResult:
+    """``request``'s frame from the cache, else drawn and cached: styled, or its draft (the
+    job without its style: plain bone-curve lines, no synthesis)."""
+    key = FrameCache.key(request)
+    result = cache.get(request.source, key, styled)
+    if result is None:
+        job = jobs.job(request, renderer)
+        if request.styled and not styled:
+            job = replace(job, style=None)
+        layers = job_frame(job, request.scene, request.frame, request.view, renderer)
+        result = PreviewResult(request, over_white(layers.composite), styled, 0.0, layers)
+        cache.put(request.source, key, styled, result)
+    return result
+
+
 class StrokeRenderer(_RenderThread):
     """The styled frames: draws the newest draft handed over in strokes, and replaces it
-    (emits ``frameReady``) if its request is still the newest; renders styled frames ahead
-    while the draft thread serves no request."""
+    (emits ``frameReady``) if its request is still the newest. While the draft thread serves
+    no request, renders frames ahead (drafts, then styled frames), so the draft thread itself
+    only ever draws requested frames and never keeps a request waiting."""
 
     def __init__(self, drafts: PreviewRenderer, wake: threading.Condition,
                  parent=None) -> None:
@@ -367,56 +352,59 @@ class StrokeRenderer(_RenderThread):
     def _next(self):
         with self._wake:
             while self._pending is None and not self._stopping:
-                # Rendering ahead waits for the draft thread to be idle and a quiet moment.
-                quiet = QUIET_S - (time.perf_counter() - self._drafts.active)
-                if self._drafts.busy:
-                    self._wake.wait()
-                elif quiet > 0:
-                    self._wake.wait(quiet)
-                elif (ahead := self._ahead()) is not None:
-                    return ahead
-                else:
-                    self._wake.wait()
+                work, wait = self._ahead()
+                if work is not None:
+                    return work
+                self._wake.wait(wait)
             if self._stopping:
                 return None
             draft, self._pending = self._pending, None
-            return draft
+            return True, draft
 
-    def _ahead(self) -> PreviewResult | None:
-        last = self._drafts.last
-        if last is None or last.source is None or not last.styled \
-                or last.serial != self._drafts.latest:  # a newer request is on its way
-            return None
+    def _ahead(self) -> tuple[tuple | None, float | None]:
+        """Work to render ahead near the draft thread's last request, ``(styled, request)``:
+        drafts first, then styled frames after a quiet moment; only while the draft thread
+        serves no request. Else ``(None, seconds to wait or None)``."""
+        drafts = self._drafts
+        last, cache = drafts.last, drafts.cache
+        if drafts.busy or last is None or last.source is None \
+                or last.serial != drafts.latest:  # a newer request is on its way
+            return None, None
         frames = last.scene.motion.frames
-        for step in range(0, PREFETCH_FRAMES + 1):
-            for frame in {last.frame + step, last.frame - step}:
-                if 0 <= frame < frames and not self._drafts.cache.has(
-                        last.source, FrameCache.key(last, frame), True):
-                    request = replace(last, frame=frame, serial=-1)
-                    return PreviewResult(request, None, False, 0.0)
-        return None
+        near = [f for step in range(PREFETCH_FRAMES + 1)
+                for f in dict.fromkeys((last.frame + step, last.frame - step)) if 0 <= f < frames]
+        for frame in near:
+            key = FrameCache.key(last, frame)
+            if not cache.has(last.source, key, False) \
+                    and not (last.styled and cache.has(last.source, key, True)):
+                return (False, replace(last, frame=frame, serial=-1)), None
+        if not last.styled:
+            return None, None
+        quiet = QUIET_S - (time.perf_counter() - drafts.active)
+        if quiet > 0:
+            return None, quiet
+        for frame in near:
+            if not cache.has(last.source, FrameCache.key(last, frame), True):
+                return (True, replace(last, frame=frame, serial=-1)), None
+        return None, None
 
-    def _serve(self, draft: PreviewResult, renderer) -> None:
-        request = draft.request
-        ahead = request.serial < 0
+    def _serve(self, work: tuple, renderer) -> None:
+        styled, item = work
+        ahead = isinstance(item, PreviewRequest)  # else the draft of a request, to style
+        request = item if ahead else item.request
         if not ahead and not self._drafts.is_current(request):
             return  # replaced while waiting
         start = time.perf_counter()
         if request.source is None:
-            result = self._draw_scene(draft, renderer)
+            result = self._draw_scene(item, renderer)
         else:
-            cache, key = self._drafts.cache, FrameCache.key(request)
-            result = cache.get(request.source, key, True)
-            if result is None:
-                job = self._drafts.jobs.job(request, renderer)
-                layers = job_frame(job, request.scene, request.frame, request.view, renderer)
-                result = PreviewResult(request, over_white(layers.composite), True, 0.0,
-                                       layers)
-                cache.put(request.source, key, True, result)
-        if not ahead:
-            with self._wake:
-                self._drafts.active = time.perf_counter()
-        if not ahead and result is not None and self._drafts.is_current(request):
+            result = pipeline_frame(request, self._drafts.jobs, self._drafts.cache, renderer,
+                                    styled)
+        if ahead:
+            return
+        with self._wake:
+            self._drafts.active = time.perf_counter()
+        if self._drafts.is_current(request):
             self.frameReady.emit(replace(result, request=request,
                                          seconds=time.perf_counter() - start))
 
