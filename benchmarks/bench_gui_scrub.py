@@ -5,8 +5,9 @@ Opens the main window offscreen on the bundled example sheet, registers it, load
 bundled walk and drives the timeline slider at 512 px with "Draw with strokes" on. The preview
 shows each requested frame progressively: a quick draft (plain lines, colours, details) and
 then the styled frame (stroke synthesis), or the styled frame at once when cached. Reported,
-for each request, the latency to the first frame shown for it (the goal metric) and to its
-styled frame:
+for each request, the latency to the first frame shown for it (the goal metric), the same for
+the requests whose first frame was not cached (drawn for the request), and to its styled
+frame:
 
 Each phase starts at a camera angle not drawn before, so it starts with nothing cached;
 frames near the last request are rendered ahead while the threads are idle, as in use.
@@ -36,7 +37,7 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 import numpy as np  # noqa: E402
-from PySide6.QtCore import QSettings  # noqa: E402
+from PySide6.QtCore import QEventLoop, QSettings, QTimer  # noqa: E402
 from sheetanim_gui.app import _wait, make_application  # noqa: E402
 from sheetanim_gui.main_window import MainWindow  # noqa: E402
 from sheetanim_gui.recovery import Recovery  # noqa: E402
@@ -55,19 +56,38 @@ def _stats(ms: list[float]) -> dict[str, float]:
             "within_goal": float((a <= GOAL_MS).mean())}
 
 
+def _wait_shown(condition, seconds: float) -> bool:
+    """Run the event loop (as the application does: a frame posted from a render thread is
+    shown at once) until ``condition()`` holds, checked every millisecond."""
+    end = time.monotonic() + seconds
+    loop = QEventLoop()
+    timer = QTimer()
+    timer.setInterval(1)
+    timer.timeout.connect(lambda: (condition() or time.monotonic() > end) and loop.quit())
+    timer.start()
+    if not condition():
+        loop.exec()
+    timer.stop()
+    return condition()
+
+
 def _latencies(shown: list[tuple]) -> dict[str, list]:
-    """Per request (serial): ms to its first frame shown, and to its styled frame."""
+    """Per request (serial): ms to its first frame shown, to its styled frame, and to its
+    first frame where that was drawn for it (not in the cache yet)."""
     first: dict[int, float] = {}
     styled: dict[int, float] = {}
+    drawn = []
     drafts = 0
-    for serial, _frame, draft, is_styled, ms in shown:
+    for serial, _frame, draft, is_styled, render_s, ms in shown:
         if serial not in first:
             first[serial] = ms
             drafts += draft
+            if render_s > 0.001:
+                drawn.append(ms)
         if is_styled:
             styled.setdefault(serial, ms)
     return {"first": list(first.values()), "styled": list(styled.values()),
-            "first_was_draft": drafts}
+            "first_was_draft": drafts, "drawn": drawn}
 
 
 def main() -> int:
@@ -91,7 +111,7 @@ def main() -> int:
     frames = window.doc.frame_count()
     shown = []
     preview.shown.connect(lambda r: shown.append(
-        (r.request.serial, r.request.frame, r.draft, r.styled,
+        (r.request.serial, r.request.frame, r.draft, r.styled, r.seconds,
          1000 * (time.perf_counter() - r.request.requested))))
     # Warm up: the preview threads create their renderers and the job on the first frame.
     slider.setValue(1)
@@ -102,14 +122,14 @@ def main() -> int:
         """A camera angle not drawn yet (nothing of it cached), its first frame drawn."""
         preview.set_azimuth(azimuth)
         serial = preview._serial
-        _wait(app, lambda: any(s[0] == serial and s[3] for s in shown), 60)
+        _wait_shown(lambda: any(s[0] == serial and s[3] for s in shown), 60)
         shown.clear()
 
     fresh_view(-60)
     for n in range(60):
         slider.setValue((n * 7 + 2) % frames)
         serial = preview._serial
-        _wait(app, lambda serial=serial: any(s[0] == serial and s[3] for s in shown), 20)
+        _wait_shown(lambda serial=serial: any(s[0] == serial and s[3] for s in shown), 20)
     step = _latencies(shown)
 
     fresh_view(60)
@@ -122,7 +142,7 @@ def main() -> int:
             app.processEvents()
             time.sleep(0.001)
     serial = preview._serial
-    _wait(app, lambda: any(s[0] == serial and s[3] for s in shown), 20)
+    _wait_shown(lambda: any(s[0] == serial and s[3] for s in shown), 20)
     scrub = _latencies(shown)
     last = [s for s in shown if s[0] == serial]
     result = {
@@ -139,10 +159,11 @@ def main() -> int:
         result[name] = {"requests_shown": len(lat["first"]),
                         "first_was_draft": lat["first_was_draft"],
                         "first_frame": _stats(lat["first"]),
+                        "first_frame_not_cached": _stats(lat["drawn"]),
                         "styled_frame": _stats(lat["styled"])}
     result["scrub"].update(requests=requested,
-                           last_request_first_ms=last[0][4] if last else None,
-                           last_request_styled_ms=next((s[4] for s in last if s[3]), None))
+                           last_request_first_ms=last[0][5] if last else None,
+                           last_request_styled_ms=next((s[5] for s in last if s[3]), None))
     window.close()
     print(f"load average {result['load_average'][:3]} before, "
           f"{result['load_average'][3:]} after")
@@ -150,12 +171,12 @@ def main() -> int:
         r = result[name]
         print(f"{name}: {r['requests_shown']} requests shown, first frame a draft for "
               f"{r['first_was_draft']}")
-        for kind in ("first_frame", "styled_frame"):
+        for kind in ("first_frame", "first_frame_not_cached", "styled_frame"):
             k = r[kind]
             if not k["count"]:
-                print(f"  {kind:>12}: none")
+                print(f"  {kind:>22}: none")
                 continue
-            print(f"  {kind:>12}: {k['count']:4d}  median {k['median_ms']:.1f} ms  "
+            print(f"  {kind:>22}: {k['count']:4d}  median {k['median_ms']:.1f} ms  "
                   f"p90 {k['p90_ms']:.1f}  p99 {k['p99_ms']:.1f}  max {k['max_ms']:.1f}  "
                   f"within {GOAL_MS:.0f} ms: {100 * k['within_goal']:.0f}%")
     print(f"scrub: {requested} requests; the last one's first frame after "
