@@ -55,15 +55,17 @@ MIN_CHUNK_FRAMES = 24
 
 
 def automatic_chunk_frames(frame_count: int) -> int:
-    """Chunk length for a range of ``frame_count`` frames: a quarter of it, at least
+    """Chunk length for a range of ``frame_count`` frames: an eighth of it, at least
     :data:`MIN_CHUNK_FRAMES`.
 
     Smoothing restarts at every chunk, and a restart pops like an unsmoothed frame (measured
     on the default walk at 512 px: flicker 0.015 at seams against 0.003 elsewhere), so chunks
-    are long: four of them still share two or four workers evenly. The length depends on the
-    range only, never on the worker count, so any number of workers renders the same frames.
+    are long; eight of them still keep two workers busy to the end (a worker starts seconds
+    after the first, and the last chunk decides when the export ends). The length depends on
+    the range only, never on the worker count, so any number of workers renders the same
+    frames.
     """
-    return max(MIN_CHUNK_FRAMES, -(-int(frame_count) // 4))
+    return max(MIN_CHUNK_FRAMES, -(-int(frame_count) // 8))
 CURVE_LINE_COLOUR = (0.1, 0.1, 0.12, 1.0)
 
 

@@ -4,11 +4,11 @@
 writes them (:mod:`sheetanim.io.frame_writers`): composited PNGs always, per-layer PNGs and
 SVGs on request, then MP4, GIF and a sprite sheet assembled from the PNGs.
 
-* **Parallel.** ``workers > 1`` starts that many processes with the ``spawn`` method (a GL
-  context must never be forked); each builds its own :class:`~sheetanim.render.FrameRenderer`
-  and takes chunks (:meth:`AnimationJob.chunks`) from a queue, writes their files itself and
-  reports each finished frame. Chunks restart the smoothing, so frames are byte-identical to
-  one worker's.
+* **Parallel.** ``workers > 1`` renders in this process and ``workers - 1`` more started with
+  the ``spawn`` method (a GL context must never be forked); each builds its own
+  :class:`~sheetanim.render.FrameRenderer`, takes chunks (:meth:`AnimationJob.chunks`) from
+  one queue, writes their files itself and reports each finished frame. Chunks restart the
+  smoothing, so frames are byte-identical to one worker's.
 * **Resume.** ``DIR/manifest.json`` records a fingerprint of the job and the frames whose
   files are complete, rewritten atomically after each frame. A rerun with the same
   fingerprint skips complete chunks and rewrites no complete frame; an interrupted chunk is
@@ -26,7 +26,8 @@ import os
 import queue
 import time
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -219,7 +220,7 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
     progress : callable, optional
         ``progress(done, total)`` after each frame.
     renderer : FrameRenderer, optional
-        For ``workers == 1``: reused when given.
+        Reused when given (this process renders chunks also when it runs workers).
 
     Returns
     -------
@@ -260,18 +261,20 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
     write_manifest(folder, fingerprint, job.frame_range, done)
     if progress is not None:
         progress(len(done), total)
-    if todo and (int(workers) == 1 or len(todo) == 1):
+    if todo:
         own = renderer is None
         renderer = FrameRenderer() if own else renderer
         try:
-            for i in todo:
-                _render_chunk(job, chunks[i], set(done), folder, options, renderer, timings,
-                              finished)
+            if int(workers) == 1 or len(todo) == 1:
+                for i in todo:
+                    _render_chunk(job, chunks[i], set(done), folder, options, renderer,
+                                  timings, finished)
+            else:
+                _run_workers(job, folder, options, done, todo, int(workers), timings,
+                             finished, renderer)
         finally:
             if own:
                 renderer.close()
-    elif todo:
-        _run_workers(job, folder, options, done, todo, int(workers), timings, finished)
     outputs = _assemble(job, folder, options, timings)
     write_manifest(folder, fingerprint, job.frame_range, done, outputs)
     reused_share = counts[0] / counts[1] if counts[1] else 0.0
@@ -280,12 +283,20 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
                         reused_share)
 
 
-def _run_workers(job, folder, options, done, todo, workers, timings, finished) -> None:
+def _run_workers(job, folder, options, done, todo, workers, timings, finished,
+                 renderer: FrameRenderer) -> None:
+    """Chunks over ``workers`` processes taking them from one queue: this process and
+    ``workers - 1`` spawned ones.
+
+    This process renders too: its imports, compiled kernels and GL context are warm while a
+    spawned worker takes seconds to start, and its frames need no messages. Which process
+    renders a chunk changes nothing in it (smoothing restarts at every chunk).
+    """
     context = mp.get_context("spawn")
     tasks, results = context.Queue(), context.Queue()
     for i in todo:
         tasks.put(i)
-    count = min(workers, len(todo))
+    count = min(workers, len(todo)) - 1
     for _ in range(count):
         tasks.put(None)
     procs = [context.Process(target=_worker_main,
@@ -294,7 +305,39 @@ def _run_workers(job, folder, options, done, todo, workers, timings, finished) -
     for p in procs:
         p.start()
     running = count
+
+    def handle(message) -> None:
+        nonlocal running
+        kind = message[0]
+        if kind == "frame":
+            finished(*message[1:])
+        elif kind == "finished":
+            running -= 1
+            for key, value in message[1].items():
+                timings[key] = timings.get(key, 0.0) + value
+        else:
+            raise SheetanimError(f"a render worker failed: {message[1]}")
+
+    def after_own_frame(frame: int, reused: int, drawn: int) -> None:
+        finished(frame, reused, drawn)
+        while True:  # the workers' frames so far, without waiting
+            try:
+                handle(results.get_nowait())
+            except queue.Empty:
+                return
+
     try:
+        with _sharing_the_cores():
+            while True:
+                try:  # the tasks were all put before: empty means the workers took the rest
+                    index = tasks.get(timeout=1.0)
+                except queue.Empty:
+                    break
+                if index is None:  # a worker's stop: leave it for the worker
+                    tasks.put(None)
+                    break
+                _render_chunk(job, job.chunks()[index], set(done), folder, options, renderer,
+                              timings, after_own_frame)
         while running:
             try:
                 message = results.get(timeout=1.0)
@@ -302,21 +345,30 @@ def _run_workers(job, folder, options, done, todo, workers, timings, finished) -
                 if not any(p.is_alive() for p in procs):
                     raise SheetanimError("a render worker died without reporting") from None
                 continue
-            kind = message[0]
-            if kind == "frame":
-                finished(*message[1:])
-            elif kind == "finished":
-                running -= 1
-                for key, value in message[1].items():
-                    timings[key] = timings.get(key, 0.0) + value
-            else:
-                raise SheetanimError(f"a render worker failed: {message[1]}")
+            handle(message)
     finally:
         for p in procs:
             if p.is_alive() and running:
                 p.terminate()
         for p in procs:
             p.join(timeout=10)
+
+
+@contextmanager
+def _sharing_the_cores() -> Iterator[None]:
+    """OpenCV and numba on one thread in this process while workers run beside it (see
+    :func:`_one_core_each`); their settings are restored after."""
+    import cv2
+    import numba
+
+    threads = cv2.getNumThreads(), numba.get_num_threads()
+    cv2.setNumThreads(1)
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(threads[0])
+        numba.set_num_threads(threads[1])
 
 
 def _assemble(job: AnimationJob, folder: Path, options: ExportOptions,

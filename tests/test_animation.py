@@ -147,5 +147,5 @@ def test_an_interrupted_export_resumes_where_it_stopped(example, tmp_path):
 
 
 def test_automatic_chunks_are_long_and_depend_on_the_range_only():
-    assert automatic_chunk_frames(10) == 24 and automatic_chunk_frames(96) == 24
-    assert automatic_chunk_frames(1000) == 250 and automatic_chunk_frames(1001) == 251
+    assert automatic_chunk_frames(10) == 24 and automatic_chunk_frames(192) == 24
+    assert automatic_chunk_frames(1000) == 125 and automatic_chunk_frames(1001) == 126
