@@ -26,7 +26,7 @@ over workers renders the very same frames as one worker.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -37,7 +37,7 @@ from sheetanim.camera import Camera
 from sheetanim.camera_paths import CameraPath, camera_for_frame
 from sheetanim.colour_transfer import VertexColours, smooth_colour_layer
 from sheetanim.details import BoundDetails, place_details
-from sheetanim.errors import InputError
+from sheetanim.errors import InputError, SheetanimError
 from sheetanim.frame_geometry import FrameGeometry, iter_frame_geometry
 from sheetanim.frame_redraws import FrameDrawings, redrawn_strokes
 from sheetanim.layer_compositing import composite_layers
@@ -226,8 +226,15 @@ def curve_strokes(curves: Sequence[BoneCurve], width: float = 2.0,
     return tuple(out)
 
 
-def _bone_synthesis(style: StrokeStyle, options: Mapping):
+class FrameCancelled(SheetanimError):
+    """:func:`iter_animation_frames` stopped because its ``cancelled`` callback said so."""
+
+
+def _bone_synthesis(style: StrokeStyle, options: Mapping,
+                    cancelled: Callable[[], bool] | None = None):
     def synthesize(curves: Sequence[BoneCurve]) -> tuple[Stroke, ...]:
+        if cancelled is not None and cancelled():
+            raise FrameCancelled("the frame was cancelled")
         boundaries = sampled_boundaries(curves, style)
         if not boundaries:
             return ()
@@ -238,7 +245,8 @@ def _bone_synthesis(style: StrokeStyle, options: Mapping):
 
 def iter_animation_frames(job: AnimationJob, frames: range, *,
                           renderer: FrameRenderer | None = None,
-                          timings: dict[str, float] | None = None) -> Iterator[FrameLayers]:
+                          timings: dict[str, float] | None = None,
+                          cancelled: Callable[[], bool] | None = None) -> Iterator[FrameLayers]:
     """Render a contiguous run of frames, in order.
 
     Parameters
@@ -252,6 +260,9 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
     timings : dict, optional
         Seconds per stage are added to it: ``geometry`` (skin, render, curves), ``strokes``,
         ``colour``, ``details``, ``raster``.
+    cancelled : callable, optional
+        Asked before each bone's synthesis and each stage: True stops the frame at once with
+        :class:`FrameCancelled` (an interactive preview drops a frame nobody waits for).
 
     Yields
     ------
@@ -267,7 +278,13 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
         timings.setdefault(key, 0.0)
     own = renderer is None
     renderer = FrameRenderer() if own else renderer
-    synthesize = _bone_synthesis(job.style, job.synthesis_options) if job.style else None
+    synthesize = (_bone_synthesis(job.style, job.synthesis_options, cancelled) if job.style
+                  else None)
+
+    def check() -> None:
+        if cancelled is not None and cancelled():
+            raise FrameCancelled("the frame was cancelled")
+
     vertex_bones = job.mesh.vertex_bones
     size = job.size
     state = None
@@ -284,6 +301,7 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
             timings["geometry"] += t1 - t0
             if geometry is None:
                 break
+            check()
             f = geometry.frame
             if (f - job.frame_range[0]) % job.chunk_frames == 0:
                 state = None
@@ -308,6 +326,7 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
                                           by_bone)
             t2 = time.perf_counter()
             timings["strokes"] += t2 - t1
+            check()
             colour = None
             if job.colours is not None:
                 colour = smooth_colour_layer(geometry.buffers.colour)

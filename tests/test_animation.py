@@ -149,3 +149,24 @@ def test_an_interrupted_export_resumes_where_it_stopped(example, tmp_path):
 def test_automatic_chunks_are_long_and_depend_on_the_range_only():
     assert automatic_chunk_frames(10) == 24 and automatic_chunk_frames(192) == 24
     assert automatic_chunk_frames(1000) == 125 and automatic_chunk_frames(1001) == 126
+
+
+def test_a_cancelled_frame_stops_at_once(example):
+    from sheetanim.animation import FrameCancelled
+
+    renderer = example[2]
+    job = _job(example)
+    asked = []
+
+    def cancelled():
+        asked.append(1)
+        return len(asked) > 3  # let a few bones through, then stop
+
+    with pytest.raises(FrameCancelled):
+        next(iter_animation_frames(job, range(0, 1), renderer=renderer, cancelled=cancelled))
+    assert len(asked) == 4
+    # Not cancelled: the very same frame as without the callback.
+    plain = next(iter_animation_frames(job, range(0, 1), renderer=renderer))
+    again = next(iter_animation_frames(job, range(0, 1), renderer=renderer,
+                                       cancelled=lambda: False))
+    assert np.array_equal(plain.composite, again.composite)
