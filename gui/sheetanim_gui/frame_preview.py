@@ -229,13 +229,15 @@ def preview_job(source, scene: PreviewScene, view: FrameView, renderer: FrameRen
 
 
 def job_frame(job: AnimationJob, scene: PreviewScene, frame: int, view: FrameView,
-              renderer: FrameRenderer) -> FrameLayers:
+              renderer: FrameRenderer, cancelled=None) -> FrameLayers:
     """Frame ``frame`` of ``job`` seen from ``view`` (the job's colours, details and redraws
-    do not depend on the camera, so one job serves every angle)."""
+    do not depend on the camera, so one job serves every angle); ``cancelled()`` True stops
+    it with :class:`sheetanim.animation.FrameCancelled`."""
     path = preview_path(scene, view, frame)
     if job.camera != path:
         job = replace(job, camera=path)
-    return next(iter_animation_frames(job, range(frame, frame + 1), renderer=renderer))
+    return next(iter_animation_frames(job, range(frame, frame + 1), renderer=renderer,
+                                      cancelled=cancelled))
 
 
 def over_white(layer: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from PySide6.QtCore import QThread, Signal
 
+from sheetanim.animation import FrameCancelled
 from sheetanim_gui.frame_preview import (
     FrameView,
     PreviewScene,
@@ -316,16 +317,18 @@ class PreviewRenderer(_RenderThread):
 
 
 def pipeline_frame(request: PreviewRequest, jobs: PreviewJobs, cache: FrameCache, renderer,
-                   styled: bool) -> PreviewResult:
+                   styled: bool, cancelled=None) -> PreviewResult:
     """``request``'s frame from the cache, else drawn and cached: styled, or its draft (the
-    job without its style: plain bone-curve lines, no synthesis)."""
+    job without its style: plain bone-curve lines, no synthesis); ``cancelled`` as in
+    :func:`sheetanim.animation.iter_animation_frames`."""
     key = FrameCache.key(request)
     result = cache.get(request.source, key, styled)
     if result is None:
         job = jobs.job(request, renderer)
         if request.styled and not styled:
             job = replace(job, style=None)
-        layers = job_frame(job, request.scene, request.frame, request.view, renderer)
+        layers = job_frame(job, request.scene, request.frame, request.view, renderer,
+                           cancelled)
         result = PreviewResult(request, over_white(layers.composite), styled, 0.0, layers)
         cache.put(request.source, key, styled, result)
     return result
@@ -398,8 +401,21 @@ class StrokeRenderer(_RenderThread):
         if request.source is None:
             result = self._draw_scene(item, renderer)
         else:
-            result = pipeline_frame(request, self._drafts.jobs, self._drafts.cache, renderer,
-                                    styled)
+            drafts = self._drafts
+            # Dropped as soon as nobody waits for it, so a new request's draft never shares
+            # the cores with it: work ahead yields to any request, a requested frame to a
+            # newer one.
+            if ahead:
+                def cancelled() -> bool:
+                    return self._stopping or drafts.busy or drafts.superseded()
+            else:
+                def cancelled() -> bool:
+                    return self._stopping or not drafts.is_current(request)
+            try:
+                result = pipeline_frame(request, drafts.jobs, drafts.cache, renderer, styled,
+                                        cancelled)
+            except FrameCancelled:
+                return
         if ahead:
             return
         with self._wake:
