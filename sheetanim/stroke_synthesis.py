@@ -57,7 +57,7 @@ from __future__ import annotations
 
 import math
 import os
-from concurrent.futures import Executor, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -339,21 +339,19 @@ def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
 
 
 def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
-                break_penalty: float, *, executor: Executor | None = None, workers: int = 1
-                ) -> tuple[list[tuple[int, int, int, int]], float]:
+                break_penalty: float) -> tuple[list[tuple[int, int, int, int]], float]:
     """The optimal chain of parts of an open ``boundary`` and its cost (equations 3 to 5, 9);
     ``break_penalty`` in the residual's unit (:func:`sample_penalty`).
 
     Parts left out by the kernel's pruning
     (:func:`sheetanim.stroke_synthesis_kernels.window_costs`) cost more than a chain over the
     same samples, so every chain through one is beaten by a chain without it: the
-    least cost and the chosen pieces are those of the full tables. ``executor`` and
-    ``workers`` are accepted for compatibility; one curve's starts depend on each other and
-    run on one thread (:func:`synthesize_curves` spreads curves over threads).
+    least cost and the chosen pieces are those of the full tables. One curve's starts depend
+    on each other and run on one thread (:func:`synthesize_curves` spreads curves over
+    threads).
 
     Raises SheetanimError when no chain covers the boundary (no window holds two samples).
     """
-    del executor, workers
     lmin = min_part_samples(tables.overlap)
     w = tables.contour_windows
     n = len(boundary)
@@ -392,8 +390,7 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
                      push_weight_boundary: float = DEFAULT_PUSH_WEIGHT_BOUNDARY,
                      smoothing: bool = True, closed: bool = False,
                      max_window: int | None = None,
-                     tables: SynthesisTables | None = None,
-                     executor: Executor | None = None, workers: int = 1) -> SynthesisResult:
+                     tables: SynthesisTables | None = None) -> SynthesisResult:
     """Redraw one boundary curve with the style's strokes (equations 3 to 9).
 
     Parameters
@@ -415,9 +412,6 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
         Longest part, samples; default and upper bound the longest captured segment.
     tables : SynthesisTables, optional
         Default ``style.synthesis_tables`` (built once per style).
-    executor : concurrent.futures.Executor, optional
-        Threads to compute the window costs on, in ``workers`` ranges.
-    workers : int
 
     Returns
     -------
@@ -429,8 +423,7 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
     cut = None
     if closed:
         b, cut = open_at_sharpest_turn(b, tables.overlap)
-    pieces, cost = best_pieces(b, tables, window, sample_penalty(break_penalty, style.spacing),
-                               executor=executor, workers=workers)
+    pieces, cost = best_pieces(b, tables, window, sample_penalty(break_penalty, style.spacing))
     return build_result(b, style, pieces, cost, push_weight_boundary, smoothing, cut)
 
 

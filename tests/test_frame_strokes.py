@@ -125,7 +125,7 @@ def test_fast_equals_reference_at_the_default_rate(example):
     short = sorted(boundaries, key=lambda bc: len(bc[0]))[len(boundaries) // 2:][:2]
     for boundary, _ in short:
         boundary = boundary[:40]
-        fast = synthesize_curve(boundary, style, executor=None)
+        fast = synthesize_curve(boundary, style)
         reference = synthesize_curve_reference(boundary, style)
         assert fast.pieces == reference.pieces
         assert fast.cost == pytest.approx(reference.cost, rel=1e-9, abs=1e-9)
