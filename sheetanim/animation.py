@@ -293,7 +293,8 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
         # The colour fill comes from the same render pass as depth and bone ids.
         fill = None if job.colours is None else job.colours.colours.astype(np.float32)
         stream = iter_frame_geometry(job.mesh, job.motion, job.camera_at, frames=frames,
-                                     renderer=renderer, vertex_colours=fill)
+                                     renderer=renderer, vertex_colours=fill,
+                                     pipelined=len(frames) > 1)
         while True:
             t0 = time.perf_counter()
             geometry = next(stream, None)
