@@ -39,7 +39,7 @@ def _run(project, renderer, size, smoothing):
 
         return call
 
-    animation._bone_synthesis = lambda style, options: timed("synthesis", make(style, options))
+    animation._bone_synthesis = lambda *args: timed("synthesis", make(*args))
     animation.smooth_frame = timed("smooth_frame", smooth)
     try:
         frames, fids, reused, strokes_seconds = walk_frames(project, renderer, size=size,

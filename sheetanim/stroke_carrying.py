@@ -26,7 +26,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -195,29 +194,10 @@ def carried_drawings(befores: Sequence[BoneStrokes], pose: FramePose, outline: F
         if drawing is None:
             drawing = out[before.bone] = BoneDrawing([], [], [], before.made_at, True,
                                                   before.made_count)
-        drawing.strokes.append(_moved(strokes[stroke_of[a]], points[a:b], pressure[a:b]))
+        drawing.strokes.append(strokes[stroke_of[a]].with_samples(points[a:b], pressure[a:b]))
         drawing.anchors.append(anchors[a:b])
         drawing.positions.append(at[a:b])
     return out
-
-
-_STROKE_CACHES = tuple(name for name, value in vars(Stroke).items()
-                       if isinstance(value, cached_property))
-
-
-def _moved(source: Stroke, points: np.ndarray, pressure: np.ndarray) -> Stroke:
-    """``source`` with new samples, without :class:`Stroke`'s checks: the points are moved
-    finite points and the pressures a slice of checked ones, and a carried frame builds some
-    60 strokes, where the checks would cost about 1 ms."""
-    stroke = object.__new__(Stroke)
-    fields = vars(stroke)
-    fields.update(vars(source))
-    for name in _STROKE_CACHES:
-        fields.pop(name, None)  # derived from the old samples
-    for name, value in (("points", points), ("pressure", pressure)):
-        value.setflags(write=False)  # views of this frame's arrays, which nothing else keeps
-        fields[name] = value
-    return stroke
 
 
 def _covered(drawings: Mapping[int, BoneDrawing], outline: FrameOutline,

@@ -322,8 +322,8 @@ def piece_stroke(boundary: np.ndarray, style: StrokeStyle, a: int, b: int, i: in
         m0 = np.minimum(m.astype(np.int64), b - a - 2)
         f = (m - m0)[:, None]
         points = points + push_weight_boundary * ((1.0 - f) * shift[m0] + f * shift[m0 + 1])
-    source = captured.stroke
-    return Stroke(points, source.pressure[keep], source.width, source.colour)
+    # Rigid motions and the push of checked samples: finite, so the checks are skipped.
+    return captured.stroke.with_samples(points, captured.stroke.pressure[keep])
 
 
 def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,

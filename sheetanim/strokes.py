@@ -73,6 +73,27 @@ class Stroke:
         """Arc length, pixels."""
         return float(np.linalg.norm(np.diff(self.points, axis=0), axis=1).sum())
 
+    def with_samples(self, points: np.ndarray, pressure: np.ndarray) -> Stroke:
+        """This stroke's width and colour on new samples, without the checks.
+
+        For samples sheetanim derives from a checked stroke (moved, pushed or cut: finite
+        points, a slice of its pressures), where the checks would cost more than the work: a
+        frame builds a hundred such strokes. The arrays are kept (made read-only), not copied.
+
+        Parameters
+        ----------
+        points : (m >= 2, 2) float64
+        pressure : (m,) float64
+        """
+        stroke = object.__new__(Stroke)
+        for name, value in (("points", points), ("pressure", pressure)):
+            value = np.asarray(value, dtype=np.float64)
+            value.setflags(write=False)
+            object.__setattr__(stroke, name, value)
+        object.__setattr__(stroke, "width", self.width)
+        object.__setattr__(stroke, "colour", self.colour)
+        return stroke
+
     def transformed(self, rotation: np.ndarray, translation: np.ndarray) -> Stroke:
         """The stroke moved rigidly: ``rotation (2, 2) @ p + translation (2,)``."""
         return Stroke(self.points @ np.asarray(rotation).T + translation, self.pressure,

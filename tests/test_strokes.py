@@ -52,3 +52,14 @@ def test_style_segment_wraps_round_the_contour():
     np.testing.assert_allclose(style.segment(captured)[:, 0], [8, 9, 0, 1])
     with pytest.raises(InputError):
         StrokeStyle(contour[:2], 1.0, ())
+
+
+def test_with_samples_keeps_width_and_colour_and_freezes():
+    stroke = Stroke(np.array([[0.0, 0.0], [4.0, 0.0], [8.0, 1.0]]), np.array([0.2, 0.5, 1.0]),
+                    3.0, (0.1, 0.2, 0.3, 0.9))
+    points = np.array([[1.0, 1.0], [5.0, 2.0]])
+    other = stroke.with_samples(points, stroke.pressure[1:])
+    assert other.width == 3.0 and np.array_equal(other.colour, stroke.colour)
+    assert np.array_equal(other.points, points) and other.pressure.tolist() == [0.5, 1.0]
+    assert other.length == pytest.approx(np.hypot(4, 1)) and stroke.length > other.length
+    assert not other.points.flags.writeable and not other.pressure.flags.writeable
