@@ -188,7 +188,7 @@ class FrameRenderer:
         On a closed, consistently wound mesh seen from outside, the first surface along any
         pixel's ray is a face entering the solid, so faces pointing away are never seen:
         culling them leaves every buffer as it was and halves software GL's triangle setup,
-        most of a pass (1024 px frame of the template: 12.0 -> 6.4 ms). Open or
+        a good part of a pass (a 1024 px frame of the example: 10.0 -> 8.2 ms). Open or
         inconsistently wound meshes, and cameras whose near plane cuts into the mesh's box,
         draw both sides.
         """
