@@ -230,11 +230,15 @@ class FrameCancelled(SheetanimError):
     """:func:`iter_animation_frames` stopped because its ``cancelled`` callback said so."""
 
 
+def _stop_if(cancelled: Callable[[], bool] | None) -> None:
+    if cancelled is not None and cancelled():
+        raise FrameCancelled("the frame was cancelled")
+
+
 def _bone_synthesis(style: StrokeStyle, options: Mapping,
                     cancelled: Callable[[], bool] | None = None):
     def synthesize(curves: Sequence[BoneCurve]) -> tuple[Stroke, ...]:
-        if cancelled is not None and cancelled():
-            raise FrameCancelled("the frame was cancelled")
+        _stop_if(cancelled)
         boundaries = sampled_boundaries(curves, style)
         if not boundaries:
             return ()
@@ -281,10 +285,6 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
     synthesize = (_bone_synthesis(job.style, job.synthesis_options, cancelled) if job.style
                   else None)
 
-    def check() -> None:
-        if cancelled is not None and cancelled():
-            raise FrameCancelled("the frame was cancelled")
-
     vertex_bones = job.mesh.vertex_bones
     size = job.size
     state = None
@@ -302,7 +302,7 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
             timings["geometry"] += t1 - t0
             if geometry is None:
                 break
-            check()
+            _stop_if(cancelled)
             f = geometry.frame
             if (f - job.frame_range[0]) % job.chunk_frames == 0:
                 state = None
@@ -327,7 +327,7 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
                                           by_bone)
             t2 = time.perf_counter()
             timings["strokes"] += t2 - t1
-            check()
+            _stop_if(cancelled)
             colour = None
             if job.colours is not None:
                 colour = smooth_colour_layer(geometry.buffers.colour)

@@ -169,28 +169,36 @@ def _render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path,
         report(layers.frame, layers.reused_bones, layers.drawn_bones)
 
 
-def _one_core_each() -> None:
-    """Keep a worker process to one thread per library: the workers already fill the cores,
-    and each library's own thread pool on top (Mesa llvmpipe's rasteriser, OpenCV, numba)
-    only adds contention. A user's explicit setting (environment) wins."""
-    os.environ.setdefault("LP_NUM_THREADS", "1")  # read when Mesa loads, after this
+@contextmanager
+def _one_thread_per_library() -> Iterator[None]:
+    """OpenCV and numba on one thread while export processes fill the cores (their own
+    thread pools on top only add contention); the previous settings come back after. A
+    user's explicit setting (environment) wins."""
     import cv2
     import numba
 
+    threads = cv2.getNumThreads(), numba.get_num_threads()
     if "OPENCV_NUM_THREADS" not in os.environ:
         cv2.setNumThreads(1)
     if "NUMBA_NUM_THREADS" not in os.environ:
         numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(threads[0])
+        numba.set_num_threads(threads[1])
 
 
 def _worker_main(job: AnimationJob, folder: str, options: ExportOptions, done: set[int],
                  tasks, results) -> None:
     """A worker process: its own renderer, chunks from ``tasks`` until a None."""
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-    _one_core_each()
+    # Mesa's rasteriser threads too (read when Mesa loads, after this); see
+    # _one_thread_per_library.
+    os.environ.setdefault("LP_NUM_THREADS", "1")
     timings: dict[str, float] = {}
     try:
-        with FrameRenderer() as renderer:
+        with _one_thread_per_library(), FrameRenderer() as renderer:
             while True:
                 index = tasks.get()
                 if index is None:
@@ -327,7 +335,7 @@ def _run_workers(job, folder, options, done, todo, workers, timings, finished,
                 return
 
     try:
-        with _sharing_the_cores():
+        with _one_thread_per_library():
             while True:
                 try:  # the tasks were all put before: empty means the workers took the rest
                     index = tasks.get(timeout=1.0)
@@ -352,23 +360,6 @@ def _run_workers(job, folder, options, done, todo, workers, timings, finished,
                 p.terminate()
         for p in procs:
             p.join(timeout=10)
-
-
-@contextmanager
-def _sharing_the_cores() -> Iterator[None]:
-    """OpenCV and numba on one thread in this process while workers run beside it (see
-    :func:`_one_core_each`); their settings are restored after."""
-    import cv2
-    import numba
-
-    threads = cv2.getNumThreads(), numba.get_num_threads()
-    cv2.setNumThreads(1)
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        cv2.setNumThreads(threads[0])
-        numba.set_num_threads(threads[1])
 
 
 def _assemble(job: AnimationJob, folder: Path, options: ExportOptions,

@@ -20,7 +20,7 @@ Records (:meth:`FrameDrawings.to_record`) are plain JSON for ``Project.extras``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -83,16 +83,8 @@ class FrameRedraw:
 
     @classmethod
     def from_record(cls, record: Any) -> FrameRedraw:
-        if not isinstance(record, Mapping):
-            raise InputError("expected a frame redraw object {frame, bones, bound}",
-                             argument="frame_drawings")
-        try:
-            return cls(record["frame"], record["bones"], BoundDetails.from_record(record["bound"]))
-        except InputError:
-            raise
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"expected a frame redraw record ({exc})",
-                             argument="frame_drawings") from exc
+        return _from_record(record, "frame redraw", "{frame, bones, bound}", lambda r: cls(
+            r["frame"], r["bones"], BoundDetails.from_record(r["bound"])))
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,16 +112,21 @@ class FrameDetail:
 
     @classmethod
     def from_record(cls, record: Any) -> FrameDetail:
-        if not isinstance(record, Mapping):
-            raise InputError("expected a frame detail object {frame, bound}",
-                             argument="frame_drawings")
-        try:
-            return cls(record["frame"], BoundDetails.from_record(record["bound"]))
-        except InputError:
-            raise
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"expected a frame detail record ({exc})",
-                             argument="frame_drawings") from exc
+        return _from_record(record, "frame detail", "{frame, bound}", lambda r: cls(
+            r["frame"], BoundDetails.from_record(r["bound"])))
+
+
+def _from_record(record: Any, what: str, keys: str, build: Callable[[Mapping], Any]):
+    """``build(record)``, with a malformed record reported as InputError naming ``what``."""
+    if not isinstance(record, Mapping):
+        raise InputError(f"expected a {what} object {keys}", argument="frame_drawings")
+    try:
+        return build(record)
+    except InputError:
+        raise
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"expected a {what} record ({exc})",
+                         argument="frame_drawings") from exc
 
 
 @dataclass(frozen=True, eq=False)

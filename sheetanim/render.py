@@ -89,7 +89,7 @@ class FrameRenderer:
         self._gl = GL
         self._closed = False
         self._framebuffers: dict[tuple[int, int], tuple[int, int, int, int]] = {}
-        self._mesh_key: tuple[int, int, int] | None = None
+        self._mesh_key: tuple | None = None
         self._face_bones_host: np.ndarray | None = None
         self._faces_host: np.ndarray | None = None
         self._program = self._build_program()
@@ -182,7 +182,8 @@ class FrameRenderer:
             gl.glDeleteShader(shader)
         return program
 
-    def _away_faces(self, faces: np.ndarray, vertices: np.ndarray, camera: Camera):
+    def _away_faces(self, topology: tuple, faces: np.ndarray, vertices: np.ndarray,
+                    camera: Camera):
         """GL_FRONT or GL_BACK: which winding faces away from the camera; None: draw both.
 
         On a closed, consistently wound mesh seen from outside, the first surface along any
@@ -192,10 +193,9 @@ class FrameRenderer:
         inconsistently wound meshes, and cameras whose near plane cuts into the mesh's box,
         draw both sides.
         """
-        key = (len(vertices), len(faces), hash(faces.tobytes()))
-        if key not in self._orientations:
-            self._orientations[key] = outward_winding(faces, vertices)
-        winding = self._orientations[key]
+        if topology not in self._orientations:
+            self._orientations[topology] = outward_winding(faces, vertices)
+        winding = self._orientations[topology]
         if winding == 0:
             return None
         lo, hi = vertices.min(axis=0), vertices.max(axis=0)
@@ -214,15 +214,15 @@ class FrameRenderer:
         return tuple(int(gl.glGetUniformLocation(program, name))
                      for name in ("world_to_camera", "projection", "face_bones"))
 
-    def _begin_pass(self, framebuffer: int, width: int, height: int, faces: np.ndarray,
-                    vertices: np.ndarray, camera: Camera) -> None:
+    def _begin_pass(self, framebuffer: int, width: int, height: int, topology: tuple,
+                    faces: np.ndarray, vertices: np.ndarray, camera: Camera) -> None:
         """Bind ``framebuffer`` with the state every pass shares: exact ids, no blending,
         and the faces pointing away from the camera culled where that cannot change the
         image (see :meth:`_away_faces`)."""
         gl = self._gl
         gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, framebuffer)
         gl.glViewport(0, 0, width, height)
-        away = self._away_faces(faces, vertices, camera)
+        away = self._away_faces(topology, faces, vertices, camera)
         if away is None:
             gl.glDisable(gl.GL_CULL_FACE)
         else:
@@ -296,9 +296,10 @@ class FrameRenderer:
         gl.glVertexAttribPointer(1, 4, gl.GL_FLOAT, gl.GL_FALSE, 16, ctypes.c_void_p(0))
         return self._painted_program
 
-    def _upload_topology(self, faces: np.ndarray, face_bones: np.ndarray, n_vertices: int):
+    def _upload_topology(self, faces: np.ndarray, face_bones: np.ndarray, n_vertices: int,
+                         topology: tuple):
         """Upload indices and per-face bones once per mesh; reused while they do not change."""
-        key = (n_vertices, len(faces), hash(faces.tobytes()) ^ hash(face_bones.tobytes()))
+        key = (*topology, hash(face_bones.tobytes()))
         if key == self._mesh_key:
             return
         gl = self._gl
@@ -357,9 +358,10 @@ class FrameRenderer:
         gl = self._gl
         self._platform.make_current()
         width, height = camera.width, camera.height
-        self._upload_topology(f, b, len(v))
+        topology = _topology_key(f, len(v))
+        self._upload_topology(f, b, len(v), topology)
         self._begin_pass(self._framebuffer(width, height, colours is not None), width, height,
-                         f, v, camera)
+                         topology, f, v, camera)
         depth = np.full((height, width), np.inf, dtype=np.float32)
         bone_ids = np.full((height, width), BACKGROUND_BONE, dtype=np.int16)
         rgba = None if colours is None else np.zeros((height, width, 4), dtype=np.uint8)
@@ -383,27 +385,36 @@ class FrameRenderer:
         gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self._bone_texture)
         gl.glUniform1i(loc_bones, 0)
         gl.glBindVertexArray(self._vao)
-        positions = np.ascontiguousarray(v, dtype=np.float32)
-        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._vbo)
-        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
+        self._upload_positions(self._vbo, v)
         gl.glDrawElements(gl.GL_TRIANGLES, self._index_count, gl.GL_UNSIGNED_INT,
                           ctypes.c_void_p(0))
         gl.glDisable(gl.GL_SCISSOR_TEST)
-        # Read the box straight into the full-size arrays: rows are `width` pixels apart.
-        gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
-        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, width)
-        gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT0)
-        gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RED, gl.GL_FLOAT,
-                        depth[y0:, x0:].ctypes.data)
-        gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT1)
-        gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RED_INTEGER, gl.GL_SHORT,
-                        bone_ids[y0:, x0:].ctypes.data)
+        targets = [(gl.GL_RED, gl.GL_FLOAT, depth), (gl.GL_RED_INTEGER, gl.GL_SHORT, bone_ids)]
         if rgba is not None:
-            gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT2)
-            gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE,
-                            rgba[y0:, x0:].ctypes.data)
-        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, 0)
+            targets.append((gl.GL_RGBA, gl.GL_UNSIGNED_BYTE, rgba))
+        self._read_box((x0, y0, x1, y1), targets)
         return FrameBuffers(depth, bone_ids, rgba)
+
+    def _read_box(self, box: tuple[int, int, int, int], targets) -> None:
+        """Read colour attachment k of the bound framebuffer into ``targets[k]``'s array
+        ``(format, type, array)``, only inside ``box``; ``None`` skips an attachment."""
+        gl = self._gl
+        x0, y0, x1, y1 = box
+        # Straight into the full-size arrays: their rows are the image width apart.
+        gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
+        for k, target in enumerate(targets):
+            if target is None:
+                continue
+            fmt, kind, array = target
+            gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, array.shape[1])
+            gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT0 + k)
+            gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, fmt, kind, array[y0:, x0:].ctypes.data)
+        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, 0)
+
+    def _upload_positions(self, vbo: int, vertices: np.ndarray) -> None:
+        positions = np.ascontiguousarray(vertices, dtype=np.float32)
+        self._gl.glBindBuffer(self._gl.GL_ARRAY_BUFFER, vbo)
+        self._gl.glBufferSubData(self._gl.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
 
     # ----------------------------------------------------------------- colour and face ids
 
@@ -452,8 +463,10 @@ class FrameRenderer:
                                                        COLOUR_FRAGMENT_SHADER)
             self._colour_vao = gl.glGenVertexArrays(1)
             self._colour_buffers = tuple(gl.glGenBuffers(3))
-        self._upload_colour_topology(f, len(v))
-        self._begin_pass(self._colour_framebuffer(width, height), width, height, f, v, camera)
+        topology = _topology_key(f, len(v))
+        self._upload_colour_topology(f, len(v), topology)
+        self._begin_pass(self._colour_framebuffer(width, height), width, height, topology, f,
+                         v, camera)
         rgba = np.zeros((height, width, 4), dtype=np.uint8)
         face_ids = np.full((height, width), BACKGROUND_FACE, dtype=np.int32)
         x0, y0, x1, y1 = screen_box(v, camera)
@@ -470,9 +483,7 @@ class FrameRenderer:
                               gl.glGetUniformLocation(program, "projection"), camera)
         gl.glBindVertexArray(self._colour_vao)
         vbo, cbo, _ = self._colour_buffers
-        positions = np.ascontiguousarray(v, dtype=np.float32)
-        gl.glBindBuffer(gl.GL_ARRAY_BUFFER, vbo)
-        gl.glBufferSubData(gl.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
+        self._upload_positions(vbo, v)
         if colours is None:
             gl.glDisableVertexAttribArray(1)
             gl.glVertexAttrib4f(1, 0.0, 0.0, 0.0, 0.0)
@@ -484,16 +495,9 @@ class FrameRenderer:
         gl.glDrawElements(gl.GL_TRIANGLES, self._colour_index_count, gl.GL_UNSIGNED_INT,
                           ctypes.c_void_p(0))
         gl.glDisable(gl.GL_SCISSOR_TEST)
-        gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
-        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, width)
-        if colours is not None:
-            gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT0)
-            gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE,
-                            rgba[y0:, x0:].ctypes.data)
-        gl.glReadBuffer(gl.GL_COLOR_ATTACHMENT1)
-        gl.glReadPixels(x0, y0, x1 - x0, y1 - y0, gl.GL_RED_INTEGER, gl.GL_INT,
-                        face_ids[y0:, x0:].ctypes.data)
-        gl.glPixelStorei(gl.GL_PACK_ROW_LENGTH, 0)
+        self._read_box((x0, y0, x1, y1), [
+            None if colours is None else (gl.GL_RGBA, gl.GL_UNSIGNED_BYTE, rgba),
+            (gl.GL_RED_INTEGER, gl.GL_INT, face_ids)])
         return rgba, face_ids
 
     def _colour_framebuffer(self, width: int, height: int) -> int:
@@ -504,8 +508,9 @@ class FrameRenderer:
                 width, height, (gl.GL_RGBA8, gl.GL_R32I))
         return self._colour_framebuffers[key][0]
 
-    def _upload_colour_topology(self, faces: np.ndarray, n_vertices: int) -> None:
-        key = (n_vertices, len(faces), hash(faces.tobytes()))
+    def _upload_colour_topology(self, faces: np.ndarray, n_vertices: int,
+                                topology: tuple) -> None:
+        key = topology
         if key == self._colour_key:
             return
         gl = self._gl
@@ -524,3 +529,8 @@ class FrameRenderer:
                                      ctypes.c_void_p(0))
         self._colour_index_count = indices.size
         self._colour_key = key
+
+
+def _topology_key(faces: np.ndarray, n_vertices: int) -> tuple[int, int, int]:
+    """Identifies a mesh's faces (hashed once per pass; uploads and winding are cached by it)."""
+    return n_vertices, len(faces), hash(np.ascontiguousarray(faces).tobytes())

@@ -114,17 +114,6 @@ def frame_curves(scene: PreviewScene, frame: int, view: FrameView, renderer: Fra
     return extract_bone_curves(buffers)
 
 
-def curve_strokes(curves: FrameCurves, width: float = 2.0) -> tuple[Stroke, ...]:
-    """Bone curves as plain strokes (closed curves repeat their first point)."""
-    colour = tuple(c / 255.0 for c in LINE_INK) + (1.0,)
-    out = []
-    for curve in curves:
-        points = np.vstack([curve.points, curve.points[:1]]) if curve.closed else curve.points
-        if len(points) >= 2:
-            out.append(Stroke.from_points(points, width, colour))
-    return tuple(out)
-
-
 def draw_curves(curves: FrameCurves, size: int) -> np.ndarray:
     """(size, size, 3) uint8: bone curves as dark lines on white."""
     colours = np.tile(np.array(LINE_INK, np.uint8), (max(c.bone for c in curves) + 1, 1)) \
