@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sheetanim.blas_threads import one_blas_thread
 from sheetanim.bone_curves import FrameCurves, extract_bone_curves
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
@@ -94,6 +95,8 @@ def iter_frame_geometry(
         raise InputError(f"frames must lie in 0..{motion.frames - 1}", argument="frames")
     own = renderer is None
     renderer = FrameRenderer() if own else renderer
+    if pipelined:
+        one_blas_thread()  # the curve thread and this one both multiply large arrays
     pool = ThreadPoolExecutor(max_workers=1) if pipelined else None
     pending: tuple[int, Camera, np.ndarray, FrameBuffers, Future | FrameCurves] | None = None
     try:

@@ -12,6 +12,7 @@ from PySide6.QtWidgets import (
     QSplitter,
 )
 
+from sheetanim.blas_threads import one_blas_thread
 from sheetanim_gui.document import Document
 from sheetanim_gui.export import ExportSource, document_source
 from sheetanim_gui.export_dialog import ExportDialog
@@ -33,6 +34,8 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
     def __init__(self, settings: QSettings | None = None, recovery: Recovery | None = None,
                  autosave_seconds: float = AUTOSAVE_SECONDS) -> None:
         super().__init__()
+        # The preview's two threads and the background jobs all run numpy at once.
+        one_blas_thread()
         self.settings = settings or QSettings("sheetanim", "sheetanim-gui")
         self.recovery = recovery or Recovery()
         self.doc = Document(self)
