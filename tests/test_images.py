@@ -8,8 +8,8 @@ from sheetanim.errors import InputError
 from sheetanim.io.images import encode_png, write_png
 
 
-@pytest.mark.parametrize("shape", [(31, 17), (31, 17, 3), (31, 17, 4)])
-@pytest.mark.parametrize("level", [0, 1, 6, 9])
+@pytest.mark.parametrize("shape", [(31, 17), (31, 17, 3), (31, 17, 4), (1, 5, 4), (6, 1)])
+@pytest.mark.parametrize("level", [0, 1, 3])
 def test_round_trip_is_lossless(tmp_path, shape, level):
     image = np.random.default_rng(level).integers(0, 256, shape, dtype=np.uint8)
     path = tmp_path / "frame.png"
@@ -26,6 +26,11 @@ def test_transparent_frame_compresses_and_keeps_alpha(tmp_path):
     data = encode_png(frame)
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) < frame.nbytes / 50
     np.testing.assert_array_equal(iio.imread(data, extension=".png"), frame)
+    # libpng (as Krita, Inkscape and OpenToonz read it) through OpenCV, which also checks CRCs
+    import cv2
+
+    back = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    np.testing.assert_array_equal(cv2.cvtColor(back, cv2.COLOR_BGRA2RGBA), frame)
 
 
 def test_bad_input_names_the_file(tmp_path):
@@ -35,6 +40,6 @@ def test_bad_input_names_the_file(tmp_path):
     assert "x.png" in str(info.value)
     with pytest.raises(InputError, match="uint8"):
         write_png(path, np.zeros((4, 4, 2), np.uint8))
-    with pytest.raises(InputError, match="zlib"):
-        write_png(path, np.zeros((4, 4), np.uint8), compress_level=10)
+    with pytest.raises(InputError, match="compression level"):
+        write_png(path, np.zeros((4, 4), np.uint8), compress_level=4)
     assert not path.exists()

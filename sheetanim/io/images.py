@@ -3,33 +3,52 @@
 from __future__ import annotations
 
 import os
+import struct
+import zlib
 
-import cv2
 import numpy as np
+from isal import isal_zlib
 
-from sheetanim.errors import InputError, SheetanimError
+from sheetanim.errors import InputError
 from sheetanim.io.atomic import atomic_path
+
+
+# PNG's colour type by channel count: grey, RGB, RGBA (8 bits each).
+_COLOUR_TYPES = {1: 0, 3: 2, 4: 6}
+_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _chunk(tag: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
 
 
 def encode_png(image: np.ndarray, *, compress_level: int = 1) -> bytes:
     """PNG file bytes of a uint8 grey, RGB or RGBA image.
 
-    libpng through OpenCV with the "up" row filter and zlib's run-length strategy: on
-    animation frames (a figure on a transparent field) that is ~2.5x faster than libpng's
-    adaptive filters with zlib's default strategy, and the file is ~20% smaller (1024 px
-    frame: 12 ms, 89 kB against 23 ms, 116 kB). PNG stays lossless either way.
+    Every row gets PNG's "up" filter (the difference to the row above: an animation frame is
+    a figure on a flat field, so most of it becomes zeros) and the stream is deflated by
+    ISA-L's igzip (python-isal). libpng, as OpenCV and imageio use it, has only zlib's deflate:
+    on 1024 px animation frames igzip at level 1 takes 3.7 ms where libpng with its fastest
+    settings (up filter, zlib's RLE strategy, level 1) takes 10.5 ms, for files of 120 kB
+    against 95 kB. The chunks are written here because no library pairs PNG with igzip.
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, 3) or (H, W, 4) uint8
+    compress_level : int
+        igzip level 0-3 (higher levels are slower and barely smaller on frames).
     """
     image = np.ascontiguousarray(image)
-    if image.ndim == 3:
-        image = cv2.cvtColor(image, cv2.COLOR_RGBA2BGRA if image.shape[2] == 4
-                             else cv2.COLOR_RGB2BGR)
-    ok, data = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, int(compress_level),
-                                            cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP,
-                                            cv2.IMWRITE_PNG_STRATEGY,
-                                            cv2.IMWRITE_PNG_STRATEGY_RLE])
-    if not ok:
-        raise SheetanimError("OpenCV could not encode the image as PNG")
-    return data.tobytes()
+    height, width = image.shape[:2]
+    channels = 1 if image.ndim == 2 else image.shape[2]
+    rows = image.reshape(height, width * channels)
+    filtered = np.empty((height, width * channels + 1), np.uint8)
+    filtered[:, 0] = 2  # "up"
+    filtered[0, 1:] = rows[0]  # the first row's "above" is zeros
+    np.subtract(rows[1:], rows[:-1], out=filtered[1:, 1:])  # modulo 256, as PNG wants
+    header = struct.pack(">IIBBBBB", width, height, 8, _COLOUR_TYPES[channels], 0, 0, 0)
+    data = isal_zlib.compress(filtered.data, int(compress_level))
+    return _SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", data) + _chunk(b"IEND", b"")
 
 
 def write_png(path: str | os.PathLike, image: np.ndarray, *, compress_level: int = 1) -> None:
@@ -41,15 +60,15 @@ def write_png(path: str | os.PathLike, image: np.ndarray, *, compress_level: int
     image : (H, W) or (H, W, 3) or (H, W, 4) uint8
         Grey, RGB or RGBA.
     compress_level : int
-        zlib level 0-9 (see :func:`encode_png`).
+        0-3 (see :func:`encode_png`).
     """
     image = np.asarray(image)
     if image.dtype != np.uint8 or image.ndim not in (2, 3) or (
             image.ndim == 3 and image.shape[2] not in (3, 4)):
         raise InputError(f"expected a uint8 grey, RGB or RGBA image, got {image.dtype} "
                          f"{image.shape}", argument="image", path=path)
-    if not (isinstance(compress_level, int | np.integer) and 0 <= compress_level <= 9):
-        raise InputError(f"expected a zlib level 0..9, got {compress_level!r}",
+    if not (isinstance(compress_level, int | np.integer) and 0 <= compress_level <= 3):
+        raise InputError(f"expected a compression level 0..3, got {compress_level!r}",
                          argument="compress_level", path=path)
     data = encode_png(image, compress_level=int(compress_level))
     with atomic_path(path, suffix=".png") as tmp:
