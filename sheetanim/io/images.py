@@ -12,7 +12,6 @@ from isal import isal_zlib
 from sheetanim.errors import InputError
 from sheetanim.io.atomic import atomic_path
 
-
 # PNG's colour type by channel count: grey, RGB, RGBA (8 bits each).
 _COLOUR_TYPES = {1: 0, 3: 2, 4: 6}
 _SIGNATURE = b"\x89PNG\r\n\x1a\n"
