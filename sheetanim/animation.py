@@ -13,8 +13,8 @@ Stages are plain functions of the frame's geometry, each optional:
 * lines: the style's strokes synthesized per bone (:mod:`sheetanim.stroke_synthesis`) with
   temporal smoothing (:mod:`sheetanim.temporal_smoothing`), or without a style the bone curves
   themselves as plain strokes;
-* colour: the posed figure filled from the vertex colours
-  (:func:`sheetanim.colour_transfer.smooth_colour_layer` over the render pass's colour buffer);
+* colour: the posed figure filled from the vertex colours (smoothed on the mesh at set-up,
+  :func:`sheetanim.colour_transfer.smooth_vertex_colours`), the render pass's colour buffer;
 * details: bound detail strokes placed and depth-tested
   (:func:`sheetanim.details.place_details`).
 
@@ -35,7 +35,7 @@ import numpy as np
 from sheetanim.bone_curves import BoneCurve
 from sheetanim.camera import Camera
 from sheetanim.camera_paths import CameraPath, camera_for_frame
-from sheetanim.colour_transfer import VertexColours, smooth_colour_layer
+from sheetanim.colour_transfer import VertexColours
 from sheetanim.details import BoundDetails, place_details
 from sheetanim.errors import InputError, SheetanimError
 from sheetanim.frame_geometry import FrameGeometry, iter_frame_geometry
@@ -328,9 +328,8 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
             t2 = time.perf_counter()
             timings["strokes"] += t2 - t1
             _stop_if(cancelled)
-            colour = None
-            if job.colours is not None:
-                colour = smooth_colour_layer(geometry.buffers.colour)
+            # The fill is the bone pass's colour buffer: smoothed on the mesh at set-up.
+            colour = geometry.buffers.colour if job.colours is not None else None
             t3 = time.perf_counter()
             timings["colour"] += t3 - t2
             detail_strokes: tuple[Stroke, ...] = ()

@@ -21,7 +21,11 @@ import numpy as np
 
 from sheetanim.animation import AnimationJob, scaled_style
 from sheetanim.camera_paths import CameraPath
-from sheetanim.colour_transfer import colour_from_sheet, project_vertex_colours
+from sheetanim.colour_transfer import (
+    colour_from_sheet,
+    project_vertex_colours,
+    smooth_vertex_colours,
+)
 from sheetanim.details import BoundDetails, bind_details
 from sheetanim.errors import InputError
 from sheetanim.frame_redraws import EXTRAS_KEY, FrameDrawings
@@ -167,7 +171,8 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
     colours = None
     if colour and sheet_image is not None:
         layers = colour_from_sheet(sheet_image, project.views)
-        colours = project_vertex_colours(mesh, poses, layers, renderer)
+        colours = smooth_vertex_colours(project_vertex_colours(mesh, poses, layers, renderer),
+                                        mesh)
     detail_sets = list(project_strokes(project, "details").items()) + list(details)
     if style_at_sheet is not None and style_at_sheet.details:
         detail_sets.append(("front", list(style_at_sheet.details)))

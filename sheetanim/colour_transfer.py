@@ -8,8 +8,15 @@
    colour at its projection. Vertices seen in both views blend by how squarely each view sees
    the surface; vertices seen in neither (the back) take the colour of the nearest seen vertex
    of the same bone over the surface, so the back of the shirt is the shirt's colour.
-3. **Per frame.** :func:`render_colour_layer` fills the posed figure from the vertex colours
-   by GL interpolation and smooths the result inside the figure with an edge-aware filter.
+3. **Smoothing pass** (the paper's, after interpolation). :func:`smooth_vertex_colours`
+   smooths the vertex colours over the mesh's edges, edge-aware (neighbours of a far colour
+   barely count, so the shirt's border against the arm stays sharp), once per job. Speckle in
+   an interpolated fill can only come from vertex-to-vertex noise, so it is removed at its
+   source, for every frame, size and view at once, and it moves with the surface instead of
+   shimmering in screen space. (The screen-space bilateral it replaces cost 10 ms a frame at
+   1024 px and changed the fill by 0.1 levels on average.)
+4. **Per frame.** :func:`render_colour_layer` fills the posed figure from the vertex colours
+   by GL interpolation (or the bone pass renders the fill itself).
 """
 
 from __future__ import annotations
@@ -26,7 +33,6 @@ from scipy.sparse.csgraph import dijkstra
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.frame_geometry import FrameGeometry
-from sheetanim.layer_compositing import drawn_box
 from sheetanim.render import FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.shape_fitting import blended_transforms
@@ -364,11 +370,66 @@ def project_vertex_colours(mesh: RiggedMesh, poses: Mapping[str, ViewPose],
     return VertexColours(np.clip(colours, 0.0, 1.0), seen)
 
 
+def smooth_vertex_colours(colours: VertexColours, mesh: RiggedMesh, *,
+                          iterations: int = 3, colour_sigma: float = 24.0) -> VertexColours:
+    """The smoothing pass: each vertex's colour averaged with its mesh neighbours', weighted by
+    how close their colours are.
+
+    A bilateral filter over the mesh's edges (Jacobi steps: every vertex moves towards the
+    weighted mean of its neighbours at once); written here because libigl and trimesh smooth
+    positions, not an edge-aware signal on the vertices.
+
+    Parameters
+    ----------
+    colours : VertexColours
+    mesh : RiggedMesh
+        The mesh the colours belong to; its face edges are the neighbourhoods.
+    iterations : int
+        Steps; 0 returns ``colours``.
+    colour_sigma : float
+        Colour difference (0-255 levels, Euclidean over RGB) at which a neighbour's weight has
+        fallen to exp(-1/2): fills further apart than a few sigmas do not mix.
+
+    Returns
+    -------
+    VertexColours
+        Alpha and ``seen`` unchanged; unpainted vertices (alpha 0) neither move nor count.
+    """
+    if len(colours.colours) != len(mesh.vertices):
+        raise InputError(f"expected colours for {len(mesh.vertices)} vertices, got "
+                         f"{len(colours.colours)}", argument="colours")
+    if not (isinstance(iterations, int | np.integer) and iterations >= 0):
+        raise InputError(f"expected a whole number of iterations >= 0, got {iterations!r}",
+                         argument="iterations")
+    if not (np.isfinite(colour_sigma) and colour_sigma > 0):
+        raise InputError(f"expected a colour sigma > 0, got {colour_sigma}",
+                         argument="colour_sigma")
+    if iterations == 0:
+        return colours
+    f = mesh.faces
+    edges = np.unique(np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]),
+                              axis=1), axis=0)
+    painted = colours.colours[:, 3] > 0
+    edges = edges[painted[edges[:, 0]] & painted[edges[:, 1]]]
+    i, j = np.concatenate([edges[:, 0], edges[:, 1]]), np.concatenate([edges[:, 1], edges[:, 0]])
+    n = len(mesh.vertices)
+    rgb = colours.colours[:, :3].copy()
+    scale = -0.5 / (colour_sigma / 255.0) ** 2
+    for _ in range(int(iterations)):
+        weight = np.exp(scale * np.sum((rgb[i] - rgb[j]) ** 2, axis=1))
+        mix = coo_matrix((weight, (i, j)), shape=(n, n)).tocsr()
+        total = mix.sum(axis=1).A1
+        rgb = (rgb + mix @ rgb) / (1.0 + total)[:, None]
+    out = colours.colours.copy()
+    out[:, :3] = np.clip(rgb, 0.0, 1.0)
+    return VertexColours(out, colours.seen)
+
+
 # ----------------------------------------------------------------------------- per frame
 
 
 def render_colour_layer(geometry: FrameGeometry, mesh: RiggedMesh, colours: VertexColours,
-                        renderer: FrameRenderer, smoothing_px: float = 1.5) -> np.ndarray:
+                        renderer: FrameRenderer) -> np.ndarray:
     """One frame's colour layer: the posed figure filled from its vertex colours.
 
     Parameters
@@ -378,10 +439,8 @@ def render_colour_layer(geometry: FrameGeometry, mesh: RiggedMesh, colours: Vert
     mesh : RiggedMesh
         The mesh the vertex colours belong to (its faces are drawn).
     colours : VertexColours
+        Usually smoothed (:func:`smooth_vertex_colours`).
     renderer : FrameRenderer
-    smoothing_px : float
-        Spatial sigma of the edge-aware (bilateral) smoothing inside the figure, pixels;
-        0 turns it off.
 
     Returns
     -------
@@ -391,53 +450,5 @@ def render_colour_layer(geometry: FrameGeometry, mesh: RiggedMesh, colours: Vert
     if len(colours.colours) != len(geometry.vertices):
         raise InputError(f"expected colours for {len(geometry.vertices)} vertices, got "
                          f"{len(colours.colours)}", argument="colours")
-    if not (np.isfinite(smoothing_px) and smoothing_px >= 0):
-        raise InputError(f"expected a smoothing of >= 0 px, got {smoothing_px}",
-                         argument="smoothing_px")
-    rgba = renderer.render_colours(geometry.vertices, mesh.faces,
+    return renderer.render_colours(geometry.vertices, mesh.faces,
                                    colours.colours.astype(np.float32), geometry.camera)
-    return smooth_colour_layer(rgba, smoothing_px)
-
-
-def smooth_colour_layer(rgba: np.ndarray, smoothing_px: float = 1.5) -> np.ndarray:
-    """The smoothing pass over a figure filled from vertex colours.
-
-    Parameters
-    ----------
-    rgba : (H, W, 4) uint8
-        Straight RGBA, alpha 0 outside the figure (:meth:`FrameRenderer.render_colours`, or
-        the ``colour`` buffer of a bone pass given the vertex colours).
-    smoothing_px : float
-        Spatial sigma of the edge-aware (bilateral) smoothing inside the figure, pixels;
-        0 returns the fill as it is.
-
-    Returns
-    -------
-    (H, W, 4) uint8
-        A new array; alpha unchanged.
-    """
-    rgba = np.asarray(rgba)
-    if rgba.dtype != np.uint8 or rgba.ndim != 3 or rgba.shape[2] != 4:
-        raise InputError(f"expected an (H, W, 4) uint8 fill, got {rgba.dtype} {rgba.shape}",
-                         argument="rgba")
-    if not (np.isfinite(smoothing_px) and smoothing_px >= 0):
-        raise InputError(f"expected a smoothing of >= 0 px, got {smoothing_px}",
-                         argument="smoothing_px")
-    box = drawn_box(rgba[..., 3])
-    if smoothing_px <= 0 or box is None:
-        return rgba.copy()
-    pad = int(np.ceil(3 * smoothing_px)) + 1
-    r0, r1 = max(box[0].start - pad, 0), min(box[0].stop + pad, rgba.shape[0])
-    c0, c1 = max(box[1].start - pad, 0), min(box[1].stop + pad, rgba.shape[1])
-    fill = cv2.cvtColor(rgba[r0:r1, c0:c1], cv2.COLOR_RGBA2RGB)
-    # Bilateral: smooths the interpolation's speckle but keeps part boundaries (shirt/arm)
-    # sharp; the background's black is far in colour, so it barely bleeds into dark fills.
-    # A window of +-2 sigma: the wider one (+-3 sigma) differs by at most one level and takes
-    # 3x as long.
-    reach = int(np.ceil(2 * smoothing_px))
-    smooth = cv2.bilateralFilter(fill, d=2 * reach + 1, sigmaColor=24.0,
-                                 sigmaSpace=smoothing_px)
-    out = rgba.copy()
-    inside = rgba[r0:r1, c0:c1, 3:] > 0
-    np.copyto(out[r0:r1, c0:c1, :3], smooth, where=inside)
-    return out

@@ -14,7 +14,7 @@ from sheetanim.colour_transfer import (
     line_mask,
     project_vertex_colours,
     render_colour_layer,
-    smooth_colour_layer,
+    smooth_vertex_colours,
 )
 from sheetanim.default_motions import default_motion
 from sheetanim.errors import InputError
@@ -157,31 +157,49 @@ def test_unpainted_layers_leave_the_mesh_uncoloured(hero, renderer):
     assert np.mean(_region(painted.colours[:, :3] * 255) == "shirt") > 0.99
 
 
-def test_walk_frame_colour_layer_and_smoothing(hero, both, renderer):
+def test_walk_frame_colour_layer(hero, both, renderer):
     mesh = hero[2].mesh
     walk = default_motion("walk", mesh.skeleton)
     posed = skin(mesh, walk.rotations[8], walk.root_positions[8])
     cam = Camera.framing(posed, 30, 5, 256, 256)
     geometry = next(iter_frame_geometry(mesh, walk, cam, frames=[8], renderer=renderer))
-    sharp = render_colour_layer(geometry, mesh, both, renderer, smoothing_px=0)
-    smooth = render_colour_layer(geometry, mesh, both, renderer)
+    layer = render_colour_layer(geometry, mesh, both, renderer)
     mask = geometry.buffers.mask
-    np.testing.assert_array_equal(smooth[..., 3] > 0, mask)
-    np.testing.assert_array_equal(smooth[~mask], sharp[~mask])
-    assert np.any(smooth[mask] != sharp[mask])
+    np.testing.assert_array_equal(layer[..., 3] > 0, mask)
+    assert not layer[~mask].any()
     sk = mesh.skeleton
     for bone, region in (("chest", "shirt"), ("right_hip", "trousers")):
         pixels = geometry.buffers.bone_ids == sk.index(bone)
-        assert np.mean(_region(smooth[pixels][:, :3]) == region) > 0.9
+        assert np.mean(_region(layer[pixels][:, :3]) == region) > 0.9
     # The fill rendered in the geometry pass itself gives the same layer.
     painted = next(iter_frame_geometry(mesh, walk, cam, frames=[8], renderer=renderer,
                                        vertex_colours=both.colours.astype(np.float32)))
-    np.testing.assert_array_equal(smooth_colour_layer(painted.buffers.colour), smooth)
-    np.testing.assert_array_equal(smooth_colour_layer(painted.buffers.colour, 0), sharp)
-    with pytest.raises(InputError, match="uint8"):
-        smooth_colour_layer(sharp[..., :3])
-    with pytest.raises(InputError, match="smoothing"):
-        smooth_colour_layer(sharp, -1.0)
+    np.testing.assert_array_equal(painted.buffers.colour, layer)
+
+
+def test_smoothing_pass_removes_vertex_noise_and_keeps_part_borders(hero, both):
+    mesh = hero[2].mesh
+    noisy = both.colours.copy()
+    noisy[:, :3] += np.random.default_rng(3).normal(0.0, 6.0 / 255, (len(noisy), 3))
+    noisy = VertexColours(np.clip(noisy, 0, 1), both.seen)
+    smooth = smooth_vertex_colours(noisy, mesh)
+    regions = _region(both.colours[:, :3] * 255)
+    for name in ("shirt", "trousers", "skin"):
+        part = regions == name
+        before = np.std(noisy.colours[part, :3] - both.colours[part, :3])
+        after = np.std(smooth.colours[part, :3] - both.colours[part, :3])
+        assert after < before / 2, (name, before, after)
+    # Borders stay: vertices keep their part (a plain average would blur shirt into skin).
+    assert np.mean(_region(smooth.colours[:, :3] * 255) == regions) > 0.99
+    np.testing.assert_array_equal(smooth.colours[:, 3], both.colours[:, 3])
+    np.testing.assert_array_equal(smooth.seen, both.seen)
+    assert smooth_vertex_colours(noisy, mesh, iterations=0) is noisy
+    with pytest.raises(InputError, match="iterations"):
+        smooth_vertex_colours(noisy, mesh, iterations=-1)
+    with pytest.raises(InputError, match="sigma"):
+        smooth_vertex_colours(noisy, mesh, colour_sigma=0.0)
+    with pytest.raises(InputError, match="vertices"):
+        smooth_vertex_colours(VertexColours(noisy.colours[:10], noisy.seen[:10]), mesh)
 
 
 def test_bad_input(hero, both, renderer):
