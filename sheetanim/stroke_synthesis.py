@@ -182,14 +182,18 @@ class ContourWindows:
     window once. Of the placements ``(i, j)`` a window stands for, the first in drawing
     order that may replace a part (:func:`window_usable`) is the one (3) chooses.
 
+    Columns are contour starts in decreasing reach (``order``), so the windows that reach a
+    length are a prefix of the columns and the kernel's loops skip the rest.
+
     Parameters
     ----------
-    relative : (m + longest, 2) float64
-        Contour samples (repeated past the end, so windows wrap) relative to the contour's
-        first sample.
+    order : (m,) int64
+        Contour start of each column.
+    steps_x, steps_y : (longest + 1, m) float64
+        Per length L, the window's L-th sample relative to its first.
     sum_x, sum_y : (longest + 1, m) float64
-        Per length L and contour start c, the window's coordinate sums, relative to its first
-        sample (small numbers: the raw-sum formulas' cancellation stays harmless).
+        Per length L, the window's coordinate sums, relative to its first sample (small
+        numbers: the raw-sum formulas' cancellation stays harmless).
     moment : (longest + 1, m) float64
         Its centred second moment where some placement may use it, else ``inf``.
     fit_moment : (longest + 1, m) float64
@@ -199,23 +203,44 @@ class ContourWindows:
         First usable placement: global segment sample ``g`` (``segment_offsets[i] + j``),
         -1 where none.
     reach : (m,) int64
-        Longest window from c inside some segment.
+        Longest window from the column's start inside some segment (non-increasing).
+    alive : (longest + 2,) int64
+        Per length L, how many columns reach it (``reach >= L``).
+    column : (m,) int64
+        Column of each contour start (the inverse of ``order``).
     """
 
-    relative: np.ndarray
+    order: np.ndarray
+    steps_x: np.ndarray
+    steps_y: np.ndarray
     sum_x: np.ndarray
     sum_y: np.ndarray
     moment: np.ndarray
     fit_moment: np.ndarray
     placement: np.ndarray
     reach: np.ndarray
+    alive: np.ndarray
+    column: np.ndarray
 
     @classmethod
     def from_tables(cls, tables: SynthesisTables) -> ContourWindows:
         m = int(tables.contour_samples)
+        window = int(tables.longest)
         starts = np.asarray(tables.segment_starts, dtype=np.int64)
-        return cls(*contour_windows(tables.contour_points, m, starts, tables.segment_offsets,
-                                     tables.sample_counts, tables.longest))
+        relative, sx, sy, moment, fit, placement, reach = contour_windows(
+            tables.contour_points, m, starts, tables.segment_offsets, tables.sample_counts,
+            window)
+        order = np.argsort(-reach, kind="stable")
+        lengths = np.arange(window + 1)[:, None]
+        ends = np.maximum(order[None, :] + lengths - 1, 0)
+        steps_x = relative[ends, 0] - relative[order, 0][None, :]
+        steps_y = relative[ends, 1] - relative[order, 1][None, :]
+        steps_x[0] = steps_y[0] = 0.0
+        alive = np.array([np.count_nonzero(reach >= length) for length in range(window + 2)],
+                         dtype=np.int64)
+        columns = [np.ascontiguousarray(a[:, order]) for a in (sx, sy, moment, fit, placement)]
+        return cls(order, np.ascontiguousarray(steps_x), np.ascontiguousarray(steps_y),
+                   *columns, np.ascontiguousarray(reach[order]), alive, np.argsort(order))
 
 
 def sample_penalty(break_penalty: float, spacing: float) -> float:
@@ -357,9 +382,9 @@ def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
     n = len(boundary)
     best = np.full((n, window + 1), np.inf)
     arg = np.full((n, window + 1), -1, np.int64)
-    window_costs(boundary, w.relative, w.sum_x, w.sum_y, w.moment, w.fit_moment,
-                  w.placement, w.reach, window, lmin, tables.overlap, float(break_penalty),
-                  best, arg)
+    window_costs(boundary, w.steps_x, w.steps_y, w.sum_x, w.sum_y, w.moment, w.fit_moment,
+                 w.placement, w.reach, w.alive, w.column, w.order, window, lmin, tables.overlap,
+                 float(break_penalty), best, arg)
     cost, start = chain_costs(best, window, lmin, tables.overlap, float(break_penalty))
     if not np.isfinite(cost[n]):
         raise SheetanimError(f"no chain of captured strokes covers this {n}-sample boundary")

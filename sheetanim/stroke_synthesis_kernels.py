@@ -24,8 +24,13 @@ import numba
 import numpy as np
 
 DENSE_SURVIVOR_SHARE = 0.3
-"""The dense loop gives way to the survivor list once fewer than this share of the contour's
-windows stay alive (a list entry costs several dense ones: gathers and branches)."""
+"""The dense loop gives way to the survivor list once fewer than this share of the windows
+that reach the next length stay alive (a list entry costs several dense ones: gathers and
+branches)."""
+
+SURVIVOR_TEST_EVERY = 4
+"""The dense phase counts survivors every this many lengths: on body contours with the
+bundled styles few windows drop out early, and each count is a pass with gathers."""
 
 
 @numba.njit(cache=True, nogil=True)
@@ -85,34 +90,39 @@ def _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound):
 
 
 @numba.njit(cache=True, nogil=True)
-def _least(values, m):
-    """Least of ``values[:m]`` (eight running minima, so the loop vectorises; min is exact in
-    any order)."""
-    l0 = l1 = l2 = l3 = l4 = l5 = l6 = l7 = np.inf
-    c = 0
-    while c + 8 <= m:
-        l0 = min(l0, values[c])
-        l1 = min(l1, values[c + 1])
-        l2 = min(l2, values[c + 2])
-        l3 = min(l3, values[c + 3])
-        l4 = min(l4, values[c + 4])
-        l5 = min(l5, values[c + 5])
-        l6 = min(l6, values[c + 6])
-        l7 = min(l7, values[c + 7])
-        c += 8
-    while c < m:
-        l0 = min(l0, values[c])
-        c += 1
-    return min(min(min(l0, l1), min(l2, l3)), min(min(l4, l5), min(l6, l7)))
+def _residual(spread, moment, dt, cr, wx, wy, sbx, sby, inv):
+    """Equation (3)'s residual from a window's running sums (one formula for every phase, so
+    every phase computes the same floats)."""
+    d = dt - (wx * sbx + wy * sby) * inv
+    x = cr - (wx * sby - wy * sbx) * inv
+    root = 2.0 * np.sqrt(d * d + x * x)
+    return max(spread + moment - root, 0.0), root
 
 
 @numba.njit(cache=True, nogil=True)
-def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, overlap,
-                 penalty, best, arg, survivor_share=DENSE_SURVIVOR_SHARE):
+def _reference(spread, wm, full_dot, full_cross, step_x, step_y, wx, wy, bx, by, sbx, sby, inv,
+               c):
+    """Residual of window c at this length before the dense pass updates its sums (inf where
+    no placement may use it)."""
+    if wm[c] == np.inf:
+        return np.inf
+    r, _ = _residual(spread, wm[c], full_dot[c] + (step_x[c] * bx + step_y[c] * by),
+                     full_cross[c] + (step_x[c] * by - step_y[c] * bx), wx[c], wy[c], sbx, sby,
+                     inv)
+    return r
+
+
+@numba.njit(cache=True, nogil=True)
+def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, alive, column,
+                 order, window, lmin, overlap, penalty, best, arg,
+                 survivor_share=DENSE_SURVIVOR_SHARE, survivor_every=SURVIVOR_TEST_EVERY):
     """d1 of equation (3) for every part ``b[s:s+length]``, written to ``best[s, length]``,
     and the placement ``arg[s, length]`` of its best window (the first in drawing order on
     ties), wherever that part may be in an optimal chain; elsewhere ``best`` holds a value
-    above the part's least chain cost.
+    above the part's least chain cost (or inf).
+
+    The window arrays are :class:`sheetanim.stroke_synthesis.ContourWindows`' (columns in
+    decreasing reach, ``alive[L]`` of them reach L).
 
     Starts run from the end of the curve. Windows are dropped, exactly, once they cannot be
     in an optimal chain: the best rigid fit of a longer part is at least that of its first
@@ -121,40 +131,32 @@ def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, ov
     ``chain[s, L]``, the least cost of a chain covering ``b[s:s+L]`` from s, is known for
     later starts, so once a first part from s is known every longer ``chain[s, L']`` has an
     upper bound, and a window whose residual exceeds all of them up to its reach is dropped.
-    The bounds only tighten as the length grows, so testing late drops no window that an
-    earlier test would have kept: the dense phase tests once, when it hands over.
+    The same bound ``upper[L]`` limits which windows may give the least of a part at all:
+    only those at most ``min(upper[L], r)`` are evaluated exactly, r the residual of the
+    previous length's best window or of the window one contour sample before the previous
+    start's best (the same match, shifted); the rest are told apart by comparing squares,
+    without a square root.
     """
     n = b.shape[0]
     m = sx.shape[1]
-    relx = np.ascontiguousarray(rel[:, 0])
-    rely = np.ascontiguousarray(rel[:, 1])
     chain = np.full((n + 1, window + 1), np.inf)
     active = np.empty(m, np.int64)
     dot = np.empty(m)
     cross = np.empty(m)
-    full_dot = np.empty(m)
-    full_cross = np.empty(m)
-    residual = np.empty(m)
-    roots = np.empty(m)
-    # Each window's last point relative to its first, per length (contiguous for the dense
-    # loops; the same subtraction as the survivor list's).
-    steps_x = np.zeros((window + 1, m))
-    steps_y = np.zeros((window + 1, m))
-    for length in range(1, window + 1):
-        for c in range(m):
-            steps_x[length, c] = relx[c + length - 1] - relx[c]
-            steps_y[length, c] = rely[c + length - 1] - rely[c]
-    fit_residual = np.empty(m)
+    full_dot = np.zeros(m)
+    full_cross = np.zeros(m)
+    squared = np.empty(m)  # (2 sqrt(d^2 + x^2))^2 per window: the root of (3), squared
+    candidate = np.zeros(m, np.bool_)
     reach_at = np.empty(m, np.int64)
     upper = np.empty(window + 1)
     bound = np.empty(window + 1)  # bound[L']: max of upper over (length, L']
-    handover = max(int(survivor_share * m), 1)
     no_placement = np.iinfo(np.int64).max
+    shifted = np.full(window + 1, -1, np.int64)  # per length, the previous start's best
     for s in range(n - 1, -1, -1):
         lmax = min(window, n - s)
         if lmax < lmin:
             continue
-        for c in range(m):
+        for c in range(alive[1]):
             full_dot[c] = 0.0
             full_cross[c] = 0.0
             reach_at[c] = min(lmax, reach[c])
@@ -162,6 +164,7 @@ def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, ov
         bound[:] = np.inf
         dense = True
         count = 0
+        at = -1
         sbx = sby = sq = 0.0
         for length in range(1, lmax + 1):
             bx = b[s + length - 1, 0] - b[s, 0]
@@ -178,68 +181,91 @@ def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, ov
             wp = placement[length]
             step_x = steps_x[length]
             step_y = steps_y[length]
-            low, at = np.inf, -1
+            low, first = np.inf, no_placement
+            p = alive[length]
             if dense:
                 if length < lmin:  # no residual needed yet
-                    for c in range(m):
+                    for c in range(p):
                         full_dot[c] += step_x[c] * bx + step_y[c] * by
                         full_cross[c] += step_x[c] * by - step_y[c] * bx
                     continue
-                # Split into simple loops: LLVM vectorises each (one loop doing all of it
-                # needs too many aliasing checks and stays scalar).
-                for c in range(m):
+                threshold = upper[length]
+                if shifted[length] >= 0:
+                    previous = column[(order[shifted[length]] - 1) % m]
+                    shifted[length] = -1
+                    if previous < p:
+                        threshold = min(threshold, _reference(
+                            spread, wm, full_dot, full_cross, step_x, step_y, wx, wy, bx, by,
+                            sbx, sby, inv, previous))
+                if 0 <= at < p:
+                    threshold = min(threshold, _reference(
+                        spread, wm, full_dot, full_cross, step_x, step_y, wx, wy, bx, by, sbx,
+                        sby, inv, at))
+                # r <= threshold means root >= spread + moment - threshold: compared in
+                # squares (with a margin far above rounding) so the loop needs no square root
+                # and vectorises.
+                for c in range(p):
                     dt = full_dot[c] + (step_x[c] * bx + step_y[c] * by)
                     cr = full_cross[c] + (step_x[c] * by - step_y[c] * bx)
                     full_dot[c] = dt
                     full_cross[c] = cr
                     d = dt - (wx[c] * sbx + wy[c] * sby) * inv
                     x = cr - (wx[c] * sby - wy[c] * sbx) * inv
-                    root = 2.0 * np.sqrt(d * d + x * x)
-                    roots[c] = root
-                    residual[c] = max(spread + wm[c] - root, 0.0)
-                low = _least(residual, m)
-                if low < np.inf:
-                    first = no_placement
-                    for c in range(m):
-                        first = min(first, wp[c] if residual[c] == low else no_placement)
+                    q = 4.0 * (d * d + x * x)
+                    squared[c] = q
+                    a = spread + wm[c]
+                    e = a - threshold - 1e-9 * (1.0 + a)
+                    candidate[c] = (e <= 0.0) | (q >= e * e)
+                at = -1
+                for c in range(p):
+                    if candidate[c]:
+                        r, _ = _residual(spread, wm[c], full_dot[c], full_cross[c], wx[c],
+                                         wy[c], sbx, sby, inv)
+                        if r < low or (r == low and wp[c] < first):
+                            low, first, at = r, wp[c], c
+                if at >= 0 and low < np.inf:
                     best[s, length] = low
                     arg[s, length] = first
+                    shifted[length] = at
+                else:
+                    low = np.inf
                 _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound)
+                if length == lmax:
+                    break
+                if (length - lmin) % survivor_every != survivor_every - 1:
+                    continue
+                following = alive[length + 1]  # windows reaching past this length
                 survivors = 0
-                for c in range(m):
-                    fr = spread + wf[c] - roots[c]
-                    fit_residual[c] = fr
+                for c in range(following):
+                    a = spread + wf[c]
                     limit = bound[reach_at[c]]
-                    survivors += (fr <= limit + 1e-9 * (1.0 + limit)) & (reach[c] > length)
+                    e = a - limit - 2e-9 * (1.0 + limit + a)
+                    survivors += (e <= 0.0) | (squared[c] >= e * e)
                 if survivors == 0:
                     break
-                if survivors <= handover:
+                if survivors <= survivor_share * following:
                     dense = False
-                    for c in range(m):
+                    for c in range(following):
+                        a = spread + wf[c]
                         limit = bound[reach_at[c]]
-                        if reach[c] > length and \
-                                fit_residual[c] <= limit + 1e-9 * (1.0 + limit):
+                        e = a - limit - 2e-9 * (1.0 + limit + a)
+                        if e <= 0.0 or squared[c] >= e * e:
                             active[count] = c
                             dot[count] = full_dot[c]
                             cross[count] = full_cross[c]
                             count += 1
-                    if count == 0:
-                        break
                 continue
             kept = 0
-            for q in range(count):
-                c = active[q]
+            at = -1
+            for k in range(count):
+                c = active[k]
                 if length > reach[c]:
                     continue
-                cx, cy = relx[c + length - 1] - relx[c], rely[c + length - 1] - rely[c]
-                dt = dot[q] + (cx * bx + cy * by)
-                cr = cross[q] + (cx * by - cy * bx)
-                d = dt - (wx[c] * sbx + wy[c] * sby) * inv
-                x = cr - (wx[c] * sby - wy[c] * sbx) * inv
-                root = 2.0 * np.sqrt(d * d + x * x)
-                r = max(spread + wm[c] - root, 0.0)
-                if r < low or (r == low and r < np.inf and wp[c] < wp[at]):
-                    low, at = r, c
+                dt = dot[k] + (step_x[c] * bx + step_y[c] * by)
+                cr = cross[k] + (step_x[c] * by - step_y[c] * bx)
+                r, root = _residual(spread, wm[c], dt, cr, wx[c], wy[c], sbx, sby, inv)
+                if r < low or (r == low and r < np.inf and wp[c] < first):
+                    low, first, at = r, wp[c], c
                 limit = bound[reach_at[c]]
                 if spread + wf[c] - root > limit + 1e-9 * (1.0 + limit):
                     continue
@@ -248,11 +274,13 @@ def window_costs(b, rel, sx, sy, moment, fit, placement, reach, window, lmin, ov
                 cross[kept] = cr
                 kept += 1
             count = kept
-            if at >= 0:
+            if at >= 0 and low < np.inf:
                 best[s, length] = low
-                arg[s, length] = wp[at]
-            _update_bounds(s, length, lmax, low if at >= 0 else np.inf, penalty, overlap,
-                           chain, upper, bound)
+                arg[s, length] = first
+                shifted[length] = at
+            else:
+                low = np.inf
+            _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound)
             if count == 0:
                 break
         chain[s, :lmax + 1] = upper[:lmax + 1]
