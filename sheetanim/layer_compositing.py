@@ -19,21 +19,52 @@ _INV_255 = np.float32(1.0 / 255.0)
 
 
 @numba.njit(cache=True, nogil=True)
-def _over(premultiplied: np.ndarray, layer: np.ndarray) -> None:
-    """Blend a uint8 straight-alpha layer over a float32 premultiplied accumulator, in place."""
-    height, width = layer.shape[:2]
+def _composite_box(layers, rows: tuple[int, int], cols: tuple[int, int],
+                   out: np.ndarray) -> None:
+    """Composite a tuple of uint8 straight-alpha layers (bottom first) into ``out`` inside
+    ``rows`` x ``cols``: per pixel, each layer "over" a float32 premultiplied sum (colour in
+    0..255 times alpha), then back to straight uint8, rounded; pixels no layer covers are
+    left as they are. One pass, no full-size float buffer.
+
+    A pixel only one layer covers, or whose topmost covering layer is opaque, is that
+    layer's pixel: the sum would give it back exactly, so it is copied (most of a frame).
+    """
     one = np.float32(1.0)
-    for y in range(height):
-        for x in range(width):
-            a8 = layer[y, x, 3]
-            if a8 == 0:
+    count = len(layers)
+    for y in range(rows[0], rows[1]):
+        for x in range(cols[0], cols[1]):
+            covering, first = 0, -1
+            for k in range(count - 1, -1, -1):  # top down: below an opaque pixel is hidden
+                a8 = layers[k][y, x, 3]
+                if a8 != 0:
+                    covering += 1
+                    if first < 0:
+                        first = k
+                    if a8 == 255:
+                        break
+            if covering == 0:
                 continue
-            a = np.float32(a8) * _INV_255
-            keep = one - a
-            for c in range(3):
-                premultiplied[y, x, c] = premultiplied[y, x, c] * keep + np.float32(
-                    layer[y, x, c]) * a
-            premultiplied[y, x, 3] = premultiplied[y, x, 3] * keep + a
+            top = layers[first]
+            if covering == 1 or top[y, x, 3] == 255:
+                for c in range(4):
+                    out[y, x, c] = top[y, x, c]
+                continue
+            r = g = b = a = np.float32(0.0)
+            for k in range(count):
+                layer = layers[k]
+                a8 = layer[y, x, 3]
+                if a8 == 0:
+                    continue
+                la = np.float32(a8) * _INV_255
+                keep = one - la
+                r = r * keep + np.float32(layer[y, x, 0]) * la
+                g = g * keep + np.float32(layer[y, x, 1]) * la
+                b = b * keep + np.float32(layer[y, x, 2]) * la
+                a = a * keep + la
+            out[y, x, 0] = min(max(np.rint(r / a), 0.0), 255.0)
+            out[y, x, 1] = min(max(np.rint(g / a), 0.0), 255.0)
+            out[y, x, 2] = min(max(np.rint(b / a), 0.0), 255.0)
+            out[y, x, 3] = min(max(np.rint(a * np.float32(255.0)), 0.0), 255.0)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -85,10 +116,13 @@ def composite_layers(layers: Sequence[np.ndarray | None]) -> np.ndarray:
     boxes = [box for box in (drawn_box(layer[..., 3]) for layer in present) if box is not None]
     if not boxes:
         return out
-    box = (slice(min(b[0].start for b in boxes), max(b[0].stop for b in boxes)),
-           slice(min(b[1].start for b in boxes), max(b[1].stop for b in boxes)))
-    premultiplied = np.zeros(out[box].shape, np.float32)
+    rows = (min(b[0].start for b in boxes), max(b[0].stop for b in boxes))
+    cols = (min(b[1].start for b in boxes), max(b[1].stop for b in boxes))
+    # One numba type for the tuple: C-contiguous and read-only (frame buffers are frozen).
+    frozen = []
     for layer in present:
-        _over(premultiplied, layer[box])
-    premultiplied_to_straight(premultiplied, out[box])
+        view = np.ascontiguousarray(layer).view()
+        view.setflags(write=False)
+        frozen.append(view)
+    _composite_box(tuple(frozen), rows, cols, out)
     return out

@@ -28,6 +28,7 @@ def test_matches_the_formula_on_random_layers():
     layers = [rng.integers(0, 256, (40, 60, 4), dtype=np.uint8) for _ in range(3)]
     for layer in layers:
         layer[rng.random((40, 60)) < 0.4, 3] = 0
+        layer[rng.random((40, 60)) < 0.3, 3] = 255  # opaque: hides what is below
     for layer in layers:
         layer[:5] = 0  # a transparent border outside the drawn box
     rgb = np.zeros((40, 60, 3))
@@ -37,6 +38,7 @@ def test_matches_the_formula_on_random_layers():
         rgb = rgb * (1 - a) + layer[..., :3] * a
         alpha = alpha * (1 - a) + a
     expected_rgb = np.where(alpha > 1e-6, rgb / np.maximum(alpha, 1e-6), 0)
+    layers[0].setflags(write=False)  # frame buffers are frozen
     out = composite_layers(layers)
     assert np.abs(out[..., :3].astype(float) - expected_rgb).max() <= 1.0
     assert np.abs(out[..., 3] - alpha[..., 0] * 255).max() <= 0.5 + 1e-6
