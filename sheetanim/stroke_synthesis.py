@@ -55,7 +55,6 @@ on one thread.
 
 from __future__ import annotations
 
-import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -65,7 +64,12 @@ import numpy as np
 
 from sheetanim.bone_curves import FrameCurves
 from sheetanim.errors import InputError, SheetanimError
-from sheetanim.stroke_synthesis_kernels import chain_costs, contour_windows, window_costs
+from sheetanim.stroke_synthesis_kernels import (
+    chain_costs,
+    contour_windows,
+    place_strokes,
+    window_costs,
+)
 from sheetanim.strokes import Stroke, StrokeStyle
 
 MIN_PART_SAMPLES = 3
@@ -122,6 +126,15 @@ class SynthesisTables:
         The style's contour.
     segment_starts : (S,) int64
         Contour sample each segment starts at.
+    stroke_points : (N, 2) float64
+        Every captured stroke's samples s_ij, concatenated in drawing order.
+    stroke_pressure, stroke_positions : (N,) float64
+        Their pressures and fractional contour positions
+        (:attr:`sheetanim.strokes.CapturedStroke.sample_positions`).
+    stroke_indices : (N,) int64
+        Their contour indices n_ij.
+    stroke_offsets : (S + 1,) int64
+        Stroke i's samples are ``stroke_offsets[i]:stroke_offsets[i + 1]``.
     """
 
     segment_points: np.ndarray
@@ -131,6 +144,11 @@ class SynthesisTables:
     longest: int
     contour_points: np.ndarray
     segment_starts: np.ndarray
+    stroke_points: np.ndarray
+    stroke_pressure: np.ndarray
+    stroke_positions: np.ndarray
+    stroke_indices: np.ndarray
+    stroke_offsets: np.ndarray
 
     @property
     def contour_samples(self) -> int:
@@ -158,7 +176,13 @@ class SynthesisTables:
                    np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
                    np.concatenate(counts).astype(np.int64), overlap, int(lengths.max()),
                    np.ascontiguousarray(style.contour, dtype=np.float64),
-                   np.array([s.segment_start for s in style.strokes], dtype=np.int64))
+                   np.array([s.segment_start for s in style.strokes], dtype=np.int64),
+                   np.concatenate([s.stroke.points for s in style.strokes]),
+                   np.concatenate([s.stroke.pressure for s in style.strokes]),
+                   np.concatenate([s.sample_positions for s in style.strokes]),
+                   np.concatenate([s.sample_indices for s in style.strokes]).astype(np.int64),
+                   np.concatenate([[0], np.cumsum([len(s.sample_indices)
+                                                   for s in style.strokes])]).astype(np.int64))
 
     @cached_property
     def stroke_of(self) -> np.ndarray:
@@ -318,45 +342,26 @@ def open_at_sharpest_turn(boundary: np.ndarray, overlap: int) -> tuple[np.ndarra
     return boundary[order], cut
 
 
-def piece_stroke(boundary: np.ndarray, style: StrokeStyle, a: int, b: int, i: int, j: int,
-                 push_weight_boundary: float, smoothing: bool) -> Stroke:
-    """Equations (6) to (8): stroke i moved onto ``boundary[a:b]`` via its window at j.
-
-    The rigid fit is :func:`sheetanim.rigid_fit.fit_rigid`'s closed form, inlined: this runs
-    once per output stroke and its validation would cost more than the fit.
-    """
-    captured = style.strokes[i]
-    tables = style.synthesis_tables
-    start = int(tables.segment_offsets[i]) + j
-    window = tables.segment_points[start:start + b - a]
-    target = boundary[a:b]
-    pm, qm = window.mean(axis=0), target.mean(axis=0)
-    pc, qc = window - pm, target - qm
-    angle = math.atan2(float(np.sum(pc[:, 0] * qc[:, 1] - pc[:, 1] * qc[:, 0])),
-                       float(np.sum(pc * qc)))
-    cos, sin = math.cos(angle), math.sin(angle)
-    rotation_t = np.array([[cos, sin], [-sin, cos]])  # R transposed, for row vectors
-    translation = qm - pm @ rotation_t
-    keep = (captured.sample_indices >= j) & (captured.sample_indices < j + b - a)
-    points = captured.stroke.points[keep] @ rotation_t + translation
-    if smoothing and push_weight_boundary > 0:
-        # The displacement of the contour sample each stroke sample was captured against,
-        # interpolated at its fractional position (exactly C^ab[m] at whole positions).
-        shift = target - (window @ rotation_t + translation)
-        m = np.clip(captured.sample_positions[keep] - j, 0.0, b - a - 1)
-        m0 = np.minimum(m.astype(np.int64), b - a - 2)
-        f = (m - m0)[:, None]
-        points = points + push_weight_boundary * ((1.0 - f) * shift[m0] + f * shift[m0 + 1])
-    # Rigid motions and the push of checked samples: finite, so the checks are skipped.
-    return captured.stroke.with_samples(points, captured.stroke.pressure[keep])
-
-
 def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
                  push_weight_boundary: float, smoothing: bool, cut: int | None) -> SynthesisResult:
     """Strokes for chosen pieces (indices into ``boundary``), re-indexed past a cut; ``cost``
-    in the residual's unit (px^2), reported times the spacing."""
-    strokes = tuple(piece_stroke(boundary, style, a, b, i, j, push_weight_boundary, smoothing)
-                    for a, b, i, j in pieces)
+    in the residual's unit (px^2), reported times the spacing.
+
+    Equations (6) to (8) run in :func:`sheetanim.stroke_synthesis_kernels.place_strokes`
+    (the rigid fit is :func:`sheetanim.rigid_fit.fit_rigid`'s closed form, inlined: it runs
+    once per output stroke and its validation would cost more than the fit).
+    """
+    tables = style.synthesis_tables
+    chosen = np.array(pieces, dtype=np.int64).reshape(-1, 4)
+    points, kept, ends = place_strokes(
+        boundary, chosen, tables.segment_points, tables.segment_offsets, tables.stroke_points,
+        tables.stroke_indices, tables.stroke_positions, tables.stroke_offsets,
+        float(push_weight_boundary), bool(smoothing))
+    pressure = tables.stroke_pressure[kept]
+    starts = [0, *ends[:-1].tolist()]
+    # Rigid motions and the push of checked samples: finite, so the checks are skipped.
+    strokes = tuple(style.strokes[i].stroke.with_samples(points[s:e], pressure[s:e])
+                    for (_, _, i, _), s, e in zip(pieces, starts, ends.tolist(), strict=True))
     if cut is not None:
         pieces = [(a + cut, b + cut, i, j) for a, b, i, j in pieces]
     return SynthesisResult(strokes, [tuple(int(v) for v in p) for p in pieces],

@@ -74,14 +74,19 @@ def contour_windows(contour, m, starts, offsets, counts, window):
 
 
 @numba.njit(cache=True, nogil=True)
-def _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound):
-    """Chains whose first part is ``b[s:s+length]`` (cost ``low``) bound ``chain[s, L']``;
-    ``bound[L']`` becomes the largest bound over ``(length, L']``."""
+def _tighten(s, length, lmax, low, penalty, overlap, chain, upper):
+    """Chains whose first part is ``b[s:s+length]`` (cost ``low``) bound ``chain[s, L']``."""
     if low < np.inf:
         upper[length] = min(upper[length], low)
         after = chain[s + length - overlap]
         for l2 in range(length + 1, lmax + 1):
             upper[l2] = min(upper[l2], low + penalty + after[l2 - length + overlap])
+
+
+@numba.njit(cache=True, nogil=True)
+def _bound(length, lmax, upper, bound):
+    """``bound[L']``: the largest of ``upper`` over ``(length, L']`` (what a window reaching
+    L' must stay under)."""
     top = 0.0
     bound[length] = 0.0
     for l2 in range(length + 1, lmax + 1):
@@ -229,11 +234,12 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
                     shifted[length] = at
                 else:
                     low = np.inf
-                _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound)
+                _tighten(s, length, lmax, low, penalty, overlap, chain, upper)
                 if length == lmax:
                     break
                 if (length - lmin) % survivor_every != survivor_every - 1:
                     continue
+                _bound(length, lmax, upper, bound)
                 following = alive[length + 1]  # windows reaching past this length
                 survivors = 0
                 for c in range(following):
@@ -280,7 +286,8 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
                 shifted[length] = at
             else:
                 low = np.inf
-            _update_bounds(s, length, lmax, low, penalty, overlap, chain, upper, bound)
+            _tighten(s, length, lmax, low, penalty, overlap, chain, upper)
+            _bound(length, lmax, upper, bound)
             if count == 0:
                 break
         chain[s, :lmax + 1] = upper[:lmax + 1]
@@ -307,3 +314,74 @@ def chain_costs(best, window, lmin, overlap, penalty):
                 cost[e] = c
                 start[e] = s
     return cost, start
+
+
+@numba.njit(cache=True, nogil=True)
+def place_strokes(boundary, pieces, segment_points, segment_offsets, stroke_points,
+                  stroke_indices, stroke_positions, stroke_offsets, push, smoothing):
+    """Equations (6) to (8) for every piece ``(a, b, i, j)`` of one curve: stroke i's samples
+    in window ``C_i[j : j + b - a]``, moved by the best rigid motion onto ``boundary[a:b]``
+    and, with ``smoothing``, pushed by ``push`` (w_b) times the displacement of the contour
+    sample each was captured against (interpolated at its fractional position).
+
+    The stroke arrays are every captured stroke's samples concatenated
+    (:attr:`sheetanim.stroke_synthesis.SynthesisTables.stroke_offsets`). Returns the moved
+    points (K, 2), the kept samples' indices into the concatenated arrays (K,) and each
+    piece's end in them (P,).
+    """
+    total = 0
+    for k in range(pieces.shape[0]):
+        i = pieces[k, 2]
+        total += stroke_offsets[i + 1] - stroke_offsets[i]
+    points = np.empty((total, 2))
+    kept = np.empty(total, np.int64)
+    ends = np.empty(pieces.shape[0], np.int64)
+    shift = np.empty((segment_points.shape[0], 2))
+    out = 0
+    for k in range(pieces.shape[0]):
+        a, b, i, j = pieces[k, 0], pieces[k, 1], pieces[k, 2], pieces[k, 3]
+        length = b - a
+        g = segment_offsets[i] + j
+        px = py = qx = qy = 0.0
+        for t in range(length):
+            px += segment_points[g + t, 0]
+            py += segment_points[g + t, 1]
+            qx += boundary[a + t, 0]
+            qy += boundary[a + t, 1]
+        px /= length
+        py /= length
+        qx /= length
+        qy /= length
+        dot = cross = 0.0
+        for t in range(length):
+            ux, uy = segment_points[g + t, 0] - px, segment_points[g + t, 1] - py
+            vx, vy = boundary[a + t, 0] - qx, boundary[a + t, 1] - qy
+            dot += ux * vx + uy * vy
+            cross += ux * vy - uy * vx
+        angle = np.arctan2(cross, dot)
+        cos, sin = np.cos(angle), np.sin(angle)
+        tx = qx - (cos * px - sin * py)
+        ty = qy - (sin * px + cos * py)
+        if smoothing and push > 0:
+            for t in range(length):
+                wx, wy = segment_points[g + t, 0], segment_points[g + t, 1]
+                shift[t, 0] = boundary[a + t, 0] - (cos * wx - sin * wy + tx)
+                shift[t, 1] = boundary[a + t, 1] - (sin * wx + cos * wy + ty)
+        for e in range(stroke_offsets[i], stroke_offsets[i + 1]):
+            if stroke_indices[e] < j or stroke_indices[e] >= j + length:
+                continue
+            sx, sy = stroke_points[e, 0], stroke_points[e, 1]
+            x = cos * sx - sin * sy + tx
+            y = sin * sx + cos * sy + ty
+            if smoothing and push > 0:
+                m = min(max(stroke_positions[e] - j, 0.0), length - 1.0)
+                m0 = min(int(m), length - 2)
+                f = m - m0
+                x += push * ((1.0 - f) * shift[m0, 0] + f * shift[m0 + 1, 0])
+                y += push * ((1.0 - f) * shift[m0, 1] + f * shift[m0 + 1, 1])
+            points[out, 0] = x
+            points[out, 1] = y
+            kept[out] = e
+            out += 1
+        ends[k] = out
+    return points[:out], kept[:out], ends
