@@ -28,6 +28,9 @@ DENSE_SURVIVOR_SHARE = 0.3
 that reach the next length stay alive (a list entry costs several dense ones: gathers and
 branches)."""
 
+MARGIN = 1e-7
+"""Relative margin of the square-root-free comparisons (rounding is ~1e-15 relative)."""
+
 SURVIVOR_TEST_EVERY = 4
 """The dense phase counts survivors every this many lengths: on body contours with the
 bundled styles few windows drop out early, and each count is a pass with gathers."""
@@ -105,6 +108,13 @@ def _residual(spread, moment, dt, cr, wx, wy, sbx, sby, inv):
 
 
 @numba.njit(cache=True, nogil=True)
+def _survivor_margin(fit_term, limit):
+    """Half of ``spread + fit - limit`` less a margin: a window whose root of (3) is at least
+    twice this (``d^2 + x^2 >= margin^2``) may stay under ``limit`` at a longer length."""
+    return 0.5 * (fit_term - limit - MARGIN * (1.0 + limit + fit_term))
+
+
+@numba.njit(cache=True, nogil=True)
 def _reference(spread, wm, full_dot, full_cross, step_x, step_y, wx, wy, bx, by, sbx, sby, inv,
                c):
     """Residual of window c at this length before the dense pass updates its sums (inf where
@@ -150,7 +160,7 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
     cross = np.empty(m)
     full_dot = np.zeros(m)
     full_cross = np.zeros(m)
-    squared = np.empty(m)  # (2 sqrt(d^2 + x^2))^2 per window: the root of (3), squared
+    squared = np.empty(m)  # d^2 + x^2 per window: (3)'s root is twice its square root
     candidate = np.zeros(m, np.bool_)
     reach_at = np.empty(m, np.int64)
     upper = np.empty(window + 1)
@@ -207,19 +217,21 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
                         spread, wm, full_dot, full_cross, step_x, step_y, wx, wy, bx, by, sbx,
                         sby, inv, at))
                 # r <= threshold means root >= spread + moment - threshold: compared in
-                # squares (with a margin far above rounding) so the loop needs no square root
-                # and vectorises.
+                # squares, halved, with a margin far above rounding (the centroid terms
+                # rounded differently), so the loop needs no square root and vectorises.
+                mbx, mby = sbx * inv, sby * inv
+                scale = 0.5 * (1.0 - MARGIN)
+                offset = 0.5 * ((1.0 - MARGIN) * spread - threshold - MARGIN)
                 for c in range(p):
                     dt = full_dot[c] + (step_x[c] * bx + step_y[c] * by)
                     cr = full_cross[c] + (step_x[c] * by - step_y[c] * bx)
                     full_dot[c] = dt
                     full_cross[c] = cr
-                    d = dt - (wx[c] * sbx + wy[c] * sby) * inv
-                    x = cr - (wx[c] * sby - wy[c] * sbx) * inv
-                    q = 4.0 * (d * d + x * x)
+                    d = dt - (wx[c] * mbx + wy[c] * mby)
+                    x = cr - (wx[c] * mby - wy[c] * mbx)
+                    q = d * d + x * x
                     squared[c] = q
-                    a = spread + wm[c]
-                    e = a - threshold - 1e-9 * (1.0 + a)
+                    e = wm[c] * scale + offset
                     candidate[c] = (e <= 0.0) | (q >= e * e)
                 at = -1
                 for c in range(p):
@@ -243,18 +255,14 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
                 following = alive[length + 1]  # windows reaching past this length
                 survivors = 0
                 for c in range(following):
-                    a = spread + wf[c]
-                    limit = bound[reach_at[c]]
-                    e = a - limit - 2e-9 * (1.0 + limit + a)
+                    e = _survivor_margin(spread + wf[c], bound[reach_at[c]])
                     survivors += (e <= 0.0) | (squared[c] >= e * e)
                 if survivors == 0:
                     break
                 if survivors <= survivor_share * following:
                     dense = False
                     for c in range(following):
-                        a = spread + wf[c]
-                        limit = bound[reach_at[c]]
-                        e = a - limit - 2e-9 * (1.0 + limit + a)
+                        e = _survivor_margin(spread + wf[c], bound[reach_at[c]])
                         if e <= 0.0 or squared[c] >= e * e:
                             active[count] = c
                             dot[count] = full_dot[c]
