@@ -250,7 +250,8 @@ def _bone_synthesis(style: StrokeStyle, options: Mapping,
 def iter_animation_frames(job: AnimationJob, frames: range, *,
                           renderer: FrameRenderer | None = None,
                           timings: dict[str, float] | None = None,
-                          cancelled: Callable[[], bool] | None = None) -> Iterator[FrameLayers]:
+                          cancelled: Callable[[], bool] | None = None,
+                          pipelined: bool | None = None) -> Iterator[FrameLayers]:
     """Render a contiguous run of frames, in order.
 
     Parameters
@@ -267,6 +268,10 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
     cancelled : callable, optional
         Asked before each bone's synthesis and each stage: True stops the frame at once with
         :class:`FrameCancelled` (an interactive preview drops a frame nobody waits for).
+    pipelined : bool, optional
+        Trace each frame's bone curves on a second thread while the next frame renders;
+        by default when there is more than one frame. Processes that already fill the cores
+        (parallel export) pass False: the second thread then only contends for them.
 
     Yields
     ------
@@ -294,7 +299,8 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
         fill = None if job.colours is None else job.colours.colours.astype(np.float32)
         stream = iter_frame_geometry(job.mesh, job.motion, job.camera_at, frames=frames,
                                      renderer=renderer, vertex_colours=fill,
-                                     pipelined=len(frames) > 1)
+                                     pipelined=len(frames) > 1 if pipelined is None
+                                     else bool(pipelined))
         while True:
             t0 = time.perf_counter()
             geometry = next(stream, None)

@@ -157,10 +157,11 @@ def write_frame(folder: Path, layers: FrameLayers, options: ExportOptions,
 
 def _render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path,
                   options: ExportOptions, renderer: FrameRenderer, timings: dict,
-                  report: Callable[[int, int, int], None]) -> None:
+                  report: Callable[[int, int, int], None], pipelined: bool = True) -> None:
     """Render one chunk from its start; write the frames not already complete."""
     timings.setdefault("write", 0.0)
-    for layers in iter_animation_frames(job, chunk, renderer=renderer, timings=timings):
+    for layers in iter_animation_frames(job, chunk, renderer=renderer, timings=timings,
+                                        pipelined=pipelined):
         if layers.frame in done:
             continue
         t = time.perf_counter()
@@ -205,7 +206,7 @@ def _worker_main(job: AnimationJob, folder: str, options: ExportOptions, done: s
                     break
                 _render_chunk(job, job.chunks()[index], done, Path(folder), options,
                               renderer, timings,
-                              lambda f, r, d: results.put(("frame", f, r, d)))
+                              lambda f, r, d: results.put(("frame", f, r, d)), False)
         results.put(("finished", timings))
     except BaseException as exc:  # reported to the parent, which raises
         results.put(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
@@ -345,7 +346,7 @@ def _run_workers(job, folder, options, done, todo, workers, timings, finished,
                     tasks.put(None)
                     break
                 _render_chunk(job, job.chunks()[index], set(done), folder, options, renderer,
-                              timings, after_own_frame)
+                              timings, after_own_frame, False)
         while running:
             try:
                 message = results.get(timeout=1.0)
