@@ -31,6 +31,10 @@ branches)."""
 MARGIN = 1e-7
 """Relative margin of the square-root-free comparisons (rounding is ~1e-15 relative)."""
 
+DENSE_CANDIDATE_SHARE_INVERSE = 16
+"""Above one candidate in this many windows, a part's least comes from one vectorised pass
+over all windows instead of a branch per candidate."""
+
 SURVIVOR_TEST_EVERY = 4
 """The dense phase counts survivors every this many lengths: on body contours with the
 bundled styles few windows drop out early, and each count is a pass with gathers."""
@@ -108,6 +112,28 @@ def _residual(spread, moment, dt, cr, wx, wy, sbx, sby, inv):
 
 
 @numba.njit(cache=True, nogil=True)
+def _least(values, m):
+    """Least of ``values[:m]`` (eight running minima, so the loop vectorises; min is exact in
+    any order)."""
+    l0 = l1 = l2 = l3 = l4 = l5 = l6 = l7 = np.inf
+    c = 0
+    while c + 8 <= m:
+        l0 = min(l0, values[c])
+        l1 = min(l1, values[c + 1])
+        l2 = min(l2, values[c + 2])
+        l3 = min(l3, values[c + 3])
+        l4 = min(l4, values[c + 4])
+        l5 = min(l5, values[c + 5])
+        l6 = min(l6, values[c + 6])
+        l7 = min(l7, values[c + 7])
+        c += 8
+    while c < m:
+        l0 = min(l0, values[c])
+        c += 1
+    return min(min(min(l0, l1), min(l2, l3)), min(min(l4, l5), min(l6, l7)))
+
+
+@numba.njit(cache=True, nogil=True)
 def _survivor_margin(fit_term, limit):
     """Half of ``spread + fit - limit`` less a margin: a window whose root of (3) is at least
     twice this (``d^2 + x^2 >= margin^2``) may stay under ``limit`` at a longer length."""
@@ -162,6 +188,7 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
     full_cross = np.zeros(m)
     squared = np.empty(m)  # d^2 + x^2 per window: (3)'s root is twice its square root
     candidate = np.zeros(m, np.bool_)
+    residual = np.empty(m)
     reach_at = np.empty(m, np.int64)
     upper = np.empty(window + 1)
     bound = np.empty(window + 1)  # bound[L']: max of upper over (length, L']
@@ -222,6 +249,7 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
                 mbx, mby = sbx * inv, sby * inv
                 scale = 0.5 * (1.0 - MARGIN)
                 offset = 0.5 * ((1.0 - MARGIN) * spread - threshold - MARGIN)
+                candidates = 0
                 for c in range(p):
                     dt = full_dot[c] + (step_x[c] * bx + step_y[c] * by)
                     cr = full_cross[c] + (step_x[c] * by - step_y[c] * bx)
@@ -232,14 +260,31 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
                     q = d * d + x * x
                     squared[c] = q
                     e = wm[c] * scale + offset
-                    candidate[c] = (e <= 0.0) | (q >= e * e)
+                    flag = (e <= 0.0) | (q >= e * e)
+                    candidate[c] = flag
+                    candidates += flag
                 at = -1
-                for c in range(p):
-                    if candidate[c]:
-                        r, _ = _residual(spread, wm[c], full_dot[c], full_cross[c], wx[c],
-                                         wy[c], sbx, sby, inv)
-                        if r < low or (r == low and wp[c] < first):
-                            low, first, at = r, wp[c], c
+                if candidates * DENSE_CANDIDATE_SHARE_INVERSE > p:
+                    # Many candidates: one vectorised pass with square roots costs less than
+                    # a mispredicted branch per candidate.
+                    for c in range(p):
+                        residual[c], _ = _residual(spread, wm[c], full_dot[c], full_cross[c],
+                                                   wx[c], wy[c], sbx, sby, inv)
+                    low = _least(residual, p)
+                    if low < np.inf:
+                        for c in range(p):
+                            first = min(first, wp[c] if residual[c] == low else no_placement)
+                        for c in range(p):
+                            if residual[c] == low and wp[c] == first:
+                                at = c
+                                break
+                else:
+                    for c in range(p):
+                        if candidate[c]:
+                            r, _ = _residual(spread, wm[c], full_dot[c], full_cross[c], wx[c],
+                                             wy[c], sbx, sby, inv)
+                            if r < low or (r == low and wp[c] < first):
+                                low, first, at = r, wp[c], c
                 if at >= 0 and low < np.inf:
                     best[s, length] = low
                     arg[s, length] = first
