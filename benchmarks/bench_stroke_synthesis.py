@@ -5,7 +5,8 @@ Run from the repository root: ``.venv/bin/python benchmarks/bench_stroke_synthes
 front contour at the default synthesis rate; frames of the walk, seen from 25 degrees azimuth,
 are drawn at the sheet's pixel scale (1024 px). Times the fast synthesis of each frame's curves
 (joined as :func:`sheetanim.frame_strokes.frame_strokes` does; after a warm-up that compiles the
-numba kernels) per style, and the plain reference (``sheetanim.stroke_synthesis_reference``) of
+numba kernels) per style, with the default threads and with one, alternating (median of three
+rounds), and the plain reference (``sheetanim.stroke_synthesis_reference``) of
 the same curves of the first frame with the ``short`` style, checks both choose the same
 pieces, and prints the ratio. ``--study`` adds fidelity, coverage, style distance and time per
 style at 2, 3, 4, 5, 6 and 8 px (slow at 2 px). Writes
@@ -88,8 +89,13 @@ def main() -> None:
         tables = style.synthesis_tables
         for g in frames[:2]:
             frame_strokes(g, style)
-        fast = [timed(frame_strokes, g, style)[1] for g in frames]
-        single = [timed(frame_strokes, g, style, workers=1)[1] for g in frames]
+        # Default threads and one thread alternate, frame by frame, three rounds: a load
+        # spike on this shared machine then hits both alike.
+        fast, single = [], []
+        for _ in range(3):
+            for g in frames:
+                fast.append(timed(frame_strokes, g, style)[1])
+                single.append(timed(frame_strokes, g, style, workers=1)[1])
         count = np.mean([len(frame_strokes(g, style)) for g in frames])
         results["styles"][name] = {
             "captured_strokes": len(style.strokes), "segment_samples":

@@ -47,8 +47,9 @@ samples' residual, and a part costing more than a chain of parts over the same s
 never in an optimal chain (starts run from the end, so those chains are known). See
 :func:`sheetanim.stroke_synthesis_kernels.window_costs`. On body contours many windows stay
 competitive for 10 to 20 samples (straight-ish limbs match much of the contour), so pruning
-saves less than on random curves; while most windows are alive they are updated in one dense
-vectorised loop, later only the survivors. The benchmark reports the time. Curves of a frame
+saves little; the kernel instead makes each (window, length) update cheap (a vectorised loop
+with no square roots, exact residuals only for windows that may be the least; see
+:mod:`sheetanim.stroke_synthesis_kernels`). The benchmark reports the time. Curves of a frame
 run on threads (the kernels release the GIL); one curve's starts depend on each other and run
 on one thread.
 """

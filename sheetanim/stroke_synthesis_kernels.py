@@ -6,16 +6,26 @@ module docstring of :mod:`sheetanim.stroke_synthesis` explains what is computed 
 pruning is exact; here is how it is made fast:
 
 * For one start s, every window's dot and cross sums grow by one term per extra sample, so
-  each (window, length) costs O(1): a handful of multiplies and one square root.
-* While many windows are alive (the first lengths of a part, and every length of short
-  styles), all contour windows are updated in a dense loop over contiguous arrays, which
-  LLVM vectorises (no gathers, no branches, few arrays written: with the least and the
-  survivor test in the same loop it stayed scalar, 1.5 times slower); the least, its first
-  placement and the survivor count are separate passes. Once few windows survive the chain
-  bounds, the survivors are compacted into a list and the rest of the lengths run over the
-  list only.
-* Dense and sparse phases compute the same residuals with the same operations in the same
+  each (window, length) costs O(1): a handful of multiplies (and a square root where its
+  residual is needed).
+* Columns are in decreasing reach, so at each length the windows that still lie inside a
+  segment are a prefix and the loops stop there (about a third less work than all m).
+* On body contours with the bundled styles the chain bounds drop few windows early (a
+  window must exceed the bound at its full reach; the long styles' break penalties are
+  large), so the work is ~6 million (window, length) updates per 1024 px frame. They run in
+  a dense loop over contiguous arrays that LLVM vectorises: no branches, no square roots.
+  Whether a window's residual is at most a threshold T, ``spread + moment - 2 sqrt(q) <= T``,
+  is decided by comparing ``q`` with a square (with a margin far above rounding); T is the
+  chain bound or a reference window's exact residual (the previous length's best, or the
+  previous start's best shifted by one contour sample). Only windows that pass get the
+  exact residual, by the same formula as everywhere, so the least and its first placement
+  are exact. Where many pass, one vectorised pass with square roots is cheaper than a
+  mispredicted branch each.
+* Survivors are counted every :data:`SURVIVOR_TEST_EVERY` lengths (also without square
+  roots); once few survive, they are compacted into a list and the rest of the lengths run
+  over the list only. Every phase computes a residual with the same operations in the same
   order, so the result does not depend on where the switch happens.
+* The strokes of the chosen pieces (equations 6 to 8) are built in one kernel per curve.
 """
 
 from __future__ import annotations

@@ -235,3 +235,29 @@ def test_tables_describe_the_style(blob_style):
     assert tables.overlap == 2
     assert isinstance(synthesize_curve(random_curve(np.random.default_rng(1), 30),
                                        blob_style).strokes[0], Stroke)
+
+
+@pytest.mark.parametrize("share, every", [(1.0, 1), (0.0, 1000), (0.3, 2)])
+def test_kernel_phases_choose_the_same_chain(blob_style, share, every):
+    """Where the dense pass hands over to the survivor list, and how often it counts
+    survivors, changes only which dominated parts are pruned: same chain, same cost."""
+    from sheetanim.stroke_synthesis_kernels import chain_costs, window_costs
+
+    tables = blob_style.synthesis_tables
+    w = tables.contour_windows
+    lmin = min_part_samples(tables.overlap)
+    boundary = random_curve(np.random.default_rng(5), 60)
+    chains = []
+    for options in ((), (share, every)):
+        best = np.full((len(boundary), tables.longest + 1), np.inf)
+        arg = np.full(best.shape, -1, np.int64)
+        window_costs(boundary, w.steps_x, w.steps_y, w.sum_x, w.sum_y, w.moment, w.fit_moment,
+                     w.placement, w.reach, w.alive, w.column, w.order, tables.longest, lmin,
+                     tables.overlap, 2.0, best, arg, *options)
+        cost, start = chain_costs(best, tables.longest, lmin, tables.overlap, 2.0)
+        e, pieces = len(boundary), []
+        while e > 0 and start[e] >= 0:
+            pieces.append((int(start[e]), e, int(arg[start[e], e - start[e]])))
+            e = 0 if start[e] == 0 else int(start[e]) + tables.overlap
+        chains.append((pieces, cost[-1]))
+    assert np.isfinite(chains[0][1]) and chains[0] == chains[1]
