@@ -45,7 +45,7 @@ DENSE_CANDIDATE_SHARE_INVERSE = 16
 """Above one candidate in this many windows, a part's least comes from one vectorised pass
 over all windows instead of a branch per candidate."""
 
-SURVIVOR_TEST_EVERY = 4
+SURVIVOR_TEST_EVERY = 8
 """The dense phase counts survivors every this many lengths: on body contours with the
 bundled styles few windows drop out early, and each count is a pass with gathers."""
 
