@@ -20,7 +20,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import cv2
-import igl
 import numpy as np
 
 from sheetanim.errors import InputError
@@ -99,6 +98,8 @@ class BoneCurve:
             p = p[:-1]  # an open curve ending where it began would be fitted as closed
         if len(p) < 2 or np.array_equal(p[0], p[-1]):
             return np.repeat(self.points[:1], 4, axis=0)[None]
+        import igl  # only for vector output; export workers start faster without it
+
         segments = igl.fit_cubic_bezier(np.ascontiguousarray(p), self.bezier_error_px ** 2)
         out = np.array(segments, dtype=np.float64).reshape(-1, 4, 2)
         out.setflags(write=False)

@@ -20,7 +20,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
@@ -196,6 +195,8 @@ class CameraPath:
                                   np.log([k.zoom for k in keys])])
         # PCHIP: smooth through the keys without overshooting them (no swing past a key).
         at = float(np.clip(frame, times[0], times[-1]))
+        from scipy.interpolate import PchipInterpolator  # 0.4 s to import: export workers
+
         a, e, z = PchipInterpolator(times, values, axis=0)(at)
         return float(a), float(e), float(np.exp(z))
 
