@@ -4,11 +4,10 @@
 writes them (:mod:`sheetanim.io.frame_writers`): composited PNGs always, per-layer PNGs and
 SVGs on request, then MP4, GIF and a sprite sheet assembled from the PNGs.
 
-* **Parallel.** ``workers > 1`` renders in this process and ``workers - 1`` more started with
-  the ``spawn`` method (a GL context must never be forked); each builds its own
-  :class:`~sheetanim.render.FrameRenderer`, takes chunks (:meth:`AnimationJob.chunks`) from
-  one queue, writes their files itself and reports each finished frame. Chunks restart the
-  smoothing, so frames are byte-identical to one worker's.
+* **Parallel.** ``workers > 1`` renders in this process and in worker processes
+  (:mod:`sheetanim.render_workers`: started for the export, or given warm), each taking
+  chunks (:meth:`AnimationJob.chunks`) from one queue and writing their files itself. Chunks
+  restart the smoothing, so frames are byte-identical to one worker's.
 * **Resume.** ``DIR/manifest.json`` records a fingerprint of the job and the frames whose
   files are complete, rewritten atomically after each frame. A rerun with the same
   fingerprint skips complete chunks and rewrites no complete frame; an interrupted chunk is
@@ -21,21 +20,17 @@ from __future__ import annotations
 
 import hashlib
 import json
-import multiprocessing as mp
 import os
-import queue
 import time
-import traceback
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from sheetanim import __version__
-from sheetanim.animation import AnimationJob, FrameLayers, iter_animation_frames
-from sheetanim.errors import InputError, SheetanimError
+from sheetanim.animation import AnimationJob
+from sheetanim.errors import InputError
 from sheetanim.io.frame_writers import (
     FORMATS,
     frame_path,
@@ -43,13 +38,12 @@ from sheetanim.io.frame_writers import (
     read_manifest,
     remove_stale_temporaries,
     sprite_sheet,
-    write_frame_layers,
-    write_frame_svg,
     write_manifest,
     write_video,
 )
 from sheetanim.io.images import write_png
 from sheetanim.render import FrameRenderer
+from sheetanim.render_workers import RenderWorkers, render_chunk
 
 
 @dataclass(frozen=True)
@@ -144,76 +138,9 @@ def job_fingerprint(job: AnimationJob, options: ExportOptions) -> str:
     return digest.hexdigest()[:32]
 
 
-def write_frame(folder: Path, layers: FrameLayers, options: ExportOptions,
-                size: tuple[int, int]) -> None:
-    """All of one frame's files; the composite last (see
-    :func:`~sheetanim.io.frame_writers.write_frame_layers`)."""
-    if "svg" in options.formats:
-        write_frame_svg(frame_path(folder, "svg", layers.frame),
-                        layers.detail_strokes + layers.strokes, size, layers.colour)
-    extra = {k: v for k, v in layers.layers().items() if v is not None} if options.layers else {}
-    write_frame_layers(folder, layers.frame, layers.composite, extra)
-
-
-def _render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path,
-                  options: ExportOptions, renderer: FrameRenderer, timings: dict,
-                  report: Callable[[int, int, int], None], pipelined: bool = True) -> None:
-    """Render one chunk from its start; write the frames not already complete."""
-    timings.setdefault("write", 0.0)
-    for layers in iter_animation_frames(job, chunk, renderer=renderer, timings=timings,
-                                        pipelined=pipelined):
-        if layers.frame in done:
-            continue
-        t = time.perf_counter()
-        write_frame(folder, layers, options, job.size)
-        timings["write"] += time.perf_counter() - t
-        report(layers.frame, layers.reused_bones, layers.drawn_bones)
-
-
-@contextmanager
-def _one_thread_per_library() -> Iterator[None]:
-    """OpenCV and numba on one thread while export processes fill the cores (their own
-    thread pools on top only add contention); the previous settings come back after. A
-    user's explicit setting (environment) wins."""
-    import cv2
-    import numba
-
-    threads = cv2.getNumThreads(), numba.get_num_threads()
-    if "OPENCV_NUM_THREADS" not in os.environ:
-        cv2.setNumThreads(1)
-    if "NUMBA_NUM_THREADS" not in os.environ:
-        numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        cv2.setNumThreads(threads[0])
-        numba.set_num_threads(threads[1])
-
-
-def _worker_main(job: AnimationJob, folder: str, options: ExportOptions, done: set[int],
-                 tasks, results) -> None:
-    """A worker process: its own renderer, chunks from ``tasks`` until a None."""
-    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-    # Mesa's rasteriser threads too (read when Mesa loads, after this); see
-    # _one_thread_per_library.
-    os.environ.setdefault("LP_NUM_THREADS", "1")
-    timings: dict[str, float] = {}
-    try:
-        with _one_thread_per_library(), FrameRenderer() as renderer:
-            while True:
-                index = tasks.get()
-                if index is None:
-                    break
-                _render_chunk(job, job.chunks()[index], done, Path(folder), options,
-                              renderer, timings,
-                              lambda f, r, d: results.put(("frame", f, r, d)), False)
-        results.put(("finished", timings))
-    except BaseException as exc:  # reported to the parent, which raises
-        results.put(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
-
-
 def export_animation(job: AnimationJob, folder: str | os.PathLike,
-                     options: ExportOptions = ExportOptions(), *, workers: int = 1,
+                     options: ExportOptions = ExportOptions(), *,
+                     workers: int | RenderWorkers = 1,
                      progress: Callable[[int, int], None] | None = None,
                      renderer: FrameRenderer | None = None) -> ExportReport:
     """Render and write every frame of ``job`` into ``folder``, resuming a previous run.
@@ -224,8 +151,10 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
     folder : str or PathLike
         Export folder (created).
     options : ExportOptions
-    workers : int
-        Processes rendering in parallel; 1 renders in this process.
+    workers : int or RenderWorkers
+        Processes rendering in parallel, this one included: 1 renders here only; more start
+        ``workers - 1`` for this export; a :class:`~sheetanim.render_workers.RenderWorkers`
+        (started earlier, warm) renders with this process.
     progress : callable, optional
         ``progress(done, total)`` after each frame.
     renderer : FrameRenderer, optional
@@ -236,8 +165,17 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
     ExportReport
     """
     start_time = time.perf_counter()
-    if int(workers) < 1:
-        raise InputError(f"expected at least one worker, got {workers}", argument="--workers")
+    if isinstance(workers, RenderWorkers):
+        pool = workers.count + 1
+    else:
+        try:
+            pool = int(workers)
+        except (TypeError, ValueError):
+            pool = 0
+        if pool < 1:
+            raise InputError(f"expected at least one worker, got {workers!r}",
+                             argument="--workers")
+        pool = None if pool == 1 else pool
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise InputError("exists and is not a folder", path=folder)
@@ -274,13 +212,15 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
         own = renderer is None
         renderer = FrameRenderer() if own else renderer
         try:
-            if int(workers) == 1 or len(todo) == 1:
+            if pool is None or len(todo) == 1:
                 for i in todo:
-                    _render_chunk(job, chunks[i], set(done), folder, options, renderer,
-                                  timings, finished)
+                    render_chunk(job, chunks[i], set(done), folder, options, renderer,
+                                 timings, finished)
+            elif isinstance(workers, RenderWorkers):
+                workers.run(job, folder, options, done, todo, timings, finished, renderer)
             else:
-                _run_workers(job, folder, options, done, todo, int(workers), timings,
-                             finished, renderer)
+                with RenderWorkers(min(pool, len(todo)) - 1) as helpers:
+                    helpers.run(job, folder, options, done, todo, timings, finished, renderer)
         finally:
             if own:
                 renderer.close()
@@ -290,77 +230,6 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
     return ExportReport(total, rendered, time.perf_counter() - start_time,
                         {k: round(v, 4) for k, v in timings.items()}, tuple(outputs),
                         reused_share)
-
-
-def _run_workers(job, folder, options, done, todo, workers, timings, finished,
-                 renderer: FrameRenderer) -> None:
-    """Chunks over ``workers`` processes taking them from one queue: this process and
-    ``workers - 1`` spawned ones.
-
-    This process renders too: its imports, compiled kernels and GL context are warm while a
-    spawned worker takes seconds to start, and its frames need no messages. Which process
-    renders a chunk changes nothing in it (smoothing restarts at every chunk).
-    """
-    context = mp.get_context("spawn")
-    tasks, results = context.Queue(), context.Queue()
-    for i in todo:
-        tasks.put(i)
-    count = min(workers, len(todo)) - 1
-    for _ in range(count):
-        tasks.put(None)
-    procs = [context.Process(target=_worker_main,
-                             args=(job, str(folder), options, set(done), tasks, results),
-                             daemon=True) for _ in range(count)]
-    for p in procs:
-        p.start()
-    running = count
-
-    def handle(message) -> None:
-        nonlocal running
-        kind = message[0]
-        if kind == "frame":
-            finished(*message[1:])
-        elif kind == "finished":
-            running -= 1
-            for key, value in message[1].items():
-                timings[key] = timings.get(key, 0.0) + value
-        else:
-            raise SheetanimError(f"a render worker failed: {message[1]}")
-
-    def after_own_frame(frame: int, reused: int, drawn: int) -> None:
-        finished(frame, reused, drawn)
-        while True:  # the workers' frames so far, without waiting
-            try:
-                handle(results.get_nowait())
-            except queue.Empty:
-                return
-
-    try:
-        with _one_thread_per_library():
-            while True:
-                try:  # the tasks were all put before: empty means the workers took the rest
-                    index = tasks.get(timeout=1.0)
-                except queue.Empty:
-                    break
-                if index is None:  # a worker's stop: leave it for the worker
-                    tasks.put(None)
-                    break
-                _render_chunk(job, job.chunks()[index], set(done), folder, options, renderer,
-                              timings, after_own_frame, False)
-        while running:
-            try:
-                message = results.get(timeout=1.0)
-            except queue.Empty:
-                if not any(p.is_alive() for p in procs):
-                    raise SheetanimError("a render worker died without reporting") from None
-                continue
-            handle(message)
-    finally:
-        for p in procs:
-            if p.is_alive() and running:
-                p.terminate()
-        for p in procs:
-            p.join(timeout=10)
 
 
 def _assemble(job: AnimationJob, folder: Path, options: ExportOptions,

@@ -69,15 +69,28 @@ class _ProgressBar:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sheetanim.animation_export import (
-        ExportOptions,
-        export_animation,
-        formats_from_text,
-        parse_frame_range,
-    )
+    from sheetanim.animation_export import formats_from_text
+    from sheetanim.errors import InputError
+    from sheetanim.render_workers import RenderWorkers
+
+    started = time.perf_counter()
+    if not 16 <= args.size <= 8192:
+        raise InputError(f"expected 16..8192 pixels, got {args.size}", argument="--size")
+    if args.workers < 1:
+        raise InputError(f"expected at least one worker, got {args.workers}",
+                         argument="--workers")
+    formats = formats_from_text(args.format)
+    if args.workers == 1:
+        return _render(args, formats, 1, started)
+    # Worker processes take seconds to start: they do while the project loads and registers.
+    with RenderWorkers(args.workers - 1) as workers:
+        return _render(args, formats, workers, started)
+
+
+def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
+    from sheetanim.animation_export import ExportOptions, export_animation, parse_frame_range
     from sheetanim.animation_setup import job_from_project, registered_poses
     from sheetanim.camera_paths import parse_camera_spec
-    from sheetanim.errors import InputError
     from sheetanim.io.bvh import read_bvh
     from sheetanim.io.project_file import load_project
     from sheetanim.io.sheet_image import read_sheet_image
@@ -85,10 +98,6 @@ def run(args: argparse.Namespace) -> int:
     from sheetanim.retarget import retarget
     from sheetanim.temporal_smoothing import SmoothingOptions
 
-    started = time.perf_counter()
-    if not 16 <= args.size <= 8192:
-        raise InputError(f"expected 16..8192 pixels, got {args.size}", argument="--size")
-    formats = formats_from_text(args.format)
     camera = parse_camera_spec(args.camera)
     project = load_project(args.project)
     registered_poses(project)  # fails early, naming `sheetanim register`
@@ -115,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         progress = None if args.no_progress else _ProgressBar()
         report = export_animation(job, args.out,
                                   ExportOptions(formats, args.layers, args.fps),
-                                  workers=args.workers, progress=progress, renderer=renderer)
+                                  workers=workers, progress=progress, renderer=renderer)
     stages = {"setup": round(setup, 4), **report.stages}
     summary = {"frames": report.frames, "seconds": round(report.seconds, 4),
                "fps": round(report.fps, 3), "stages": stages}
