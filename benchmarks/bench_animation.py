@@ -6,8 +6,10 @@ Registers the bundled example (examples/hero_sheet.png) and renders the shared C
 with the default ``long`` style, sheet colours, temporal smoothing, a front camera:
 
 * frames per second of :func:`sheetanim.animation_export.export_animation` writing composited
-  PNGs, at 512 and 1024 px, with one worker and with two: over the whole call (process
-  start-up included) and in the steady state (first finished frame to last);
+  PNGs, at 512 and 1024 px, with one worker and with two (the second process started by the
+  export, or warm: started before the set-up, as ``sheetanim render --workers 2`` does): over
+  the whole call (process start-up included) and in the steady state (first finished frame to
+  last);
 * peak memory of rendering 1000 frames (at 128 px, frames streamed to a null writer) in a
   fresh process: ``ru_maxrss``, and the RSS after 100 and after 1000 frames (flat = streaming);
 * the share of time per stage.
@@ -74,14 +76,20 @@ def setup(renderer, size: int, frames: int, start: int = 0):
                             camera=CameraPath.fixed(0.0), sheet_image=image, renderer=renderer)
 
 
-def export_speed(size: int, frames: int, workers: int) -> dict:
+def export_speed(size: int, frames: int, workers: int, warm: bool = False) -> dict:
+    """``warm``: the worker processes start before the set-up (registration), as
+    ``sheetanim render --workers N`` starts them; else export_animation starts them."""
+    from contextlib import nullcontext
+
     from sheetanim.animation_export import ExportOptions, export_animation
     from sheetanim.render import FrameRenderer
+    from sheetanim.render_workers import RenderWorkers
 
     stamps: list[float] = []
-    with FrameRenderer() as renderer, tempfile.TemporaryDirectory() as tmp:
+    pool = RenderWorkers(workers - 1) if warm and workers > 1 else nullcontext(workers)
+    with pool as using, FrameRenderer() as renderer, tempfile.TemporaryDirectory() as tmp:
         job = setup(renderer, size, frames, start=100)
-        report = export_animation(job, tmp, ExportOptions(("png",)), workers=workers,
+        report = export_animation(job, tmp, ExportOptions(("png",)), workers=using,
                                   renderer=renderer,
                                   progress=lambda done, total: stamps.append(time.perf_counter()))
     # Steady state: from the first finished frame to the last, so process start-up (spawn,
@@ -90,7 +98,8 @@ def export_speed(size: int, frames: int, workers: int) -> dict:
     steady = ((len(frame_stamps) - 1) / (frame_stamps[-1] - frame_stamps[0])
               if len(frame_stamps) > 1 else float("nan"))
     total = sum(v for k, v in report.stages.items() if k != "assemble") or 1.0
-    return {"size_px": size, "workers": workers, "frames": report.frames,
+    return {"size_px": size, "workers": workers, "warm_workers": bool(warm and workers > 1),
+            "frames": report.frames,
             "seconds": round(report.seconds, 3), "fps": round(report.fps, 3),
             "steady_fps": round(steady, 3),
             "reused_share": round(report.reused_share, 3),
@@ -133,9 +142,11 @@ def peak_memory(frames: int, size: int) -> dict:
 def main() -> None:
     quick = "--quick" in sys.argv
     frames = 24 if quick else 240  # enough that worker start-up (~2 s) is a small part
-    runs = [export_speed(size, frames, workers) for size in (512, 1024) for workers in (1, 2)]
+    runs = [export_speed(size, frames, workers, warm) for size in (512, 1024)
+            for workers, warm in ((1, False), (2, False), (2, True))]
     for r in runs:
-        print(f"{r['size_px']:5d} px, {r['workers']} worker(s): {r['fps']:.2f} frames/s "
+        warm = " warm" if r["warm_workers"] else ""
+        print(f"{r['size_px']:5d} px, {r['workers']} worker(s){warm}: {r['fps']:.2f} frames/s "
               f"({r['frames']} frames in {r['seconds']:.1f} s; {r['steady_fps']:.2f} frames/s "
               "after start-up), strokes reused for "
               f"{100 * r['reused_share']:.0f}% of bones; shares {r['stage_share']}", flush=True)
