@@ -3,6 +3,7 @@ Motion panels, the timeline and the status bar. Every error ends in a dialog."""
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Qt, QTimer
@@ -36,6 +37,11 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         super().__init__()
         # The preview's two threads and the background jobs all run numpy at once.
         one_blas_thread()
+        # What is loaded by now (Qt, numpy, scipy, numba: ~200k objects) lives as long as the
+        # window: kept out of the cycle collector, whose full passes over it took 50-90 ms,
+        # the slowest preview frames.
+        gc.collect()
+        gc.freeze()
         self.settings = settings or QSettings("sheetanim", "sheetanim-gui")
         self.recovery = recovery or Recovery()
         self.doc = Document(self)

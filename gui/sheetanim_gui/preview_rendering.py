@@ -20,6 +20,7 @@ the mesh) is queued as tasks on the draft thread, run first.
 
 from __future__ import annotations
 
+import gc
 import threading
 import time
 from collections import OrderedDict
@@ -153,6 +154,10 @@ class PreviewJobs:
             if request.styled not in self._jobs:
                 self._jobs[request.styled] = preview_job(request.source, request.scene,
                                                          request.view, renderer, request.styled)
+                # The job and the modules its set-up loaded, out of the cycle collector's
+                # full passes (see MainWindow); collected first, so no garbage is kept.
+                gc.collect()
+                gc.freeze()
             return self._jobs[request.styled]
 
 
