@@ -12,8 +12,9 @@ the draft thread: a new request is drafted while an older one's strokes are stil
 
 Both threads are latest-request-wins: a request replaces any not started yet, and a styled
 frame finished for a request replaced since is cached, not shown. While no request is being
-served, the stroke thread renders frames near the last request ahead into the cache
-(±:data:`PREFETCH_FRAMES`: drafts first, styled frames after a quiet moment, :data:`QUIET_S`).
+served, frames near the last request (±:data:`PREFETCH_FRAMES`) are rendered ahead into the
+cache: drafts by the draft thread (stopped at the next stage when a request comes), styled
+frames by the stroke thread after a quiet moment (:data:`QUIET_S`).
 Other work that needs the GL context (binding strokes drawn over a frame to
 the mesh) is queued as tasks on the draft thread, run first.
 """
@@ -205,6 +206,13 @@ class _RenderThread(QThread):
         raise NotImplementedError
 
 
+@dataclass(frozen=True)
+class _Ahead:
+    """A frame the draft thread drafts ahead, into the cache only."""
+
+    request: PreviewRequest
+
+
 class PreviewRenderer(_RenderThread):
     """Drafts the newest requested frame at once (or shows its cached styled frame) and hands
     it to :attr:`strokes` for the styled frame; emits ``frameReady(PreviewResult)`` for both
@@ -256,6 +264,9 @@ class PreviewRenderer(_RenderThread):
             self.busy = False
             self._wake.notify_all()  # idle: the stroke thread may render ahead
             while self._pending is None and not self._tasks and not self._stopping:
+                ahead = self._draft_ahead()
+                if ahead is not None:
+                    return ahead
                 self._wake.wait()
             if self._stopping:
                 return None
@@ -283,7 +294,31 @@ class PreviewRenderer(_RenderThread):
         with self._wake:
             return self._pending is not None or self._stopping or bool(self._tasks)
 
+    def _draft_ahead(self) -> _Ahead | None:
+        """The nearest frame to the last request (±PREFETCH_FRAMES) with no cached draft or
+        styled frame, to draft ahead, or None. Here rather than on the stroke thread: a
+        request then waits at most for the stage under way (the draft ahead stops at its
+        next stage), instead of sharing the interpreter with a whole draft ahead."""
+        last = self.last
+        if last is None or last.source is None or last.serial != self.latest:
+            return None
+        frames = last.scene.motion.frames
+        for step in range(1, PREFETCH_FRAMES + 1):
+            for frame in (last.frame + step, last.frame - step):
+                key = FrameCache.key(last, frame)
+                if 0 <= frame < frames and not self.cache.has(last.source, key, False) \
+                        and not (last.styled and self.cache.has(last.source, key, True)):
+                    return _Ahead(replace(last, frame=frame, serial=-1))
+        return None
+
     def _serve(self, work, renderer) -> None:
+        if isinstance(work, _Ahead):
+            try:
+                pipeline_frame(work.request, self.jobs, self.cache, renderer, False,
+                               self.superseded)
+            except FrameCancelled:
+                pass
+            return
         if not isinstance(work, PreviewRequest):
             function, done = work
             try:
@@ -341,9 +376,8 @@ def pipeline_frame(request: PreviewRequest, jobs: PreviewJobs, cache: FrameCache
 
 class StrokeRenderer(_RenderThread):
     """The styled frames: draws the newest draft handed over in strokes, and replaces it
-    (emits ``frameReady``) if its request is still the newest. While the draft thread serves
-    no request, renders frames ahead (drafts, then styled frames), so the draft thread itself
-    only ever draws requested frames and never keeps a request waiting."""
+    (emits ``frameReady``) if its request is still the newest. After a quiet moment without
+    requests, renders styled frames ahead."""
 
     def __init__(self, drafts: PreviewRenderer, wake: threading.Condition,
                  parent=None) -> None:
@@ -370,27 +404,20 @@ class StrokeRenderer(_RenderThread):
             return True, draft
 
     def _ahead(self) -> tuple[tuple | None, float | None]:
-        """Work to render ahead near the draft thread's last request, ``(styled, request)``:
-        drafts first, then styled frames after a quiet moment; only while the draft thread
-        serves no request. Else ``(None, seconds to wait or None)``."""
+        """Styled frames to render ahead near the draft thread's last request,
+        ``(True, request)``, after a quiet moment and only while the draft thread serves no
+        request (it drafts ahead itself). Else ``(None, seconds to wait or None)``."""
         drafts = self._drafts
         last, cache = drafts.last, drafts.cache
-        if drafts.busy or last is None or last.source is None \
+        if drafts.busy or last is None or last.source is None or not last.styled \
                 or last.serial != drafts.latest:  # a newer request is on its way
-            return None, None
-        frames = last.scene.motion.frames
-        near = [f for step in range(PREFETCH_FRAMES + 1)
-                for f in dict.fromkeys((last.frame + step, last.frame - step)) if 0 <= f < frames]
-        for frame in near:
-            key = FrameCache.key(last, frame)
-            if not cache.has(last.source, key, False) \
-                    and not (last.styled and cache.has(last.source, key, True)):
-                return (False, replace(last, frame=frame, serial=-1)), None
-        if not last.styled:
             return None, None
         quiet = QUIET_S - (time.perf_counter() - drafts.active)
         if quiet > 0:
             return None, quiet
+        frames = last.scene.motion.frames
+        near = [f for step in range(PREFETCH_FRAMES + 1)
+                for f in dict.fromkeys((last.frame + step, last.frame - step)) if 0 <= f < frames]
         for frame in near:
             if not cache.has(last.source, FrameCache.key(last, frame), True):
                 return (True, replace(last, frame=frame, serial=-1)), None
