@@ -290,8 +290,6 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
     synthesize = (_bone_synthesis(job.style, job.synthesis_options, cancelled) if job.style
                   else None)
 
-    vertex_bones = job.mesh.vertex_bones
-    size = job.size
     state = None
     stream = None
     try:
@@ -309,49 +307,88 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
             if geometry is None:
                 break
             _stop_if(cancelled)
-            f = geometry.frame
-            if (f - job.frame_range[0]) % job.chunk_frames == 0:
+            if (geometry.frame - job.frame_range[0]) % job.chunk_frames == 0:
                 state = None
-            reused = 0
-            if synthesize is None:
-                strokes = curve_strokes(geometry.curves, job.line_width)
-            else:
-                pose = FramePose.from_frame(f, job.motion.rotations[f],
-                                            job.motion.global_rotations[f], geometry.vertices,
-                                            vertex_bones, geometry.camera)
-                smoothed = smooth_frame(geometry.curves, pose, state, synthesize,
-                                        job.smoothing)
-                state = smoothed.state
-                strokes = smoothed.strokes
-                reused = len(smoothed.reused)
-            # Strokes redrawn over this frame replace its output only (not the smoothing state).
-            if job.redraws is not None and f in job.redraws.redrawn_frames:
-                by_bone = smoothed.strokes_by_bone if synthesize is not None else {
-                    b: curve_strokes(c, job.line_width)
-                    for b, c in geometry.curves.by_bone().items()}
-                strokes = redrawn_strokes(job.redraws.redraws_at(f), geometry, job.mesh,
-                                          by_bone)
-            t2 = time.perf_counter()
-            timings["strokes"] += t2 - t1
-            _stop_if(cancelled)
-            # The fill is the bone pass's colour buffer: smoothed on the mesh at set-up.
-            colour = geometry.buffers.colour if job.colours is not None else None
-            t3 = time.perf_counter()
-            timings["colour"] += t3 - t2
-            detail_strokes: tuple[Stroke, ...] = ()
-            if job.details is not None:
-                detail_strokes = place_details(job.details, geometry, job.mesh)
-            t4 = time.perf_counter()
-            timings["details"] += t4 - t3
-            lines = render_strokes(strokes, size)
-            details = render_strokes(detail_strokes, size) if job.details is not None else None
-            layers = FrameLayers(f, lines, colour, details, strokes, detail_strokes, reused,
-                                 len(geometry.curves.by_bone()), geometry)
-            _ = layers.composite
-            timings["raster"] += time.perf_counter() - t4
+            layers, state = _frame_layers(job, geometry, state, synthesize, timings, cancelled)
             yield layers
     finally:
         if stream is not None:
             stream.close()
         if own:
             renderer.close()
+
+
+def layers_from_geometry(job: AnimationJob, geometry: FrameGeometry, *,
+                         cancelled: Callable[[], bool] | None = None,
+                         timings: dict[str, float] | None = None) -> FrameLayers:
+    """One frame's layers from geometry already made for it (the same frame, camera and
+    vertex colours: e.g. by the job without its style, for a quick draft first), as
+    :func:`iter_animation_frames` would give it for a run of that one frame.
+
+    Parameters
+    ----------
+    job : AnimationJob
+    geometry : FrameGeometry
+        Of a frame inside ``job.frame_range``.
+    cancelled, timings
+        As in :func:`iter_animation_frames` (``geometry`` stays 0).
+    """
+    if not isinstance(geometry, FrameGeometry):
+        raise InputError(f"expected a FrameGeometry, got {type(geometry).__name__}",
+                         argument="geometry")
+    if not job.frame_range[0] <= geometry.frame < job.frame_range[1]:
+        raise InputError(f"expected a frame within {job.frame_range[0]}:{job.frame_range[1]}, "
+                         f"got {geometry.frame}", argument="geometry")
+    timings = {} if timings is None else timings
+    for key in ("strokes", "colour", "details", "raster"):
+        timings.setdefault(key, 0.0)
+    synthesize = (_bone_synthesis(job.style, job.synthesis_options, cancelled) if job.style
+                  else None)
+    _stop_if(cancelled)
+    return _frame_layers(job, geometry, None, synthesize, timings, cancelled)[0]
+
+
+def _frame_layers(job: AnimationJob, geometry: FrameGeometry, state, synthesize,
+                  timings: dict[str, float], cancelled) -> tuple[FrameLayers, object]:
+    """A frame's layers from its geometry and the smoothing state so far; the new state."""
+    t1 = time.perf_counter()
+    f = geometry.frame
+    size = job.size
+    reused = 0
+    if synthesize is None:
+        strokes = curve_strokes(geometry.curves, job.line_width)
+    else:
+        pose = FramePose.from_frame(f, job.motion.rotations[f],
+                                    job.motion.global_rotations[f], geometry.vertices,
+                                    job.mesh.vertex_bones, geometry.camera)
+        smoothed = smooth_frame(geometry.curves, pose, state, synthesize,
+                                job.smoothing)
+        state = smoothed.state
+        strokes = smoothed.strokes
+        reused = len(smoothed.reused)
+    # Strokes redrawn over this frame replace its output only (not the smoothing state).
+    if job.redraws is not None and f in job.redraws.redrawn_frames:
+        by_bone = smoothed.strokes_by_bone if synthesize is not None else {
+            b: curve_strokes(c, job.line_width)
+            for b, c in geometry.curves.by_bone().items()}
+        strokes = redrawn_strokes(job.redraws.redraws_at(f), geometry, job.mesh,
+                                  by_bone)
+    t2 = time.perf_counter()
+    timings["strokes"] += t2 - t1
+    _stop_if(cancelled)
+    # The fill is the bone pass's colour buffer: smoothed on the mesh at set-up.
+    colour = geometry.buffers.colour if job.colours is not None else None
+    t3 = time.perf_counter()
+    timings["colour"] += t3 - t2
+    detail_strokes: tuple[Stroke, ...] = ()
+    if job.details is not None:
+        detail_strokes = place_details(job.details, geometry, job.mesh)
+    t4 = time.perf_counter()
+    timings["details"] += t4 - t3
+    lines = render_strokes(strokes, size)
+    details = render_strokes(detail_strokes, size) if job.details is not None else None
+    layers = FrameLayers(f, lines, colour, details, strokes, detail_strokes, reused,
+                         len(geometry.curves.by_bone()), geometry)
+    _ = layers.composite
+    timings["raster"] += time.perf_counter() - t4
+    return layers, state

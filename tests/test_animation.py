@@ -7,6 +7,7 @@ from sheetanim.animation import (
     automatic_chunk_frames,
     curve_strokes,
     iter_animation_frames,
+    layers_from_geometry,
     scaled_style,
 )
 from sheetanim.animation_export import ExportOptions, export_animation, parse_frame_range
@@ -170,3 +171,23 @@ def test_a_cancelled_frame_stops_at_once(example):
     again = next(iter_animation_frames(job, range(0, 1), renderer=renderer,
                                        cancelled=lambda: False))
     assert np.array_equal(plain.composite, again.composite)
+
+
+def test_layers_from_a_drafts_geometry_equal_the_frame_rendered_whole(example):
+    from dataclasses import replace
+
+    job = _job(example, size=96)
+    renderer = example[2]
+    whole = next(iter_animation_frames(job, range(5, 6), renderer=renderer))
+    draft = next(iter_animation_frames(replace(job, style=None), range(5, 6),
+                                       renderer=renderer))
+    timings = {}
+    styled = layers_from_geometry(job, draft.geometry, timings=timings)
+    np.testing.assert_array_equal(styled.composite, whole.composite)
+    assert len(styled.strokes) == len(whole.strokes) and timings["strokes"] > 0
+    assert all(np.array_equal(a.points, b.points)
+               for a, b in zip(styled.strokes, whole.strokes, strict=True))
+    with pytest.raises(InputError, match="FrameGeometry"):
+        layers_from_geometry(job, draft)
+    with pytest.raises(InputError, match="within"):
+        layers_from_geometry(replace(job, frame_range=(0, 3)), draft.geometry)

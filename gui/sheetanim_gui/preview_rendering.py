@@ -30,7 +30,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from PySide6.QtCore import QThread, Signal
 
-from sheetanim.animation import FrameCancelled
+from sheetanim.animation import FrameCancelled, layers_from_geometry
 from sheetanim_gui.frame_preview import (
     FrameView,
     PreviewScene,
@@ -360,15 +360,21 @@ def pipeline_frame(request: PreviewRequest, jobs: PreviewJobs, cache: FrameCache
                    styled: bool, cancelled=None) -> PreviewResult:
     """``request``'s frame from the cache, else drawn and cached: styled, or its draft (the
     job without its style: plain bone-curve lines, no synthesis); ``cancelled`` as in
-    :func:`sheetanim.animation.iter_animation_frames`."""
+    :func:`sheetanim.animation.iter_animation_frames`. A styled frame whose draft is cached
+    starts from the draft's geometry (the same frame, camera and fill): no second render
+    and curve tracing, ~10 ms less of work that could not be stopped."""
     key = FrameCache.key(request)
     result = cache.get(request.source, key, styled)
     if result is None:
         job = jobs.job(request, renderer)
         if request.styled and not styled:
             job = replace(job, style=None)
-        layers = job_frame(job, request.scene, request.frame, request.view, renderer,
-                           cancelled)
+        draft = cache.get(request.source, key, False) if styled else None
+        if draft is not None and draft.layers is not None:
+            layers = layers_from_geometry(job, draft.layers.geometry, cancelled=cancelled)
+        else:
+            layers = job_frame(job, request.scene, request.frame, request.view, renderer,
+                               cancelled)
         result = PreviewResult(request, over_white(layers.composite), styled, 0.0, layers)
         cache.put(request.source, key, styled, result)
     return result
