@@ -37,8 +37,8 @@ from sheetanim.camera import Camera
 from sheetanim.camera_paths import CameraPath, camera_for_frame
 from sheetanim.colour_transfer import VertexColours
 from sheetanim.details import BoundDetails, place_details
-from sheetanim.errors import InputError, SheetanimError
-from sheetanim.frame_geometry import FrameGeometry, iter_frame_geometry
+from sheetanim.errors import InputError
+from sheetanim.frame_geometry import FrameCancelled, FrameGeometry, iter_frame_geometry
 from sheetanim.frame_redraws import FrameDrawings, redrawn_strokes
 from sheetanim.layer_compositing import composite_layers
 from sheetanim.motion import Motion
@@ -226,10 +226,6 @@ def curve_strokes(curves: Sequence[BoneCurve], width: float = 2.0,
     return tuple(out)
 
 
-class FrameCancelled(SheetanimError):
-    """:func:`iter_animation_frames` stopped because its ``cancelled`` callback said so."""
-
-
 def _stop_if(cancelled: Callable[[], bool] | None) -> None:
     if cancelled is not None and cancelled():
         raise FrameCancelled("the frame was cancelled")
@@ -298,7 +294,7 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
         stream = iter_frame_geometry(job.mesh, job.motion, job.camera_at, frames=frames,
                                      renderer=renderer, vertex_colours=fill,
                                      pipelined=len(frames) > 1 if pipelined is None
-                                     else bool(pipelined))
+                                     else bool(pipelined), cancelled=cancelled)
         while True:
             t0 = time.perf_counter()
             geometry = next(stream, None)

@@ -17,7 +17,7 @@ import numpy as np
 from sheetanim.blas_threads import one_blas_thread
 from sheetanim.bone_curves import FrameCurves, extract_bone_curves
 from sheetanim.camera import Camera
-from sheetanim.errors import InputError
+from sheetanim.errors import InputError, SheetanimError
 from sheetanim.motion import Motion
 from sheetanim.render import FrameBuffers, FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
@@ -48,6 +48,11 @@ class FrameGeometry:
     curves: FrameCurves
 
 
+class FrameCancelled(SheetanimError):
+    """A frame stopped because its ``cancelled`` callback said so (:func:`iter_frame_geometry`,
+    :func:`sheetanim.animation.iter_animation_frames`)."""
+
+
 def iter_frame_geometry(
     mesh: RiggedMesh,
     motion: Motion,
@@ -58,6 +63,7 @@ def iter_frame_geometry(
     pipelined: bool = True,
     batch: int = 32,
     vertex_colours: np.ndarray | None = None,
+    cancelled: Callable[[], bool] | None = None,
     **curve_options,
 ) -> Iterator[FrameGeometry]:
     """Skin, render and trace frames of ``motion`` one after another.
@@ -80,6 +86,10 @@ def iter_frame_geometry(
     vertex_colours : (V, 4) float32, optional
         Straight RGBA per vertex: each frame's ``buffers.colour`` is filled in the same
         render pass (see :meth:`~sheetanim.render.FrameRenderer.render`).
+    cancelled : callable, optional
+        Asked between a frame's render and its curve tracing (not pipelined): True raises
+        :class:`FrameCancelled`, so an interactive preview drops a frame nobody waits for
+        without tracing it.
     **curve_options
         Passed to :func:`~sheetanim.bone_curves.extract_bone_curves`.
 
@@ -107,6 +117,8 @@ def iter_frame_geometry(
                 cam = camera(int(frame), v) if callable(camera) else camera
                 buffers = renderer.render(v, mesh.faces, mesh.face_bones, cam,
                                           vertex_colours=vertex_colours)
+                if pool is None and cancelled is not None and cancelled():
+                    raise FrameCancelled(f"frame {int(frame)} was cancelled")
                 traced = (pool.submit(extract_bone_curves, buffers, **curve_options) if pool
                           else extract_bone_curves(buffers, **curve_options))
                 if pending is not None:

@@ -4,7 +4,7 @@ import pytest
 from sheetanim.camera import Camera
 from sheetanim.default_motions import default_motion
 from sheetanim.errors import InputError
-from sheetanim.frame_geometry import iter_frame_geometry
+from sheetanim.frame_geometry import FrameCancelled, iter_frame_geometry
 from sheetanim.template import load_template
 
 
@@ -45,3 +45,25 @@ def test_frames_out_of_range_are_refused():
     cam = Camera.orthographic_view(np.zeros(3), 1.0, 0, 0, 64, 64)
     with pytest.raises(InputError, match="frames"):
         next(iter_frame_geometry(mesh, walk, cam, frames=[walk.frames]))
+
+
+def test_cancelled_stops_a_frame_between_render_and_tracing(renderer):
+    mesh = load_template()
+    walk = default_motion("walk", mesh.skeleton)
+    cam = Camera.orthographic_view([0, 0.9, 0], 1.0, 0, 0, 64, 64)
+    asked = []
+
+    def cancel_second(frame_count=2):
+        asked.append(True)
+        return len(asked) >= frame_count
+
+    stream = iter_frame_geometry(mesh, walk, cam, frames=[0, 1, 2], renderer=renderer,
+                                 pipelined=False, cancelled=cancel_second)
+    # A frame is handed out once the next one is rendered: frame 1's check stops the run
+    # before its curves are traced (and before frame 0 is handed out).
+    with pytest.raises(FrameCancelled, match="frame 1"):
+        list(stream)
+    assert len(asked) == 2
+    kept = list(iter_frame_geometry(mesh, walk, cam, frames=[0, 1], renderer=renderer,
+                                    pipelined=False, cancelled=lambda: False))
+    assert [g.frame for g in kept] == [0, 1] and all(len(g.curves.curves) for g in kept)
