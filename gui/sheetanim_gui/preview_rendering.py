@@ -206,6 +206,15 @@ class _RenderThread(QThread):
         raise NotImplementedError
 
 
+def near_frames(request: PreviewRequest) -> list[int]:
+    """The frames within ±PREFETCH_FRAMES of ``request``'s, nearest first (its own first),
+    inside the motion: what is rendered ahead around it."""
+    frames = request.scene.motion.frames
+    return [f for step in range(PREFETCH_FRAMES + 1)
+            for f in dict.fromkeys((request.frame + step, request.frame - step))
+            if 0 <= f < frames]
+
+
 @dataclass(frozen=True)
 class _Ahead:
     """A frame the draft thread drafts ahead, into the cache only."""
@@ -302,13 +311,11 @@ class PreviewRenderer(_RenderThread):
         last = self.last
         if last is None or last.source is None or last.serial != self.latest:
             return None
-        frames = last.scene.motion.frames
-        for step in range(1, PREFETCH_FRAMES + 1):
-            for frame in (last.frame + step, last.frame - step):
-                key = FrameCache.key(last, frame)
-                if 0 <= frame < frames and not self.cache.has(last.source, key, False) \
-                        and not (last.styled and self.cache.has(last.source, key, True)):
-                    return _Ahead(replace(last, frame=frame, serial=-1))
+        for frame in near_frames(last):
+            key = FrameCache.key(last, frame)
+            if not self.cache.has(last.source, key, False) \
+                    and not (last.styled and self.cache.has(last.source, key, True)):
+                return _Ahead(replace(last, frame=frame, serial=-1))
         return None
 
     def _serve(self, work, renderer) -> None:
@@ -407,11 +414,11 @@ class StrokeRenderer(_RenderThread):
             if self._stopping:
                 return None
             draft, self._pending = self._pending, None
-            return True, draft
+            return draft
 
-    def _ahead(self) -> tuple[tuple | None, float | None]:
-        """Styled frames to render ahead near the draft thread's last request,
-        ``(True, request)``, after a quiet moment and only while the draft thread serves no
+    def _ahead(self) -> tuple[PreviewRequest | None, float | None]:
+        """A styled frame to render ahead near the draft thread's last request, ``(request,
+        None)``, after a quiet moment and only while the draft thread serves no
         request (it drafts ahead itself). Else ``(None, seconds to wait or None)``."""
         drafts = self._drafts
         last, cache = drafts.last, drafts.cache
@@ -421,16 +428,12 @@ class StrokeRenderer(_RenderThread):
         quiet = QUIET_S - (time.perf_counter() - drafts.active)
         if quiet > 0:
             return None, quiet
-        frames = last.scene.motion.frames
-        near = [f for step in range(PREFETCH_FRAMES + 1)
-                for f in dict.fromkeys((last.frame + step, last.frame - step)) if 0 <= f < frames]
-        for frame in near:
+        for frame in near_frames(last):
             if not cache.has(last.source, FrameCache.key(last, frame), True):
-                return (True, replace(last, frame=frame, serial=-1)), None
+                return replace(last, frame=frame, serial=-1), None
         return None, None
 
-    def _serve(self, work: tuple, renderer) -> None:
-        styled, item = work
+    def _serve(self, item: PreviewRequest | PreviewResult, renderer) -> None:
         ahead = isinstance(item, PreviewRequest)  # else the draft of a request, to style
         request = item if ahead else item.request
         if not ahead and not self._drafts.is_current(request):
@@ -450,7 +453,7 @@ class StrokeRenderer(_RenderThread):
                 def cancelled() -> bool:
                     return self._stopping or not drafts.is_current(request)
             try:
-                result = pipeline_frame(request, drafts.jobs, drafts.cache, renderer, styled,
+                result = pipeline_frame(request, drafts.jobs, drafts.cache, renderer, True,
                                         cancelled)
             except FrameCancelled:
                 return
