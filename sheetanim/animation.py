@@ -278,13 +278,9 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
     if len(frames) and (frames.start < job.frame_range[0] or frames.stop > job.frame_range[1]):
         raise InputError(f"expected frames within {job.frame_range[0]}:{job.frame_range[1]}",
                          argument="frames")
-    timings = {} if timings is None else timings
-    for key in ("geometry", "strokes", "colour", "details", "raster"):
-        timings.setdefault(key, 0.0)
+    timings, synthesize = _stages(job, timings, cancelled)
     own = renderer is None
     renderer = FrameRenderer() if own else renderer
-    synthesize = (_bone_synthesis(job.style, job.synthesis_options, cancelled) if job.style
-                  else None)
 
     state = None
     stream = None
@@ -302,7 +298,6 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
             timings["geometry"] += t1 - t0
             if geometry is None:
                 break
-            _stop_if(cancelled)
             if (geometry.frame - job.frame_range[0]) % job.chunk_frames == 0:
                 state = None
             layers, state = _frame_layers(job, geometry, state, synthesize, timings, cancelled)
@@ -335,18 +330,25 @@ def layers_from_geometry(job: AnimationJob, geometry: FrameGeometry, *,
     if not job.frame_range[0] <= geometry.frame < job.frame_range[1]:
         raise InputError(f"expected a frame within {job.frame_range[0]}:{job.frame_range[1]}, "
                          f"got {geometry.frame}", argument="geometry")
+    timings, synthesize = _stages(job, timings, cancelled)
+    return _frame_layers(job, geometry, None, synthesize, timings, cancelled)[0]
+
+
+def _stages(job: AnimationJob, timings: dict[str, float] | None, cancelled):
+    """The timings dict with every stage's key, and the job's per-bone synthesis (None
+    without a style)."""
     timings = {} if timings is None else timings
-    for key in ("strokes", "colour", "details", "raster"):
+    for key in ("geometry", "strokes", "colour", "details", "raster"):
         timings.setdefault(key, 0.0)
     synthesize = (_bone_synthesis(job.style, job.synthesis_options, cancelled) if job.style
                   else None)
-    _stop_if(cancelled)
-    return _frame_layers(job, geometry, None, synthesize, timings, cancelled)[0]
+    return timings, synthesize
 
 
 def _frame_layers(job: AnimationJob, geometry: FrameGeometry, state, synthesize,
                   timings: dict[str, float], cancelled) -> tuple[FrameLayers, object]:
     """A frame's layers from its geometry and the smoothing state so far; the new state."""
+    _stop_if(cancelled)
     t1 = time.perf_counter()
     f = geometry.frame
     size = job.size
