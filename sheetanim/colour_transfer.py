@@ -255,10 +255,15 @@ def _check_layer(name: str, layer: np.ndarray, camera: Camera) -> np.ndarray:
     return layer
 
 
+def _face_edges(faces: np.ndarray) -> np.ndarray:
+    """(E, 2) int: every face's three edges, each pair once (lower index first)."""
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    return np.unique(np.sort(edges, axis=1), axis=0)
+
+
 def _surface_graph(mesh: RiggedMesh, same_bone_only: bool):
     """Sparse symmetric edge-length graph of the rest mesh (optionally cut between bones)."""
-    f = mesh.faces
-    edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    edges = _face_edges(mesh.faces)
     if same_bone_only:
         bones = mesh.vertex_bones
         edges = edges[bones[edges[:, 0]] == bones[edges[:, 1]]]
@@ -406,9 +411,7 @@ def smooth_vertex_colours(colours: VertexColours, mesh: RiggedMesh, *,
                          argument="colour_sigma")
     if iterations == 0:
         return colours
-    f = mesh.faces
-    edges = np.unique(np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]),
-                              axis=1), axis=0)
+    edges = _face_edges(mesh.faces)
     painted = colours.colours[:, 3] > 0
     edges = edges[painted[edges[:, 0]] & painted[edges[:, 1]]]
     i, j = np.concatenate([edges[:, 0], edges[:, 1]]), np.concatenate([edges[:, 1], edges[:, 0]])
