@@ -23,3 +23,17 @@ def registered_example(renderer):
     project = Project("hero", dict(views), dict(joints), registration=reg.to_record(),
                       registered_mesh=reg.mesh)
     return project, image
+
+
+def walk_job(example, frames=(0, 8), chunk=3, size=128, camera=None, **kwargs):
+    """The default walk's job for ``example`` (conftest): 128 px, an orbit from the front
+    to the side, chunks of 3 frames."""
+    from sheetanim.animation_setup import job_from_project
+    from sheetanim.camera_paths import CameraPath
+    from sheetanim.default_motions import default_motion
+
+    project, image, renderer = example
+    walk = default_motion("walk", project.registered_mesh.skeleton)
+    return job_from_project(project, walk, size=(size, size), frames=frames,
+                            camera=camera or CameraPath.orbit(0, 90), sheet_image=image,
+                            renderer=renderer, chunk_frames=chunk, **kwargs)

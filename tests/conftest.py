@@ -32,3 +32,16 @@ def renderer():
         pytest.skip(str(exc))
     yield r
     r.close()
+
+
+@pytest.fixture(scope="module")
+def example():
+    """``(project, sheet_image, renderer)``: the bundled example registered, once per module
+    (tests/gui has its own ``example``: the main window with the sheet open)."""
+    from animation_fixtures import registered_example
+
+    from sheetanim.render import FrameRenderer
+
+    with FrameRenderer() as renderer:
+        project, image = registered_example(renderer)
+        yield project, image, renderer

@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from animation_fixtures import registered_example
+from animation_fixtures import walk_job
 
 from sheetanim.animation import (
     AnimationJob,
@@ -43,34 +43,13 @@ def test_frame_range_parsing():
             parse_frame_range(bad, 50)
 
 
-@pytest.fixture(scope="module")
-def example():
-    from sheetanim.render import FrameRenderer
-
-    with FrameRenderer() as renderer:
-        project, image = registered_example(renderer)
-        yield project, image, renderer
-
-
-def _job(example, frames=(0, 8), chunk=3, size=128, camera=None, **kwargs):
-    from sheetanim.animation_setup import job_from_project
-    from sheetanim.camera_paths import CameraPath
-    from sheetanim.default_motions import default_motion
-
-    project, image, renderer = example
-    walk = default_motion("walk", project.registered_mesh.skeleton)
-    return job_from_project(project, walk, size=(size, size), frames=frames,
-                            camera=camera or CameraPath.orbit(0, 90), sheet_image=image,
-                            renderer=renderer, chunk_frames=chunk, **kwargs)
-
-
 def test_frames_have_lines_colour_and_details_on_the_figure(example):
     from sheetanim.cli.demo_command import glasses_strokes
 
     project, image, renderer = example
     from sheetanim.camera_paths import CameraPath
 
-    job = _job(example, frames=(0, 3), size=160, camera=CameraPath.fixed(20.0),
+    job = walk_job(example, frames=(0, 3), size=160, camera=CameraPath.fixed(20.0),
                details=[("front", glasses_strokes(project.joints))])
     timings = {}
     frames = list(iter_animation_frames(job, range(0, 3), renderer=renderer, timings=timings))
@@ -91,7 +70,7 @@ def test_frames_have_lines_colour_and_details_on_the_figure(example):
 
 def test_plain_curves_without_a_style(example):
     _, _, renderer = example
-    job = _job(example, frames=(0, 2), lines=False, colour=False)
+    job = walk_job(example, frames=(0, 2), lines=False, colour=False)
     assert job.style is None and job.colours is None
     frame = next(iter_animation_frames(job, range(0, 1), renderer=renderer))
     assert len(frame.strokes) == len(curve_strokes(frame.geometry.curves))
@@ -99,7 +78,7 @@ def test_plain_curves_without_a_style(example):
 
 
 def test_job_checks_its_inputs(example):
-    job = _job(example)
+    job = walk_job(example)
     with pytest.raises(InputError):
         AnimationJob(job.mesh, job.motion, job.camera, (128, 128), (5, 5))
     with pytest.raises(InputError):
@@ -112,7 +91,7 @@ def _files(folder):
 
 
 def test_two_workers_write_byte_identical_frames(example, tmp_path):
-    job = _job(example)
+    job = walk_job(example)
     one = export_animation(job, tmp_path / "one", ExportOptions(layers=True), workers=1,
                            renderer=example[2])
     two = export_animation(job, tmp_path / "two", ExportOptions(layers=True), workers=2)
@@ -122,7 +101,7 @@ def test_two_workers_write_byte_identical_frames(example, tmp_path):
 
 
 def test_an_interrupted_export_resumes_where_it_stopped(example, tmp_path):
-    job = _job(example)
+    job = walk_job(example)
     out = tmp_path / "resumed"
     calls = []
 
@@ -156,7 +135,7 @@ def test_a_cancelled_frame_stops_at_once(example):
     from sheetanim.animation import FrameCancelled
 
     renderer = example[2]
-    job = _job(example)
+    job = walk_job(example)
     asked = []
 
     def cancelled():
@@ -176,7 +155,7 @@ def test_a_cancelled_frame_stops_at_once(example):
 def test_layers_from_a_drafts_geometry_equal_the_frame_rendered_whole(example):
     from dataclasses import replace
 
-    job = _job(example, size=96)
+    job = walk_job(example, size=96)
     renderer = example[2]
     whole = next(iter_animation_frames(job, range(5, 6), renderer=renderer))
     draft = next(iter_animation_frames(replace(job, style=None), range(5, 6),

@@ -19,19 +19,9 @@ from sheetanim.frame_redraws import (
     bind_frame_redraw,
 )
 from sheetanim.strokes import Stroke
-from tests.animation_fixtures import registered_example
 
 RED = (0.9, 0.05, 0.05, 1.0)
 FRAME = 4
-
-
-@pytest.fixture(scope="module")
-def example():
-    from sheetanim.render import FrameRenderer
-
-    with FrameRenderer() as renderer:
-        project, image = registered_example(renderer)
-        yield project, image, renderer
 
 
 def _job(example, size=256, project=None, **kwargs):

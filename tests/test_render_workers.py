@@ -2,32 +2,11 @@
 process, new processes after an interrupted export."""
 
 import pytest
-from animation_fixtures import registered_example
+from animation_fixtures import walk_job
 
 from sheetanim.animation_export import ExportOptions, export_animation
 from sheetanim.errors import InputError
 from sheetanim.render_workers import RenderWorkers
-
-
-@pytest.fixture(scope="module")
-def example():
-    from sheetanim.render import FrameRenderer
-
-    with FrameRenderer() as renderer:
-        project, image = registered_example(renderer)
-        yield project, image, renderer
-
-
-def _job(example):
-    from sheetanim.animation_setup import job_from_project
-    from sheetanim.camera_paths import CameraPath
-    from sheetanim.default_motions import default_motion
-
-    project, image, renderer = example
-    walk = default_motion("walk", project.registered_mesh.skeleton)
-    return job_from_project(project, walk, size=(128, 128), frames=(0, 8),
-                            camera=CameraPath.orbit(0, 90), sheet_image=image,
-                            renderer=renderer, chunk_frames=3)
 
 
 def _files(folder):
@@ -36,7 +15,7 @@ def _files(folder):
 
 def test_warm_workers_serve_several_exports_and_recover_from_an_interruption(example,
                                                                              tmp_path):
-    job = _job(example)
+    job = walk_job(example)
     reference = _files_after(export_animation(job, tmp_path / "one", ExportOptions(),
                                               renderer=example[2]), tmp_path / "one")
     with RenderWorkers(1) as warm:

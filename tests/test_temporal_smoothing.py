@@ -1,6 +1,5 @@
 import numpy as np
 import pytest
-from animation_fixtures import registered_example
 
 from sheetanim.bone_curves import BoneCurve, FrameCurves
 from sheetanim.errors import InputError
@@ -156,15 +155,6 @@ def test_options_are_checked():
         SmoothingOptions(min_fidelity=2)
     with pytest.raises(InputError):
         smooth_frame("curves", None, None, None)
-
-
-@pytest.fixture(scope="module")
-def example():
-    from sheetanim.render import FrameRenderer
-
-    with FrameRenderer() as renderer:
-        project, image = registered_example(renderer)
-        yield project, image, renderer
 
 
 def test_smoothing_cuts_flicker_on_the_default_walk_and_keeps_fidelity(example):
