@@ -14,7 +14,8 @@ frames near the last request are rendered ahead while the threads are idle, as i
 
 - ``step``: one request at a time, waiting for its styled frame before the next (a scrub
   step, one frame at a time);
-- ``scrub``: a request every 10 ms (faster than frames render), as a fast drag does; stale
+- ``scrub``: a request every 10 ms (faster than frames render), as a fast drag does (a
+  timer moves the slider); stale
   requests are replaced, so only some are drawn and few get their styled frame (a newer
   request is waiting by the time the draft is shown); the last request's styled frame is
   waited for.
@@ -37,7 +38,7 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 import numpy as np  # noqa: E402
-from PySide6.QtCore import QEventLoop, QSettings, QTimer  # noqa: E402
+from PySide6.QtCore import QEventLoop, QSettings, Qt, QTimer  # noqa: E402
 from sheetanim_gui.app import _wait, make_application  # noqa: E402
 from sheetanim_gui.main_window import MainWindow  # noqa: E402
 from sheetanim_gui.recovery import Recovery  # noqa: E402
@@ -56,18 +57,24 @@ def _stats(ms: list[float]) -> dict[str, float]:
             "within_goal": float((a <= GOAL_MS).mean())}
 
 
-def _wait_shown(condition, seconds: float) -> bool:
-    """Run the event loop (as the application does: a frame posted from a render thread is
-    shown at once) until ``condition()`` holds, checked every millisecond."""
-    end = time.monotonic() + seconds
+def _wait_shown(preview, condition, seconds: float) -> bool:
+    """Run the event loop, as the application does (it sleeps until an event comes; a frame
+    posted from a render thread is shown at once), until ``condition()`` holds after a frame
+    was shown, or ``seconds`` pass. No polling timer: one waking the GUI thread every
+    millisecond would take the interpreter from the render threads and slow what it
+    measures."""
+    if condition():
+        return True
     loop = QEventLoop()
-    timer = QTimer()
-    timer.setInterval(1)
-    timer.timeout.connect(lambda: (condition() or time.monotonic() > end) and loop.quit())
-    timer.start()
-    if not condition():
-        loop.exec()
-    timer.stop()
+
+    def check(_result) -> None:
+        if condition():
+            loop.quit()
+
+    preview.shown.connect(check)
+    QTimer.singleShot(int(seconds * 1000), loop.quit)
+    loop.exec()
+    preview.shown.disconnect(check)
     return condition()
 
 
@@ -122,27 +129,38 @@ def main() -> int:
         """A camera angle not drawn yet (nothing of it cached), its first frame drawn."""
         preview.set_azimuth(azimuth)
         serial = preview._serial
-        _wait_shown(lambda: any(s[0] == serial and s[3] for s in shown), 60)
+        _wait_shown(preview, lambda: any(s[0] == serial and s[3] for s in shown), 60)
         shown.clear()
 
     fresh_view(-60)
     for n in range(60):
         slider.setValue((n * 7 + 2) % frames)
         serial = preview._serial
-        _wait_shown(lambda serial=serial: any(s[0] == serial and s[3] for s in shown), 20)
+        _wait_shown(preview, lambda serial=serial: any(s[0] == serial and s[3] for s in shown),
+                    20)
     step = _latencies(shown)
 
     fresh_view(60)
     requested = 0
-    for n in range(200):
-        slider.setValue((n + 3) % frames)
+    # The slider moved by a timer, as a drag's mouse events move it: the event loop sleeps
+    # between them.
+    drag, loop = QTimer(), QEventLoop()
+    drag.setTimerType(Qt.TimerType.PreciseTimer)
+    drag.setInterval(10)
+
+    def move() -> None:
+        nonlocal requested
+        slider.setValue((requested + 3) % frames)
         requested += 1
-        end = time.perf_counter() + 0.010
-        while time.perf_counter() < end:
-            app.processEvents()
-            time.sleep(0.001)
+        if requested == 200:
+            drag.stop()
+            loop.quit()
+
+    drag.timeout.connect(move)
+    drag.start()
+    loop.exec()
     serial = preview._serial
-    _wait_shown(lambda: any(s[0] == serial and s[3] for s in shown), 20)
+    _wait_shown(preview, lambda: any(s[0] == serial and s[3] for s in shown), 20)
     scrub = _latencies(shown)
     last = [s for s in shown if s[0] == serial]
     result = {

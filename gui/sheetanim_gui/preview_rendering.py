@@ -206,13 +206,18 @@ class _RenderThread(QThread):
         raise NotImplementedError
 
 
-def near_frames(request: PreviewRequest) -> list[int]:
-    """The frames within ±PREFETCH_FRAMES of ``request``'s, nearest first (its own first),
-    inside the motion: what is rendered ahead around it."""
+def near_frames(request: PreviewRequest, stride: int = 0) -> list[int]:
+    """The frames to render ahead around ``request``'s, in order, inside the motion: its
+    own, then the frames ``stride`` and twice ``stride`` on (where the user steps next when
+    stepping by ``stride``: the last step's size), then those within ±PREFETCH_FRAMES,
+    nearest first, the side ``stride`` points to first."""
     frames = request.scene.motion.frames
-    return [f for step in range(PREFETCH_FRAMES + 1)
-            for f in dict.fromkeys((request.frame + step, request.frame - step))
-            if 0 <= f < frames]
+    frame = request.frame
+    ahead = 1 if stride >= 0 else -1
+    order = [frame, frame + stride, frame + 2 * stride]
+    order += [frame + side * step for step in range(1, PREFETCH_FRAMES + 1)
+              for side in (ahead, -ahead)]
+    return [f for f in dict.fromkeys(order) if 0 <= f < frames]
 
 
 @dataclass(frozen=True)
@@ -240,6 +245,7 @@ class PreviewRenderer(_RenderThread):
         self.cache = FrameCache()
         self.jobs = PreviewJobs()
         self.last: PreviewRequest | None = None  # what both threads render ahead around
+        self.stride = 0  # frames from the request before ``last`` to it (same view)
         self.strokes = StrokeRenderer(self, self._wake, parent)
         self.strokes.frameReady.connect(self.frameReady)
 
@@ -311,7 +317,7 @@ class PreviewRenderer(_RenderThread):
         last = self.last
         if last is None or last.source is None or last.serial != self.latest:
             return None
-        for frame in near_frames(last):
+        for frame in near_frames(last, self.stride):
             key = FrameCache.key(last, frame)
             if not self.cache.has(last.source, key, False) \
                     and not (last.styled and self.cache.has(last.source, key, True)):
@@ -347,6 +353,9 @@ class PreviewRenderer(_RenderThread):
     def _draw_job(self, request: PreviewRequest, renderer, start: float) -> None:
         """The frame through the animation pipeline: its cached styled frame, else its draft
         and then, unless a newer request waits, the styled frame on the stroke thread."""
+        last = self.last
+        self.stride = (request.frame - last.frame if last is not None
+                       and last.source is request.source and last.view == request.view else 0)
         self.last = request
         self.cache.use(request.source)
         if request.styled:
@@ -428,7 +437,7 @@ class StrokeRenderer(_RenderThread):
         quiet = QUIET_S - (time.perf_counter() - drafts.active)
         if quiet > 0:
             return None, quiet
-        for frame in near_frames(last):
+        for frame in near_frames(last, drafts.stride):
             if not cache.has(last.source, FrameCache.key(last, frame), True):
                 return replace(last, frame=frame, serial=-1), None
         return None, None

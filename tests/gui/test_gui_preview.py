@@ -73,3 +73,26 @@ def test_scrubbing_fast_styles_only_the_last_frame(registered, qtbot):
     assert len(requests) < 13
     assert {s[0].request.serial for s in shown if s[0].styled} == {last}
     assert shown[-1][0].request.frame == 12 and shown[-1][1] == "frame 13 · strokes"
+
+
+def test_stepping_by_a_stride_draws_the_next_step_ahead(registered, qtbot):
+    """After a step of 10 frames (beyond the ±8 drawn around every frame), the frame one
+    more step on is drawn ahead while idle and shown at once, without a draft first."""
+    preview = registered.preview
+    renderer = preview.renderer
+    shown = _record(preview)
+    preview.set_azimuth(140)  # nothing of this angle is cached
+    frames = registered.doc.frame_count()
+    assert frames > 23
+    for frame in (3, 13):
+        registered.doc.set_frame(frame)
+        serial = preview._serial
+        qtbot.waitUntil(lambda serial=serial: any(s[0].styled for s in _of(shown, serial)),
+                        timeout=60000)
+    assert renderer.stride == 10
+    request = renderer.last
+    key = renderer.cache.key(request, 23)
+    qtbot.waitUntil(lambda: renderer.cache.has(request.source, key, True), timeout=60000)
+    registered.doc.set_frame(23)
+    first = _of(shown, preview._serial)[0]
+    assert first[0].styled and first[0].seconds == 0.0 and first[0].request.frame == 23
