@@ -24,6 +24,7 @@ from sheetanim.camera import Camera
 from sheetanim.camera_paths import CameraPath, camera_for_frame
 from sheetanim.curve_drawing import draw_bone_curves
 from sheetanim.errors import InputError
+from sheetanim.layer_compositing import drawn_box
 from sheetanim.motion import Motion
 from sheetanim.render import FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
@@ -231,10 +232,17 @@ def job_frame(job: AnimationJob, scene: PreviewScene, frame: int, view: FrameVie
 
 def over_white(layer: np.ndarray) -> np.ndarray:
     """(H, W, 3) uint8: a straight-alpha RGBA layer over white paper,
-    ``255 - round((255 - rgb) * alpha / 255)`` (OpenCV's saturating uint8 multiply: ~1.5 ms
-    at 512 px, 4x faster than in float32, same pixels)."""
+    ``255 - round((255 - rgb) * alpha / 255)`` (OpenCV's saturating uint8 multiply, 4x faster
+    than in float32, same pixels), worked out only inside the box of drawn pixels (a figure
+    covers a fraction of the frame): ~0.7 ms at 512 px instead of ~1.7."""
     import cv2
 
-    alpha = cv2.merge([np.ascontiguousarray(layer[..., 3])] * 3)
-    ink = cv2.multiply(255 - layer[..., :3], alpha, scale=1.0 / 255.0)
-    return 255 - ink
+    out = np.full(layer.shape[:2] + (3,), 255, np.uint8)
+    box = drawn_box(layer[..., 3])
+    if box is None:
+        return out
+    drawn = layer[box]
+    alpha = cv2.merge([np.ascontiguousarray(drawn[..., 3])] * 3)
+    ink = cv2.multiply(255 - drawn[..., :3], alpha, scale=1.0 / 255.0)
+    out[box] = 255 - ink
+    return out

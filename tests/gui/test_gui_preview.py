@@ -96,3 +96,19 @@ def test_stepping_by_a_stride_draws_the_next_step_ahead(registered, qtbot):
     registered.doc.set_frame(23)
     first = _of(shown, preview._serial)[0]
     assert first[0].styled and first[0].seconds == 0.0 and first[0].request.frame == 23
+
+
+def test_over_white_puts_a_straight_alpha_layer_on_white_paper():
+    from sheetanim_gui.frame_preview import over_white
+
+    rng = np.random.default_rng(3)
+    layer = np.zeros((64, 80, 4), np.uint8)
+    layer[10:40, 20:70] = rng.integers(0, 256, (30, 50, 4), dtype=np.uint8)
+    layer[50, 5] = (0, 0, 0, 255)  # a lone opaque black pixel far from the rest
+    expected = 255 - np.rint((255 - layer[..., :3].astype(float))
+                             * layer[..., 3:].astype(float) / 255)
+    image = over_white(layer)
+    assert image.shape == (64, 80, 3) and image.dtype == np.uint8
+    assert np.abs(image.astype(int) - expected).max() <= 1
+    assert (image[50, 5] == 0).all() and (image[:10] == 255).all()
+    assert (over_white(np.zeros((8, 8, 4), np.uint8)) == 255).all()
