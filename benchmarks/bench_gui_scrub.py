@@ -9,16 +9,21 @@ for each request, the latency to the first frame shown for it (the goal metric),
 the requests whose first frame was not cached (drawn for the request), and to its styled
 frame:
 
-Each phase starts at a camera angle not drawn before, so it starts with nothing cached;
-frames near the last request are rendered ahead while the threads are idle, as in use.
+Each phase runs ROUNDS times, each time from a camera angle not drawn before, so it starts
+with nothing cached; frames near the last request are rendered ahead while the threads are
+idle, as in use.
 
-- ``step``: one request at a time, waiting for its styled frame before the next (a scrub
-  step, one frame at a time);
-- ``scrub``: a request every 10 ms (faster than frames render), as a fast drag does (a
-  timer moves the slider); stale
-  requests are replaced, so only some are drawn and few get their styled frame (a newer
-  request is waiting by the time the draft is shown); the last request's styled frame is
-  waited for.
+- ``step``: one request at a time, 7 frames on from the last, waiting for its styled frame
+  before the next (stepping through the shot);
+- ``scrub``: a request every 10 ms (faster than frames render), as a fast drag does (a timer
+  moves the slider, the event loop sleeps in between); stale requests are replaced, so only
+  some are drawn and few get their styled frame (a newer request is waiting by the time the
+  draft is shown); the last request's styled frame is waited for.
+
+Two controls in the same run, after the window closed: the same drafts drawn alone on one
+thread (what the machine takes for one, without the GUI), and the machine's own stalls (a
+busy loop reading the clock: on a virtual machine the host takes the CPU away now and then;
+a draft running then is late however fast it is).
 
 Goal: a new frame shown within 50 ms of the request. Writes
 ``benchmarks/results/gui_scrub.json``.
@@ -45,6 +50,9 @@ from sheetanim_gui.recovery import Recovery  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_MS = 50.0
+ROUNDS = 2  # each phase this many times, from new camera angles; statistics pooled
+SCRUB_REQUESTS = 200
+STALL_PROBE_S = 10.0
 
 
 def _stats(ms: list[float]) -> dict[str, float]:
@@ -76,6 +84,57 @@ def _wait_shown(preview, condition, seconds: float) -> bool:
     loop.exec()
     preview.shown.disconnect(check)
     return condition()
+
+
+def _lone_drafts(preview, frames: int) -> list[float]:
+    """ms per draft drawn alone: the draft thread's own work for an uncached request
+    (:func:`~sheetanim_gui.preview_rendering.pipeline_frame`, the same job) on this thread
+    with the preview's threads stopped and no event loop running: what the machine takes
+    for a draft, to hold the GUI's latencies against."""
+    from sheetanim_gui.frame_preview import FrameView
+    from sheetanim_gui.preview_rendering import (
+        FrameCache,
+        PreviewJobs,
+        PreviewRequest,
+        pipeline_frame,
+    )
+
+    from sheetanim.render import FrameRenderer
+
+    preview.shutdown()
+    source, scene, style = preview.source(), preview.scene(), preview.style_spec()
+    jobs, times = PreviewJobs(), []
+    with FrameRenderer() as renderer:
+        for azimuth in (-30, 30, 120):
+            view = FrameView(float(azimuth), 5.0, preview.size_px)
+            for frame in range(-1, frames):  # the first one builds the job: not timed
+                request = PreviewRequest(-1, scene, max(frame, 0), view, style, 0.0, source,
+                                         True)
+                start = time.perf_counter()
+                pipeline_frame(request, jobs, FrameCache(), renderer, False)  # nothing cached
+                if frame >= 0:
+                    times.append(1000 * (time.perf_counter() - start))
+    return times
+
+
+def _stalls(seconds: float) -> dict[str, float]:
+    """How often this machine stops a running thread: a busy loop on one thread, alone in
+    the process, reading the clock; every gap over 5 ms between two readings is time it was
+    not running (on a virtual machine, its CPU taken by the host). Drafts hit by such gaps
+    are late however fast the code is."""
+    gaps = []
+    end = time.perf_counter() + seconds
+    last = time.perf_counter()
+    while last < end:
+        now = time.perf_counter()
+        if now - last > 0.005:
+            gaps.append(1000 * (now - last))
+        last = now
+    g = np.asarray(gaps)
+    return {"seconds": seconds, "gaps_over_5ms": int(g.size),
+            "gaps_over_20ms": int((g > 20).sum()), "gaps_over_30ms": int((g > 30).sum()),
+            "max_gap_ms": float(g.max()) if g.size else 0.0,
+            "stalled_share": float(g.sum() / 1000 / seconds)}
 
 
 def _latencies(shown: list[tuple]) -> dict[str, list]:
@@ -132,37 +191,44 @@ def main() -> int:
         _wait_shown(preview, lambda: any(s[0] == serial and s[3] for s in shown), 60)
         shown.clear()
 
-    fresh_view(-60)
-    for n in range(60):
-        slider.setValue((n * 7 + 2) % frames)
+    step_rows, scrub_rows, last = [], [], []
+    for round_ in range(ROUNDS):
+        fresh_view(-60 - 20 * round_)
+        for n in range(60):
+            slider.setValue((n * 7 + 2) % frames)
+            serial = preview._serial
+            _wait_shown(preview,
+                        lambda serial=serial: any(s[0] == serial and s[3] for s in shown), 20)
+        step_rows += shown
+
+        fresh_view(60 + 20 * round_)
+        requested = 0
+        # The slider moved by a timer, as a drag's mouse events move it: the event loop
+        # sleeps between them.
+        drag, loop = QTimer(), QEventLoop()
+        drag.setTimerType(Qt.TimerType.PreciseTimer)
+        drag.setInterval(10)
+
+        def move(drag=drag, loop=loop) -> None:
+            nonlocal requested
+            slider.setValue((requested + 3) % frames)
+            requested += 1
+            if requested == SCRUB_REQUESTS:
+                drag.stop()
+                loop.quit()
+
+        drag.timeout.connect(move)
+        drag.start()
+        loop.exec()
         serial = preview._serial
-        _wait_shown(preview, lambda serial=serial: any(s[0] == serial and s[3] for s in shown),
-                    20)
-    step = _latencies(shown)
-
-    fresh_view(60)
-    requested = 0
-    # The slider moved by a timer, as a drag's mouse events move it: the event loop sleeps
-    # between them.
-    drag, loop = QTimer(), QEventLoop()
-    drag.setTimerType(Qt.TimerType.PreciseTimer)
-    drag.setInterval(10)
-
-    def move() -> None:
-        nonlocal requested
-        slider.setValue((requested + 3) % frames)
-        requested += 1
-        if requested == 200:
-            drag.stop()
-            loop.quit()
-
-    drag.timeout.connect(move)
-    drag.start()
-    loop.exec()
-    serial = preview._serial
-    _wait_shown(preview, lambda: any(s[0] == serial and s[3] for s in shown), 20)
-    scrub = _latencies(shown)
-    last = [s for s in shown if s[0] == serial]
+        _wait_shown(preview,
+                    lambda serial=serial: any(s[0] == serial and s[3] for s in shown), 20)
+        scrub_rows += shown
+        last.append([s for s in shown if s[0] == serial])
+    step, scrub = _latencies(step_rows), _latencies(scrub_rows)
+    lone = _lone_drafts(preview, frames)
+    window.close()
+    stalls = _stalls(STALL_PROBE_S)
     result = {
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
         "load_average": [round(v, 2) for v in load] + [round(v, 2) for v in os.getloadavg()],
@@ -179,27 +245,42 @@ def main() -> int:
                         "first_frame": _stats(lat["first"]),
                         "first_frame_not_cached": _stats(lat["drawn"]),
                         "styled_frame": _stats(lat["styled"])}
-    result["scrub"].update(requests=requested,
-                           last_request_first_ms=last[0][5] if last else None,
-                           last_request_styled_ms=next((s[5] for s in last if s[3]), None))
-    window.close()
+    result["scrub"].update(
+        requests=SCRUB_REQUESTS * ROUNDS,
+        last_request_first_ms=[rows[0][5] for rows in last if rows],
+        last_request_styled_ms=[next((s[5] for s in rows if s[3]), None) for rows in last])
+    result["lone_draft"] = _stats(lone)
+    result["stalls"] = stalls
     print(f"load average {result['load_average'][:3]} before, "
-          f"{result['load_average'][3:]} after")
+          f"{result['load_average'][3:]} after; {ROUNDS} rounds of each phase")
+
+    def row(name: str, k: dict) -> None:
+        if not k["count"]:
+            print(f"  {name:>22}: none")
+            return
+        late = round(k["count"] * (1 - k["within_goal"]))
+        print(f"  {name:>22}: {k['count']:4d}  median {k['median_ms']:5.1f} ms  "
+              f"p90 {k['p90_ms']:5.1f}  p99 {k['p99_ms']:5.1f}  max {k['max_ms']:6.1f}  "
+              f"within {GOAL_MS:.0f} ms: {100 * k['within_goal']:5.1f}% ({late} late)")
+
     for name in ("step", "scrub"):
         r = result[name]
         print(f"{name}: {r['requests_shown']} requests shown, first frame a draft for "
               f"{r['first_was_draft']}")
         for kind in ("first_frame", "first_frame_not_cached", "styled_frame"):
-            k = r[kind]
-            if not k["count"]:
-                print(f"  {kind:>22}: none")
-                continue
-            print(f"  {kind:>22}: {k['count']:4d}  median {k['median_ms']:.1f} ms  "
-                  f"p90 {k['p90_ms']:.1f}  p99 {k['p99_ms']:.1f}  max {k['max_ms']:.1f}  "
-                  f"within {GOAL_MS:.0f} ms: {100 * k['within_goal']:.0f}%")
-    print(f"scrub: {requested} requests; the last one's first frame after "
-          f"{result['scrub']['last_request_first_ms']:.1f} ms, styled after "
-          f"{result['scrub']['last_request_styled_ms'] or float('nan'):.1f} ms")
+            row(kind, r[kind])
+    print("scrub: the last request's first frame after "
+          + ", ".join(f"{v:.1f}" for v in result["scrub"]["last_request_first_ms"])
+          + " ms, styled after "
+          + ", ".join(f"{v or float('nan'):.1f}" for v in result["scrub"]["last_request_styled_ms"])
+          + " ms")
+    print("control, the same drafts alone (no GUI, nothing else running):")
+    row("lone draft", result["lone_draft"])
+    st = result["stalls"]
+    print(f"machine stalls (busy loop, {st['seconds']:.0f} s): gaps over 5 ms "
+          f"{st['gaps_over_5ms']}, over 20 ms {st['gaps_over_20ms']}, over 30 ms "
+          f"{st['gaps_over_30ms']}, longest {st['max_gap_ms']:.1f} ms, "
+          f"{100 * st['stalled_share']:.1f}% of the time")
     out = ROOT / "benchmarks" / "results" / "gui_scrub.json"
     out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"wrote {out}")
