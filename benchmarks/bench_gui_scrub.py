@@ -139,7 +139,8 @@ def _stalls(seconds: float) -> dict[str, float]:
 
 def _latencies(shown: list[tuple]) -> dict[str, list]:
     """Per request (serial): ms to its first frame shown, to its styled frame, and to its
-    first frame where that was drawn for it (not in the cache yet)."""
+    first frame where that was not in the cache at the request (drawn for it, or finished
+    by a draw ahead under way; a frame shown from the cache at once has ``seconds`` 0)."""
     first: dict[int, float] = {}
     styled: dict[int, float] = {}
     drawn = []
@@ -148,7 +149,7 @@ def _latencies(shown: list[tuple]) -> dict[str, list]:
         if serial not in first:
             first[serial] = ms
             drafts += draft
-            if render_s > 0.001:
+            if render_s > 0.0:
                 drawn.append(ms)
         if is_styled:
             styled.setdefault(serial, ms)
