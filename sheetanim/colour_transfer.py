@@ -44,8 +44,14 @@ from sheetanim.view_pose import ViewPose
 #: on both sides, even next to dark hair) and at least LINE_MIN_CONTRAST darker.
 LINE_RELATIVE_DARKNESS = 0.8
 LINE_MIN_CONTRAST = 18
-#: Widest line the closing removes, relative to the view's figure height (at least 5 px).
+#: Widest line the closing removes, relative to the view's figure height (at least 5 px)...
 LINE_MAX_WIDTH = 0.012
+#: ...unless the drawing's lines are wider (felt pen on a small drawing): of the widths 1.4x
+#: apart up to this share of the height, the widest whose step found at least
+#: LINE_WIDENING_GAIN more line pixels (relative, and 1% of the figure's area) than the one
+#: before: past the lines' width a wider closing only adds the odd narrow dark fill.
+LINE_WIDEST = 0.05
+LINE_WIDENING_GAIN = 0.15
 #: Largest channel difference from the paper's colour at which a pixel of the mask's rim is
 #: still paper (the rim also holds the blend of paper into the outline).
 PAPER_DISTANCE = 60
@@ -105,16 +111,26 @@ def _rgb_over_white(image: np.ndarray) -> np.ndarray:
     return np.rint(rgb).astype(np.uint8)
 
 
-def line_mask(image: np.ndarray, figure_height_px: float) -> np.ndarray:
+def line_mask(image: np.ndarray, figure_height_px: float, *,
+              width_px: int | None = None) -> np.ndarray:
     """(H, W) bool: thin dark ink lines (outlines, creases, eyes) in an RGB drawing.
 
     A grey closing of the brightest channel with a kernel wider than the lines fills them
     with the colour around them; pixels much darker than that are line. Flat fills, however
-    dark (hair, shoes), survive the closing and are kept.
+    dark (hair, shoes), survive the closing and are kept. ``width_px`` is the kernel's width
+    (default LINE_MAX_WIDTH of ``figure_height_px``, at least 5 px; see
+    :func:`line_width_px`).
     """
     rgb = _rgb_over_white(image)
-    value = rgb.max(axis=2)
-    width = max(5, int(round(LINE_MAX_WIDTH * figure_height_px)) | 1)
+    width = _default_line_width(figure_height_px) if width_px is None else int(width_px)
+    return _dark_lines(rgb.max(axis=2), width)
+
+
+def _default_line_width(figure_height_px: float) -> int:
+    return max(5, int(round(LINE_MAX_WIDTH * figure_height_px)) | 1)
+
+
+def _dark_lines(value: np.ndarray, width: int) -> np.ndarray:
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (width, width))
     closed = cv2.morphologyEx(value, cv2.MORPH_CLOSE, kernel)
     v = value.astype(np.int32)
@@ -124,13 +140,43 @@ def line_mask(image: np.ndarray, figure_height_px: float) -> np.ndarray:
     return cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
 
 
-def _paper_fringe(rgb: np.ndarray, inside: np.ndarray, figure_height_px: float) -> np.ndarray:
-    """(h, w) bool: paper-coloured pixels in the mask's outer band, or in small specks.
+def line_width_px(image: np.ndarray, figure_height_px: float, inside: np.ndarray) -> int:
+    """The closing width :func:`line_mask` needs for this drawing's lines, pixels (odd).
+
+    LINE_MAX_WIDTH of the figure's height suits pen and pencil; a felt-pen outline on a
+    small drawing can be three times wider, and a closing narrower than a line leaves it in
+    the fills (a blue outline would colour the whole body blue). Of widths 1.4x apart, the
+    widest whose step found many more line pixels inside the figure (``inside``, (H, W)
+    bool) than the one before; past the lines' width a wider closing only adds narrow dark
+    fills, a few per cent (the example sheet: 22-25% of the figure is line at every width).
+    """
+    rgb = _rgb_over_white(image)
+    inside = np.asarray(inside, bool)
+    if inside.shape != rgb.shape[:2]:
+        raise InputError(f"expected an {rgb.shape[:2]} mask, got {inside.shape}",
+                         argument="inside")
+    value = rgb.max(axis=2)
+    area = max(int(inside.sum()), 1)
+    widths = [_default_line_width(figure_height_px)]
+    while (wider := int(round(widths[-1] * 1.4)) | 1) <= LINE_WIDEST * figure_height_px:
+        widths.append(wider)
+    found = [int((_dark_lines(value, width) & inside).sum()) for width in widths]
+    # The widest step that still found many more line pixels than the one before it (a
+    # felt pen's lines show none at all until the closing is as wide as they are).
+    chosen = widths[0]
+    for width, before, after in zip(widths[1:], found, found[1:], strict=False):
+        if after - before >= max(LINE_WIDENING_GAIN * before, 0.01 * area):
+            chosen = width
+    return chosen
+
+
+def _paper_fringe(rgb: np.ndarray, inside: np.ndarray, band_px: int) -> np.ndarray:
+    """(h, w) bool: paper-coloured pixels in the mask's outer band (``band_px`` wide), or
+    in small specks.
 
     Tracing grows the mask to the outline's outer edge, so its rim holds paper and the
     antialiased blend of paper into ink; those must not become fills.
     """
-    band_px = max(3, int(round(LINE_MAX_WIDTH * figure_height_px)))
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1, 2 * band_px + 1))
     band = inside & ~(cv2.erode(inside.astype(np.uint8), kernel) > 0)
     if inside.all():
@@ -174,8 +220,10 @@ def colour_from_sheet(image: np.ndarray,
         x0, y0, x1, y1 = (int(v) for v in view.box)
         crop = rgb[y0:y1, x0:x1]
         inside = view.mask
-        fill = inside & ~line_mask(crop, view.height_px) & ~_paper_fringe(crop, inside,
-                                                                           view.height_px)
+        line_width = line_width_px(crop, view.height_px, inside)
+        band = max(3, int(round(LINE_MAX_WIDTH * view.height_px)))
+        fill = (inside & ~line_mask(crop, view.height_px, width_px=line_width)
+                & ~_paper_fringe(crop, inside, band))
         layer = np.zeros((height, width, 4), np.uint8)
         if fill.any():
             # Nearest-fill "inpainting": flat cel colours keep crisp boundaries between

@@ -12,6 +12,7 @@ from sheetanim.colour_transfer import (
     VertexColours,
     colour_from_sheet,
     line_mask,
+    line_width_px,
     project_vertex_colours,
     render_colour_layer,
     smooth_vertex_colours,
@@ -90,6 +91,56 @@ def test_line_mask_keeps_dark_fills(hero):
     crop = image[y0:y1, x0:x1, :3].astype(int)
     hair = (np.abs(crop - PALETTE["hair"]).max(axis=2) < 12) & view.mask
     assert hair.sum() > 500 and np.mean(lines[hair]) < 0.1
+
+
+def _ringed_figure(line_px: int) -> tuple[np.ndarray, np.ndarray]:
+    """A 400 px tall paper figure outlined in blue felt pen ``line_px`` wide on grey paper,
+    with a green patch painted inside; (image (H, W, 3) uint8, figure mask (H, W) bool)."""
+    import cv2
+
+    image = np.full((440, 300, 3), (150, 146, 140), np.uint8)
+    mask = np.zeros((440, 300), np.uint8)
+    cv2.ellipse(mask, (150, 220), (110, 200), 0, 0, 360, 1, -1)
+    cv2.ellipse(image, (150, 220), (110 - line_px // 2, 200 - line_px // 2), 0, 0, 360,
+                (55, 43, 107), line_px)
+    image[200:260, 120:180] = (60, 170, 70)
+    return image, mask > 0
+
+
+def test_felt_pen_outlines_wider_than_the_default_are_found_as_lines():
+    for line_px, narrowest, widest in ((3, 5, 7), (12, 13, 19)):
+        image, inside = _ringed_figure(line_px)
+        width = line_width_px(image, 400, inside)
+        assert width % 2 == 1 and narrowest <= width <= widest, (line_px, width)
+    image, inside = _ringed_figure(12)
+    with pytest.raises(InputError, match="mask"):
+        line_width_px(image, 400, inside[:10])
+
+
+def test_a_felt_pen_outline_does_not_colour_the_fill():
+    for line_px in (3, 12):
+        image, _ = _ringed_figure(line_px)
+        views = trace_views(image)
+        layer = colour_from_sheet(image, views)["front"]
+        fill = layer[layer[..., 3] > 0][:, :3].astype(int)
+        blue = fill[:, 2] - fill[:, 0] > 25
+        green = fill[:, 1] - fill[:, 0] > 60
+        assert blue.mean() < 0.01, (line_px, blue.mean())
+        assert 0.03 < green.mean() < 0.06  # the painted patch stays (3600 px of ~69000)
+
+
+def test_an_amateur_felt_pen_drawing_keeps_its_outline_out_of_the_fill(shared_data):
+    """AnimatedDrawings char1: blue felt-pen outlines ~16 px wide on a 594 px figure (the
+    default closing is 7 px); only the scribbled crown is blue paint."""
+    folder = shared_data / "drawings" / "animateddrawings" / "char1"
+    image = read_sheet_image(folder / "texture.png")
+    views = trace_views(image)
+    view = views["front"]
+    x0, y0, x1, y1 = view.box
+    assert line_width_px(image[y0:y1, x0:x1], view.height_px, view.mask) >= 21
+    layer = colour_from_sheet(image, views)["front"]
+    fill = layer[layer[..., 3] > 0][:, :3].astype(int)
+    assert np.mean(fill[:, 2] - fill[:, 0] > 25) < 0.2  # 0.42 with the default closing
 
 
 @pytest.mark.parametrize("bone, region", [
