@@ -130,14 +130,18 @@ def _default_line_width(figure_height_px: float) -> int:
     return max(5, int(round(LINE_MAX_WIDTH * figure_height_px)) | 1)
 
 
-def _dark_lines(value: np.ndarray, width: int) -> np.ndarray:
+def _dark_lines(value: np.ndarray, width: int, fringe_px: int | None = None) -> np.ndarray:
+    """Line pixels of a closing ``width`` wide, grown by ``fringe_px`` (default one pixel
+    per 10 of ``width``, at least one)."""
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (width, width))
     closed = cv2.morphologyEx(value, cv2.MORPH_CLOSE, kernel)
     v = value.astype(np.int32)
     c = closed.astype(np.int32)
     lines = (v <= LINE_RELATIVE_DARKNESS * c) & (c - v >= LINE_MIN_CONTRAST)
-    # Antialiased fringes blend line into fill: one more pixel round every line.
-    return cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    # Antialiased fringes blend line into fill: one more pixel round every line, more round
+    # wide felt-pen lines (their soft edge is wider).
+    grow = 2 * (max(1, width // 10) if fringe_px is None else fringe_px) + 1
+    return cv2.dilate(lines.astype(np.uint8), np.ones((grow, grow), np.uint8)) > 0
 
 
 def line_width_px(image: np.ndarray, figure_height_px: float, inside: np.ndarray) -> int:
@@ -160,7 +164,7 @@ def line_width_px(image: np.ndarray, figure_height_px: float, inside: np.ndarray
     widths = [_default_line_width(figure_height_px)]
     while (wider := int(round(widths[-1] * 1.4)) | 1) <= LINE_WIDEST * figure_height_px:
         widths.append(wider)
-    found = [int((_dark_lines(value, width) & inside).sum()) for width in widths]
+    found = [int((_dark_lines(value, width, fringe_px=1) & inside).sum()) for width in widths]
     # The widest step that still found many more line pixels than the one before it (a
     # felt pen's lines show none at all until the closing is as wide as they are).
     chosen = widths[0]
