@@ -287,20 +287,38 @@ def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
                   shortest_px: float = 0.0) -> list[Stroke]:
     """Strokes cut to their runs within :data:`LINE_ART_DISTANCE_PX` of ``contour``, the runs
     cut at corners (:func:`_cut_at_corners`, pieces under ``shortest_px`` dropped); strokes
-    with no such run are kept whole (capture files them as details)."""
+    with no such run are kept whole (capture files them as details), and so are shorter ones
+    inked about as wide as the median stroke that stand alone, a stroke width clear of
+    every other stroke (a dot for an eye, not a crumb the vectorising leaves at a junction
+    or a fleck of crayon grain)."""
     tree = cKDTree(resample_polyline(contour, 1.0, closed=True))
+    strokes = list(strokes)
+    # A dot is inked about as boldly as the lines are (its skeleton is short, so its width
+    # reads a little under theirs); thinner crumbs are texture (crayon grain).
+    boldest_crumb = 0.75 * float(np.median([s.width for s in strokes])) if strokes else 0.0
+    owner = np.concatenate([np.full(len(s.points), n) for n, s in enumerate(strokes)]) \
+        if strokes else np.zeros(0, int)
+    samples = cKDTree(np.vstack([s.points for s in strokes])) if strokes else None
     out: list[Stroke] = []
-    for stroke in strokes:
+    for n, stroke in enumerate(strokes):
         near = tree.query(stroke.points)[0] <= LINE_ART_DISTANCE_PX
         edges = np.flatnonzero(np.diff(np.concatenate([[0], near.view(np.int8), [0]])))
         runs = [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True)
                 if b - a >= min_samples]
-        if not runs and stroke.length >= shortest_px:
+        if not runs and (stroke.length >= shortest_px
+                         or (stroke.width >= boldest_crumb
+                             and _stands_alone(n, stroke, samples, owner))):
             out.append(stroke)
         out += _cut_at_corners([Stroke(stroke.points[a:b], stroke.pressure[a:b], stroke.width,
                                        stroke.colour) for a, b in runs],
                                min_length_px=shortest_px)
     return out
+
+
+def _stands_alone(n: int, stroke: Stroke, samples: cKDTree, owner: np.ndarray) -> bool:
+    """No sample of another stroke within a stroke width of stroke ``n``'s samples."""
+    hits = samples.query_ball_point(stroke.points, r=max(stroke.width, 1.0))
+    return all((owner[h] == n).all() for h in hits)
 
 
 def _cut_at_corners(strokes, angle_deg: float = LINE_ART_CORNER_DEG,

@@ -140,7 +140,7 @@ def test_an_amateur_felt_pen_drawing_keeps_its_outline_out_of_the_fill(shared_da
     assert line_width_px(image[y0:y1, x0:x1], view.height_px, view.mask) >= 21
     layer = colour_from_sheet(image, views)["front"]
     fill = layer[layer[..., 3] > 0][:, :3].astype(int)
-    assert np.mean(fill[:, 2] - fill[:, 0] > 25) < 0.2  # 0.42 with the default closing
+    assert np.mean(fill[:, 2] - fill[:, 0] > 25) < 0.15  # 0.09; 0.42 with the default closing
 
 
 @pytest.mark.parametrize("bone, region", [

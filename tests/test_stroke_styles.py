@@ -95,6 +95,38 @@ def test_line_art_style_from_the_sheet(example_sheet):
     assert np.median([s.colour[:3].mean() for s in strokes]) < 0.4
 
 
+def test_line_art_keeps_drawn_dots_and_drops_crumbs():
+    """A felt-pen face: the outline is style, the two eye dots (short, bold, alone) and the
+    mouth are details; a faint fleck of grain as short as a dot is not."""
+    image = np.full((420, 320, 3), 235, np.uint8)
+    cv2.ellipse(image, (160, 210), (120, 190), 0, 0, 360, (40, 30, 110), 9)
+    for x in (120, 200):
+        cv2.ellipse(image, (x, 150), (5, 8), 0, 0, 360, (40, 30, 110), -1)
+    cv2.ellipse(image, (160, 250), (45, 25), 0, 20, 160, (40, 30, 110), 9)
+    cv2.line(image, (230, 320), (234, 322), (200, 196, 190), 2)  # faint grain
+    contour = trace_views(image)["front"].contour
+    style = bundled_style("line_art", contour, image=image)
+    centres = np.array([d.points.mean(axis=0) for d in style.details])
+    for eye in ((120, 150), (200, 150)):
+        assert np.linalg.norm(centres - eye, axis=1).min() < 6, centres
+    assert np.linalg.norm(centres - (160, 265), axis=1).min() < 25  # the mouth
+    assert np.linalg.norm(centres - (232, 321), axis=1).min() > 20  # no grain
+
+
+def test_line_art_keeps_the_eyes_of_an_amateur_drawing(shared_data):
+    """AnimatedDrawings char1 (felt pen): its eyes are filled dots, ~10 px of skeleton on a
+    13 px line; they were dropped as crumbs before."""
+    from sheetanim.io.sheet_image import read_sheet_image
+
+    image = read_sheet_image(shared_data / "drawings" / "animateddrawings" / "char1"
+                             / "texture.png")
+    contour = trace_views(image)["front"].contour
+    style = bundled_style("line_art", contour, image=image)
+    centres = np.array([d.points.mean(axis=0) for d in style.details])
+    for eye in ((204, 121), (250, 109)):  # measured on the drawing
+        assert np.linalg.norm(centres - eye, axis=1).min() < 8, eye
+
+
 def test_bad_names_and_missing_sheet(template_contour):
     with pytest.raises(InputError):
         style_strokes("crosshatch", template_contour)
