@@ -36,6 +36,8 @@ STYLE_NAMES = ("long", "short", "sketchy", "line_art")
 
 LINE_ART_DISTANCE_PX = 2.5
 """Median distance from the centre-line contour beyond which a line-art stroke is a detail."""
+#: ... or this share of the lines' width, when wider (felt pen).
+LINE_ART_DISTANCE_SHARE = 0.3
 
 LINE_ART_CORNER_DEG = 60.0
 """Turns sharper than this (over :data:`LINE_ART_CORNER_WINDOW_PX`) cut a line-art stroke."""
@@ -284,8 +286,9 @@ def line_centre_contour(strokes, contour: np.ndarray,
 
 
 def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
-                  shortest_px: float = 0.0) -> list[Stroke]:
-    """Strokes cut to their runs within :data:`LINE_ART_DISTANCE_PX` of ``contour``, the runs
+                  shortest_px: float = 0.0,
+                  near_px: float = LINE_ART_DISTANCE_PX) -> list[Stroke]:
+    """Strokes cut to their runs within ``near_px`` of ``contour``, the runs
     cut at corners (:func:`_cut_at_corners`, pieces under ``shortest_px`` dropped); strokes
     with no such run are kept whole (capture files them as details), and so are shorter ones
     inked about as wide as the median stroke that stand alone, a stroke width clear of
@@ -301,7 +304,7 @@ def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
     samples = cKDTree(np.vstack([s.points for s in strokes])) if strokes else None
     out: list[Stroke] = []
     for n, stroke in enumerate(strokes):
-        near = tree.query(stroke.points)[0] <= LINE_ART_DISTANCE_PX
+        near = tree.query(stroke.points)[0] <= near_px
         edges = np.flatnonzero(np.diff(np.concatenate([[0], near.view(np.int8), [0]])))
         runs = [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True)
                 if b - a >= min_samples]
@@ -313,6 +316,18 @@ def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
                                        stroke.colour) for a, b in runs],
                                min_length_px=shortest_px)
     return out
+
+
+def _line_width(strokes) -> float:
+    """The drawn lines' width, pixels: the strokes' median width by length (the outline's
+    long strokes count, not the crumbs of the vectorising)."""
+    if not strokes:
+        return 0.0
+    widths = np.array([s.width for s in strokes])
+    lengths = np.array([s.length for s in strokes])
+    order = np.argsort(widths)
+    cumulative = np.cumsum(lengths[order])
+    return float(widths[order][np.searchsorted(cumulative, 0.5 * cumulative[-1])])
 
 
 def _stands_alone(n: int, stroke: Stroke, samples: cKDTree, owner: np.ndarray) -> bool:
@@ -382,15 +397,21 @@ def bundled_style(name: str, contour: np.ndarray, *, seed: int = 0,
         scale = max(float(np.ptp(np.asarray(contour, dtype=np.float64)[:, 1])) / 800.0, 0.05)
     strokes = style_strokes(name, contour, seed=seed, scale=scale, ink=ink, image=image)
     if name == "line_art":
-        contour = line_centre_contour(strokes, contour)
+        # Felt-pen lines are wide: their centres lie half a width inside the traced contour
+        # and wander further off it than a pen's.
+        width = _line_width(strokes)
+        contour = line_centre_contour(strokes, contour,
+                                      max_distance_px=max(MAX_DISTANCE_PX, width))
         # Inner lines that touch the outline (a collar, a sleeve) are details, not style:
         # outline strokes lie within a pixel or two of the centre-line contour, and a line
         # that runs on into the figure keeps only its stretch along the outline.
         # Specks shorter than one stroke part (junction crumbs of the vectorising) are no
         # stroke of the style.
         shortest = MIN_PART_SAMPLES * spacing
-        style = capture_strokes(_outline_runs(strokes, contour, shortest_px=shortest), contour,
-                                spacing=spacing, max_distance_px=LINE_ART_DISTANCE_PX)
+        near = max(LINE_ART_DISTANCE_PX, LINE_ART_DISTANCE_SHARE * width)
+        style = capture_strokes(_outline_runs(strokes, contour, shortest_px=shortest,
+                                              near_px=near),
+                                contour, spacing=spacing, max_distance_px=near)
     else:
         style = capture_strokes(strokes, contour, spacing=spacing)
     if name not in BREAK_PENALTIES:

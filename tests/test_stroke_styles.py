@@ -113,9 +113,9 @@ def test_line_art_keeps_drawn_dots_and_drops_crumbs():
     assert np.linalg.norm(centres - (232, 321), axis=1).min() > 20  # no grain
 
 
-def test_line_art_keeps_the_eyes_of_an_amateur_drawing(shared_data):
+def test_line_art_of_an_amateur_felt_pen_drawing(shared_data):
     """AnimatedDrawings char1 (felt pen): its eyes are filled dots, ~10 px of skeleton on a
-    13 px line; they were dropped as crumbs before."""
+    13 px line (they were dropped as crumbs before)."""
     from sheetanim.io.sheet_image import read_sheet_image
 
     image = read_sheet_image(shared_data / "drawings" / "animateddrawings" / "char1"
@@ -125,6 +125,11 @@ def test_line_art_keeps_the_eyes_of_an_amateur_drawing(shared_data):
     centres = np.array([d.points.mean(axis=0) for d in style.details])
     for eye in ((204, 121), (250, 109)):  # measured on the drawing
         assert np.linalg.norm(centres - eye, axis=1).min() < 8, eye
+    # Its ~13 px outline is style, along the whole figure: the centre-line contour and the
+    # outline runs allow for the width (0.36 with a pen's 8 px and 2.5 px: most of the
+    # outline went to the details).
+    loop = np.vstack([style.contour, style.contour[:1]])
+    assert coverage([c.stroke for c in style.strokes], [loop], tolerance_px=3.0) > 0.6
 
 
 def test_bad_names_and_missing_sheet(template_contour):
