@@ -73,7 +73,8 @@ def setup(renderer, size: int, frames: int, start: int = 0):
         motion = Motion(motion.skeleton, np.concatenate([motion.rotations] * reps),
                         np.concatenate([motion.root_positions] * reps), motion.fps)
     return job_from_project(project, motion, size=(size, size), frames=(start, start + frames),
-                            camera=CameraPath.fixed(0.0), sheet_image=image, renderer=renderer)
+                            camera=CameraPath.fixed(0.0), style="long", sheet_image=image,
+                            renderer=renderer)
 
 
 def export_speed(size: int, frames: int, workers: int, warm: bool = False) -> dict:

@@ -35,12 +35,17 @@ from sheetanim.registration import pose_from_record
 from sheetanim.render import FrameRenderer
 from sheetanim.skinning import skin
 from sheetanim.stroke_capture import capture_strokes
+from sheetanim.stroke_metrics import coverage
 from sheetanim.stroke_styles import DEFAULT_SPACING_PX, STYLE_NAMES, bundled_style
 from sheetanim.strokes import Stroke, StrokeStyle
 from sheetanim.temporal_smoothing import SmoothingOptions
 from sheetanim.view_pose import ViewPose
 
 DEFAULT_STYLE = "long"
+#: Without strokes of its own, a project draws with the sheet's line art when its outline
+#: strokes run along at least this share of the front view's outline (within 3 px), else
+#: with DEFAULT_STYLE (a sheet of flat colours without outlines, a faint or broken outline).
+SHEET_LINES_COVERAGE = 0.65
 DEFAULT_SMOOTHING = SmoothingOptions()
 
 
@@ -87,12 +92,22 @@ def sheet_style(project: Project, style: str | None = None,
     """The strokes to draw frames with, captured on the front view at the sheet's scale.
 
     The project's own front-view strokes when ``style`` is None or ``'drawn'`` and it has
-    some; else the bundled style ``style`` (default :data:`DEFAULT_STYLE`).
+    some; else, for None or ``'drawn'``, the sheet's own lines (the ``line_art`` style) when
+    ``sheet_image`` is given and they outline the figure (:data:`SHEET_LINES_COVERAGE`);
+    else the bundled style ``style`` (default :data:`DEFAULT_STYLE`).
     """
     contour = project.views["front"].contour
     own = project_strokes(project, "strokes").get("front")
     if own and style in (None, "drawn"):
         return capture_strokes(own, contour, spacing=DEFAULT_SPACING_PX)
+    if style in (None, "drawn") and sheet_image is not None:
+        # No strokes drawn over the sheet: the sheet's own lines are the animator's strokes
+        # (a scanned drawing animates in its own pen), where they outline the figure.
+        lines = bundled_style("line_art", contour, image=sheet_image)
+        loop = np.vstack([lines.contour, lines.contour[:1]])
+        if coverage([c.stroke for c in lines.strokes], [loop],
+                    tolerance_px=3.0) >= SHEET_LINES_COVERAGE:
+            return lines
     name = DEFAULT_STYLE if style in (None, "drawn") else style
     if name not in STYLE_NAMES:
         raise InputError(f"expected a style among {', '.join(STYLE_NAMES)}, got {name!r}",

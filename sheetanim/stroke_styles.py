@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import cKDTree
@@ -318,6 +319,30 @@ def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
     return out
 
 
+def _over_figure(strokes, contour: np.ndarray, margin_px: float) -> list[Stroke]:
+    """The strokes drawn over the figure ``contour`` bounds: most of their samples inside it
+    or within ``margin_px`` of it. The sheet's other view, its labels and any doodle beside
+    the figure are no lines of this view (as details they would be pinned, far off, to the
+    nearest point of the body)."""
+    loop = np.asarray(contour, dtype=np.float64)
+    reach = int(np.ceil(max(margin_px, 1.0)))
+    origin = np.floor(loop.min(axis=0)) - reach - 1
+    size = np.ceil(loop.max(axis=0) - origin).astype(int) + reach + 2
+    inside = np.zeros((size[1], size[0]), np.uint8)
+    cv2.fillPoly(inside, [np.rint(loop - origin).astype(np.int32)], 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1, 2 * reach + 1))
+    inside = cv2.dilate(inside, kernel) > 0
+    kept = []
+    for stroke in strokes:
+        cells = np.floor(stroke.points - origin).astype(int)
+        within = ((cells >= 0) & (cells < size)).all(axis=1)
+        hits = np.zeros(len(cells), bool)
+        hits[within] = inside[cells[within, 1], cells[within, 0]]
+        if hits.mean() >= 0.5:
+            kept.append(stroke)
+    return kept
+
+
 def _line_width(strokes) -> float:
     """The drawn lines' width, pixels: the strokes' median width by length (the outline's
     long strokes count, not the crumbs of the vectorising)."""
@@ -409,8 +434,8 @@ def bundled_style(name: str, contour: np.ndarray, *, seed: int = 0,
         # stroke of the style.
         shortest = MIN_PART_SAMPLES * spacing
         near = max(LINE_ART_DISTANCE_PX, LINE_ART_DISTANCE_SHARE * width)
-        style = capture_strokes(_outline_runs(strokes, contour, shortest_px=shortest,
-                                              near_px=near),
+        style = capture_strokes(_outline_runs(_over_figure(strokes, contour, 2.0 * width),
+                                              contour, shortest_px=shortest, near_px=near),
                                 contour, spacing=spacing, max_distance_px=near)
     else:
         style = capture_strokes(strokes, contour, spacing=spacing)

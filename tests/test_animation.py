@@ -96,7 +96,9 @@ def test_two_workers_write_byte_identical_frames(example, tmp_path):
                            renderer=example[2])
     two = export_animation(job, tmp_path / "two", ExportOptions(layers=True), workers=2)
     a, b = _files(tmp_path / "one"), _files(tmp_path / "two")
-    assert one.rendered == two.rendered == 8 and len(a) == 8 * 3  # frames, lines, colour
+    # frames, lines, colour and details (the sheet's own line art draws the example: its
+    # inner lines are details)
+    assert one.rendered == two.rendered == 8 and len(a) == 8 * 4
     assert a == b
 
 

@@ -121,7 +121,8 @@ def test_two_workers_give_the_same_pngs(project, shared_data, tmp_path):
                      "96", "--frames", "0:30", "--workers", str(workers), "--layers",
                      "--no-progress"]) == 0
         runs[workers] = {p.relative_to(out): p.read_bytes() for p in out.rglob("*.png")}
-    assert len(runs[1]) == 30 * 3 and runs[1] == runs[2]  # frames, lines, colour
+    # frames, lines, colour, details (the sheet's line art's inner lines)
+    assert len(runs[1]) == 30 * 4 and runs[1] == runs[2]
 
 
 @pytest.mark.parametrize("bvh", shared_bvh_files(), ids=lambda p: f"{p.parent.name}/{p.name}")

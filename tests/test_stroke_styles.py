@@ -85,10 +85,16 @@ def test_line_art_style_from_the_sheet(example_sheet):
     sheet, contour = example_sheet
     style = bundled_style("line_art", contour, image=sheet.image)
     strokes = [c.stroke for c in style.strokes]
-    # The outline's strokes are style strokes; face marks, seams and the side view are
-    # details. The traced contour lies on the lines' outer edge, about 3.5 px off their
-    # centres at this size, hence the 5 px tolerance.
-    assert len(strokes) >= 5 and len(style.details) >= 10
+    # The outline's strokes are style strokes; face marks and seams are details, and the
+    # side view and the labels are neither (lines of another view, not of this figure). The
+    # traced contour lies on the lines' outer edge, about 3.5 px off their centres at this
+    # size, hence the 5 px tolerance.
+    assert len(strokes) >= 5 and len(style.details) >= 3
+    x0, y0 = contour.min(axis=0) - 10
+    x1, y1 = contour.max(axis=0) + 10
+    for detail in style.details:
+        x, y = detail.points.T
+        assert np.mean((x > x0) & (x < x1) & (y > y0) & (y < y1)) >= 0.5
     assert coverage(strokes, closed(contour), tolerance_px=5.0) >= 0.9
     assert fidelity(strokes, closed(contour), tolerance_px=5.0) >= 0.9
     # Colours come from the sheet's dark ink.

@@ -29,7 +29,8 @@ def register(commands: argparse._SubParsersAction) -> None:
                         "optionally @ELEVATION")
     p.add_argument("--style", default=None, metavar="NAME",
                    help="bundled stroke style (long, short, sketchy, line_art); default the "
-                        "project's own strokes, else long")
+                        "project's own strokes, else the sheet's own lines where they "
+                        "outline the figure, else long")
     p.add_argument("--workers", type=int, default=1, metavar="N",
                    help="render in N processes (frames identical to one)")
     p.add_argument("--no-smoothing", action="store_true",

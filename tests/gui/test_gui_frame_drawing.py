@@ -68,8 +68,10 @@ def test_a_stroke_redrawn_over_a_frame_replaces_that_frame_s_lines(registered, q
 
 def test_a_detail_drawn_on_a_frame_shows_in_other_frames(registered, qtbot):
     doc = registered.doc
-    shown = _layers(registered, qtbot, FRAME).layers
-    assert shown.details is None  # the example has no details yet
+    # The example's own details so far: the inner lines of its line art (mouth, seams).
+    later = _layers(registered, qtbot, FRAME + 8).layers
+    shown = _layers(registered, qtbot, FRAME).layers  # drawn on from here
+    before = {FRAME: shown.details, FRAME + 8: later.details}
     ys, xs = np.nonzero(shown.geometry.buffers.mask)
     chest = np.array([np.median(xs), ys.min() + 0.42 * (ys.max() - ys.min())])
     points = chest + np.array([[-8.0, 0.0], [-3.0, 3.0], [3.0, 3.0], [8.0, 0.0]])
@@ -79,7 +81,9 @@ def test_a_detail_drawn_on_a_frame_shows_in_other_frames(registered, qtbot):
     assert doc.undo_stack.undoText() == f"Draw detail at frame {FRAME + 1}"
     for frame in (FRAME, FRAME + 8):
         details = _layers(registered, qtbot, frame).layers.details
-        assert details is not None and (details[..., 3] > 0).sum() > 20, frame
+        drawn = (details[..., 3] > 0).sum() - (0 if before[frame] is None
+                                               else (before[frame][..., 3] > 0).sum())
+        assert drawn > 20, frame
 
 
 def test_the_preview_shows_the_sheet_colours(registered, qtbot):
