@@ -153,7 +153,10 @@ class WindowLayout:
         self.style_box = QComboBox()
         for name in (DRAWN_STYLE, *STYLE_NAMES):
             self.style_box.addItem(STYLE_LABELS.get(name, name), name)
-        self.style_box.setToolTip("Stroke style the preview and export draw frames with")
+        self.style_box.setToolTip("Stroke style the preview and export draw frames with. "
+                                  "My strokes: the strokes you drew over the sheet, or "
+                                  "until you draw some the sheet's own lines (where they "
+                                  "outline the figure), else long strokes")
         self.style_box.activated.connect(
             lambda i: self.doc.set_style(self.style_box.itemData(i)) if self.doc.is_open
             else None)
