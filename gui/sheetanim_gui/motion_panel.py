@@ -18,7 +18,7 @@ from PySide6.QtWidgets import (
 )
 
 from sheetanim.errors import SheetanimError
-from sheetanim.skeleton import CANONICAL_JOINTS
+from sheetanim.skeleton import CANONICAL_JOINTS, END_JOINTS
 from sheetanim_gui.document import Document
 
 NONE = "(none)"
@@ -88,12 +88,16 @@ class MotionPanel(QWidget):
             combo.addItems(choices)
             combo.setCurrentText(mapping.mapping.get(name, NONE))
             combo.blockSignals(False)
-            missing = name in mapping.missing
+            missing = name in mapping.missing and name not in END_JOINTS
             self.table.item(row, 0).setForeground(QColor(200, 60, 40) if missing
                                                   else self.palette().text().color())
-            self.table.item(row, 0).setToolTip("No motion joint plays this joint" if missing
-                                               else "")
-        missing = ", ".join(n.replace("_", " ") for n in mapping.missing) or "none"
+            tip = "No motion joint plays this joint" if missing else ""
+            if name in mapping.missing and name in END_JOINTS:
+                # A chain end has no skin of its own: it needs no motion joint.
+                tip = "A chain end: it follows its parent when no motion joint plays it"
+            self.table.item(row, 0).setToolTip(tip)
+        missing = ", ".join(n.replace("_", " ") for n in mapping.missing
+                            if n not in END_JOINTS) or "none"
         unused = ", ".join(mapping.unmapped) or "none"
         self.unmapped.setText(f"<b>Unmapped sheet joints:</b> {missing}<br>"
                               f"<b>Unused motion joints:</b> {unused}")

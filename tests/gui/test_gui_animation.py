@@ -10,6 +10,7 @@ import pytest
 from PySide6.QtWidgets import QApplication
 
 from sheetanim.io.project_file import load_project
+from sheetanim.skeleton import CANONICAL_JOINTS
 from tests.gui.gui_helpers import SHEET, WALK, close_window, make_window
 
 
@@ -223,3 +224,16 @@ def test_screenshot_needs_arguments(bad):
 
     with pytest.raises(SystemExit):
         main(["--screenshot", "x.png", bad])
+
+
+def test_a_missing_chain_end_is_not_reported_unmapped(example, shared_data):
+    """FAIR's rig has no joint above the head: the head top follows the head, so the panel
+    does not ask the user to map it (the spine of the same rig would be)."""
+    path = shared_data / "bvh" / "animateddrawings" / "fair1_dab.bvh"
+    assert example.load_motion(path)
+    mapping, panel = example.doc.motion_state.mapping, example.motion_panel
+    assert "head_top" in mapping.missing
+    row = list(CANONICAL_JOINTS).index("head_top")
+    assert "head top" not in panel.unmapped.text().split("<br>")[0]
+    assert panel.table.item(row, 0).foreground().color() == panel.palette().text().color()
+    assert "chain end" in panel.table.item(row, 0).toolTip()
