@@ -23,6 +23,22 @@ def test_motion_json_on_a_bundled_motion(capsys):
     assert out["unmapped"] == []
 
 
+def test_motion_shows_the_mapping_render_uses(shared_data, capsys):
+    """FAIR's rig has four spine joints: `motion` lists the ones retargeting (and so `render`
+    and the application) picks by the rest offsets, not a guess from the names alone."""
+    from sheetanim.io.bvh import read_bvh
+    from sheetanim.retarget import map_joint_names
+
+    bvh = shared_data / "bvh" / "animateddrawings" / "fair1_dab.bvh"
+    assert main(["motion", str(bvh), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    source = read_bvh(bvh)
+    used = map_joint_names(source.names, source.parents, offsets=source.offsets)
+    assert out["mapping"] == dict(used.mapping) and out["unmapped"] == list(used.unmapped)
+    by_name = map_joint_names(source.names, source.parents)
+    assert dict(by_name.mapping) != dict(used.mapping)  # this rig tells them apart
+
+
 def test_motion_positions_and_preview_on_cmu(shared_data, tmp_path, capsys):
     bvh = shared_data / "bvh" / "animateddrawings" / "cmu1_jumping_jacks.bvh"
     npz, png = tmp_path / "pos.npz", tmp_path / "sheet.png"

@@ -30,7 +30,8 @@ def run(args: argparse.Namespace) -> int:
 
     source = read_bvh(args.bvh)
     user = read_joint_mapping(args.mapping) if args.mapping else None
-    mapping = map_joint_names(source.names, source.parents, user)
+    # The same mapping `render` and the application use (rest offsets pick among spines).
+    mapping = map_joint_names(source.names, source.parents, user, offsets=source.offsets)
     result = retarget(source, mapping=mapping)
     motion = result.motion
     if args.positions:
