@@ -159,12 +159,20 @@ def line_width_px(image: np.ndarray, figure_height_px: float, inside: np.ndarray
     if inside.shape != rgb.shape[:2]:
         raise InputError(f"expected an {rgb.shape[:2]} mask, got {inside.shape}",
                          argument="inside")
-    value = rgb.max(axis=2)
-    area = max(int(inside.sum()), 1)
     widths = [_default_line_width(figure_height_px)]
     while (wider := int(round(widths[-1] * 1.4)) | 1) <= LINE_WIDEST * figure_height_px:
         widths.append(wider)
-    found = [int((_dark_lines(value, width, fringe_px=1) & inside).sum()) for width in widths]
+    # Counted where the default closing is 5 px wide (the shares are what matter): the wide
+    # closings cost ~0.1 s a view at full size, on every job's set-up.
+    scale = min(1.0, 5.0 / widths[0])
+    value = rgb.max(axis=2)
+    if scale < 1.0:
+        size = (max(1, round(value.shape[1] * scale)), max(1, round(value.shape[0] * scale)))
+        value = cv2.resize(value, size, interpolation=cv2.INTER_AREA)
+        inside = cv2.resize(inside.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
+    area = max(int(inside.sum()), 1)
+    found = [int((_dark_lines(value, max(3, int(round(width * scale)) | 1), fringe_px=1)
+                  & inside).sum()) for width in widths]
     # The widest step that still found many more line pixels than the one before it (a
     # felt pen's lines show none at all until the closing is as wide as they are).
     chosen = widths[0]
@@ -174,13 +182,13 @@ def line_width_px(image: np.ndarray, figure_height_px: float, inside: np.ndarray
     return chosen
 
 
-def _paper_fringe(rgb: np.ndarray, inside: np.ndarray, band_px: int) -> np.ndarray:
-    """(h, w) bool: paper-coloured pixels in the mask's outer band (``band_px`` wide), or
-    in small specks.
+def _paper_fringe(rgb: np.ndarray, inside: np.ndarray, figure_height_px: float) -> np.ndarray:
+    """(h, w) bool: paper-coloured pixels in the mask's outer band, or in small specks.
 
     Tracing grows the mask to the outline's outer edge, so its rim holds paper and the
     antialiased blend of paper into ink; those must not become fills.
     """
+    band_px = max(3, int(round(LINE_MAX_WIDTH * figure_height_px)))
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * band_px + 1, 2 * band_px + 1))
     band = inside & ~(cv2.erode(inside.astype(np.uint8), kernel) > 0)
     if inside.all():
@@ -225,9 +233,8 @@ def colour_from_sheet(image: np.ndarray,
         crop = rgb[y0:y1, x0:x1]
         inside = view.mask
         line_width = line_width_px(crop, view.height_px, inside)
-        band = max(3, int(round(LINE_MAX_WIDTH * view.height_px)))
         fill = (inside & ~line_mask(crop, view.height_px, width_px=line_width)
-                & ~_paper_fringe(crop, inside, band))
+                & ~_paper_fringe(crop, inside, view.height_px))
         layer = np.zeros((height, width, 4), np.uint8)
         if fill.any():
             # Nearest-fill "inpainting": flat cel colours keep crisp boundaries between
