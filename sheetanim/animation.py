@@ -38,7 +38,12 @@ from sheetanim.camera_paths import CameraPath, camera_for_frame
 from sheetanim.colour_transfer import VertexColours
 from sheetanim.details import BoundDetails, place_details
 from sheetanim.errors import InputError
-from sheetanim.frame_geometry import FrameCancelled, FrameGeometry, iter_frame_geometry
+from sheetanim.frame_geometry import (  # noqa: F401  (FrameCancelled re-exported)
+    FrameCancelled,
+    FrameGeometry,
+    iter_frame_geometry,
+    stop_if_cancelled,
+)
 from sheetanim.frame_redraws import FrameDrawings, redrawn_strokes
 from sheetanim.layer_compositing import composite_layers
 from sheetanim.motion import Motion
@@ -226,15 +231,10 @@ def curve_strokes(curves: Sequence[BoneCurve], width: float = 2.0,
     return tuple(out)
 
 
-def _stop_if(cancelled: Callable[[], bool] | None) -> None:
-    if cancelled is not None and cancelled():
-        raise FrameCancelled("the frame was cancelled")
-
-
 def _bone_synthesis(style: StrokeStyle, options: Mapping,
                     cancelled: Callable[[], bool] | None = None):
     def synthesize(curves: Sequence[BoneCurve]) -> tuple[Stroke, ...]:
-        _stop_if(cancelled)
+        stop_if_cancelled(cancelled)
         boundaries = sampled_boundaries(curves, style)
         if not boundaries:
             return ()
@@ -348,7 +348,7 @@ def _stages(job: AnimationJob, timings: dict[str, float] | None, cancelled):
 def _frame_layers(job: AnimationJob, geometry: FrameGeometry, state, synthesize,
                   timings: dict[str, float], cancelled) -> tuple[FrameLayers, object]:
     """A frame's layers from its geometry and the smoothing state so far; the new state."""
-    _stop_if(cancelled)
+    stop_if_cancelled(cancelled)
     t1 = time.perf_counter()
     f = geometry.frame
     size = job.size
@@ -373,7 +373,7 @@ def _frame_layers(job: AnimationJob, geometry: FrameGeometry, state, synthesize,
                                   by_bone)
     t2 = time.perf_counter()
     timings["strokes"] += t2 - t1
-    _stop_if(cancelled)
+    stop_if_cancelled(cancelled)
     # The fill is the bone pass's colour buffer: smoothed on the mesh at set-up.
     colour = geometry.buffers.colour if job.colours is not None else None
     t3 = time.perf_counter()

@@ -53,6 +53,12 @@ class FrameCancelled(SheetanimError):
     :func:`sheetanim.animation.iter_animation_frames`)."""
 
 
+def stop_if_cancelled(cancelled: Callable[[], bool] | None, what: str = "the frame") -> None:
+    """Raise :class:`FrameCancelled` when ``cancelled`` is given and says so."""
+    if cancelled is not None and cancelled():
+        raise FrameCancelled(f"{what} was cancelled")
+
+
 def iter_frame_geometry(
     mesh: RiggedMesh,
     motion: Motion,
@@ -117,8 +123,8 @@ def iter_frame_geometry(
                 cam = camera(int(frame), v) if callable(camera) else camera
                 buffers = renderer.render(v, mesh.faces, mesh.face_bones, cam,
                                           vertex_colours=vertex_colours)
-                if pool is None and cancelled is not None and cancelled():
-                    raise FrameCancelled(f"frame {int(frame)} was cancelled")
+                if pool is None:
+                    stop_if_cancelled(cancelled, f"frame {int(frame)}")
                 traced = (pool.submit(extract_bone_curves, buffers, **curve_options) if pool
                           else extract_bone_curves(buffers, **curve_options))
                 if pending is not None:

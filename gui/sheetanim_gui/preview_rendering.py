@@ -310,8 +310,8 @@ class PreviewRenderer(_RenderThread):
             return self._pending is not None or self._stopping or bool(self._tasks)
 
     def _draft_ahead(self) -> _Ahead | None:
-        """The nearest frame to the last request (±PREFETCH_FRAMES) with no cached draft or
-        styled frame, to draft ahead, or None. Here rather than on the stroke thread: a
+        """The first frame of :func:`near_frames` around the last request with no cached
+        draft or styled frame, to draft ahead, or None. Here rather than on the stroke thread: a
         request then waits at most for the stage under way (the draft ahead stops at its
         next stage), instead of sharing the interpreter with a whole draft ahead."""
         last = self.last
