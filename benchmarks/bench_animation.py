@@ -5,7 +5,7 @@ Registers the bundled example (examples/hero_sheet.png) and renders the shared C
 (``../shared/data/bvh/cmu_01_01/01_01.bvh``; the default walk when the shared data is absent)
 with the default ``long`` style, sheet colours, temporal smoothing, a front camera:
 
-* frames per second of :func:`sheetanim.animation_export.export_animation` writing composited
+* frames per second of :func:`sheetanim.animation.export_animation` writing composited
   PNGs, at 512 and 1024 px, with one worker and with two (the second process started by the
   export, or warm: started before the set-up, as ``sheetanim render --workers 2`` does): over
   the whole call (process start-up included) and in the steady state (first finished frame to
@@ -43,17 +43,15 @@ def _rss_mb() -> float:
 
 def setup(renderer, size: int, frames: int, start: int = 0):
     """A job for ``frames`` frames of the benchmark motion at ``size`` px."""
-    from sheetanim.animation_setup import job_from_project
-    from sheetanim.camera_paths import CameraPath
-    from sheetanim.default_motions import default_motion
+    from sheetanim.animation import job_from_project
     from sheetanim.io.bvh import read_bvh
     from sheetanim.io.joints_file import read_joints_file
     from sheetanim.io.sheet_image import read_sheet_image
-    from sheetanim.motion import Motion
+    from sheetanim.motion import Motion, default_motion, retarget
     from sheetanim.project import Project
     from sheetanim.registration import register_sheet
-    from sheetanim.retarget import retarget
-    from sheetanim.sheet_tracing import trace_views
+    from sheetanim.render import CameraPath
+    from sheetanim.sheet import trace_views
 
     sheet = ROOT / "examples" / "hero_sheet.png"
     image = read_sheet_image(sheet)
@@ -82,9 +80,8 @@ def export_speed(size: int, frames: int, workers: int, warm: bool = False) -> di
     ``sheetanim render --workers N`` starts them; else export_animation starts them."""
     from contextlib import nullcontext
 
-    from sheetanim.animation_export import ExportOptions, export_animation
+    from sheetanim.animation import ExportOptions, RenderWorkers, export_animation
     from sheetanim.render import FrameRenderer
-    from sheetanim.render_workers import RenderWorkers
 
     stamps: list[float] = []
     pool = RenderWorkers(workers - 1) if warm and workers > 1 else nullcontext(workers)

@@ -13,8 +13,8 @@ import os
 import time
 from pathlib import Path
 
-from sheetanim.bvh_kinematics import local_rotations, world_positions
 from sheetanim.io.bvh import format_bvh, parse_bvh, read_bvh
+from sheetanim.motion import local_rotations, world_positions
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SHEETANIM_SHARED_DATA", ROOT.parent / "shared" / "data"))

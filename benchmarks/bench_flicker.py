@@ -23,8 +23,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 def _run(project, renderer, size, smoothing):
     from flicker_fixtures import walk_frames
 
-    import sheetanim.animation as animation
-    from sheetanim.flicker import summarize_flicker
+    import sheetanim.animation._frames as animation
+    from sheetanim.strokes import summarize_flicker
 
     seconds = {"synthesis": 0.0, "smooth_frame": 0.0}
     make, smooth = animation._bone_synthesis, animation.smooth_frame
@@ -67,7 +67,7 @@ def main() -> None:
 
     from sheetanim.io.atomic import atomic_path
     from sheetanim.render import FrameRenderer
-    from sheetanim.temporal_smoothing import SmoothingOptions
+    from sheetanim.strokes import SmoothingOptions
 
     default = SmoothingOptions()
     other = "strokes" if default.since == "previous" else "previous"

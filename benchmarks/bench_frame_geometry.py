@@ -20,12 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sheetanim.bone_curves import extract_bone_curves
 from sheetanim.camera import Camera
-from sheetanim.default_motions import dance
-from sheetanim.frame_geometry import iter_frame_geometry
-from sheetanim.render import FrameRenderer
-from sheetanim.skinning import skin
+from sheetanim.motion import dance
+from sheetanim.render import FrameRenderer, extract_bone_curves, iter_frame_geometry, skin
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZES = (512, 1024)

@@ -23,7 +23,7 @@ from sheetanim.examples import generate_model_sheet  # noqa: E402
 from sheetanim.examples.character_design import CharacterDesign  # noqa: E402
 from sheetanim.registration import register_sheet  # noqa: E402
 from sheetanim.render import FrameRenderer  # noqa: E402
-from sheetanim.sheet_tracing import trace_views  # noqa: E402
+from sheetanim.sheet import trace_views  # noqa: E402
 from sheetanim.template import load_template  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

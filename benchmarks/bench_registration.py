@@ -3,7 +3,7 @@
 Run from the repository root: ``.venv/bin/python benchmarks/bench_registration.py``.
 Generates a sheet with :mod:`sheetanim.examples.sheet_generator` (2016 px tall: figure 1600 px in
 the front view, side view in a stride), takes its true view poses in place of pose matching,
-and times :func:`sheetanim.shape_fitting.fit_shape` (one shared renderer, after one warm-up
+and times :func:`sheetanim.registration.fit_shape` (one shared renderer, after one warm-up
 run), reporting the median of three runs, the IoU per view and the flipped faces. The issue's
 budget is 3 s for the whole registration including pose matching. Writes
 ``benchmarks/results/registration.json``.
@@ -22,8 +22,8 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 from sheetanim.examples.character_design import CharacterDesign  # noqa: E402
 from sheetanim.examples.sheet_generator import generate_model_sheet  # noqa: E402
 from sheetanim.io.atomic import atomic_path  # noqa: E402
+from sheetanim.registration import fit_shape  # noqa: E402
 from sheetanim.render import FrameRenderer  # noqa: E402
-from sheetanim.shape_fitting import fit_shape  # noqa: E402
 from sheetanim.template import load_template  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

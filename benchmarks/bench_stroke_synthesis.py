@@ -4,9 +4,9 @@ Run from the repository root: ``.venv/bin/python benchmarks/bench_stroke_synthes
 [--study]``. The bundled example sheet is registered; each bundled style is captured over its
 front contour at the default synthesis rate; frames of the walk, seen from 25 degrees azimuth,
 are drawn at the sheet's pixel scale (1024 px). Times the fast synthesis of each frame's curves
-(joined as :func:`sheetanim.frame_strokes.frame_strokes` does; after a warm-up that compiles the
+(joined as :func:`sheetanim.strokes.frame_strokes` does; after a warm-up that compiles the
 numba kernels) per style, with the default threads and with one, alternating (median of three
-rounds), and the plain reference (``sheetanim.stroke_synthesis_reference``) of
+rounds), and the plain reference (``sheetanim.strokes._synthesis_reference``) of
 the same curves of the first frame with the ``short`` style, checks both choose the same
 pieces, and prints the ratio. ``--study`` adds fidelity, coverage, style distance and time per
 style at 2, 3, 4, 5, 6 and 8 px (slow at 2 px). Writes
@@ -26,23 +26,28 @@ import numpy as np
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-from sheetanim.default_motions import default_motion  # noqa: E402
-from sheetanim.frame_geometry import iter_frame_geometry  # noqa: E402
-from sheetanim.frame_strokes import (  # noqa: E402
-    MAX_PART_PX,
-    frame_strokes,
-    joined_curves,
-    sheet_scale_camera,
-)
 from sheetanim.io.atomic import atomic_path  # noqa: E402
 from sheetanim.io.joints_file import read_joints_file  # noqa: E402
 from sheetanim.io.sheet_image import read_sheet_image  # noqa: E402
+from sheetanim.motion import default_motion  # noqa: E402
 from sheetanim.registration import register_sheet  # noqa: E402
-from sheetanim.sheet_tracing import trace_views  # noqa: E402
-from sheetanim.stroke_metrics import coverage, fidelity, style_distance  # noqa: E402
-from sheetanim.stroke_styles import DEFAULT_SPACING_PX, STYLE_NAMES, bundled_style  # noqa: E402
-from sheetanim.stroke_synthesis import sampled_boundaries, synthesize_curve  # noqa: E402
-from sheetanim.stroke_synthesis_reference import synthesize_curve_reference  # noqa: E402
+from sheetanim.render import iter_frame_geometry  # noqa: E402
+from sheetanim.sheet import trace_views  # noqa: E402
+from sheetanim.strokes import (  # noqa: E402  # noqa: E402  # noqa: E402  # noqa: E402
+    DEFAULT_SPACING_PX,
+    MAX_PART_PX,
+    STYLE_NAMES,
+    bundled_style,
+    coverage,
+    fidelity,
+    frame_strokes,
+    joined_curves,
+    sampled_boundaries,
+    sheet_scale_camera,
+    style_distance,
+    synthesize_curve,
+    synthesize_curve_reference,  # noqa: E402
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZE = 1024

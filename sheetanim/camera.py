@@ -4,7 +4,8 @@ Conventions follow OpenGL: a camera's pose maps camera coordinates to world coor
 the camera looks down its own -Z axis with +Y up. Pixel coordinates put the origin at the
 top-left corner of the top-left pixel, x to the right and y down, so pixel ``(col, row)``
 covers ``[col, col + 1) x [row, row + 1)`` and its centre is ``(col + 0.5, row + 0.5)``;
-:mod:`sheetanim.render` rasterises with exactly this mapping, so :meth:`Camera.project` and
+:mod:`sheetanim.render._renderer` rasterises with exactly this mapping, so :meth:`Camera.project`
+and
 :meth:`Camera.view_depth` agree with its buffers.
 
 Viewpoints are named the way an animator names model-sheet views of the canonical character

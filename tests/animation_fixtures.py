@@ -12,8 +12,8 @@ def registered_example(renderer):
     from sheetanim.io.joints_file import read_joints_file
     from sheetanim.io.sheet_image import read_sheet_image
     from sheetanim.project import Project
-    from sheetanim.registration import register_sheet
-    from sheetanim.sheet_tracing import trace_views
+    from sheetanim.registration._register import register_sheet
+    from sheetanim.sheet._tracing import trace_views
 
     sheet = EXAMPLES / "hero_sheet.png"
     image = read_sheet_image(sheet)
@@ -28,9 +28,9 @@ def registered_example(renderer):
 def walk_job(example, frames=(0, 8), chunk=3, size=128, camera=None, **kwargs):
     """The default walk's job for ``example`` (conftest): 128 px, an orbit from the front
     to the side, chunks of 3 frames."""
-    from sheetanim.animation_setup import job_from_project
-    from sheetanim.camera_paths import CameraPath
-    from sheetanim.default_motions import default_motion
+    from sheetanim.animation._setup import job_from_project
+    from sheetanim.motion._default_motions import default_motion
+    from sheetanim.render._camera_paths import CameraPath
 
     project, image, renderer = example
     walk = default_motion("walk", project.registered_mesh.skeleton)

@@ -24,7 +24,7 @@ def shared_data() -> Path:
 @pytest.fixture(scope="session")
 def renderer():
     """One offscreen renderer for the whole session; skips where no EGL context can be made."""
-    from sheetanim.render import FrameRenderer, RenderUnavailableError
+    from sheetanim.render._renderer import FrameRenderer, RenderUnavailableError
 
     try:
         r = FrameRenderer()
@@ -38,9 +38,8 @@ def renderer():
 def example():
     """``(project, sheet_image, renderer)``: the bundled example registered, once per module
     (tests/gui has its own ``example``: the main window with the sheet open)."""
-    from animation_fixtures import registered_example
-
-    from sheetanim.render import FrameRenderer
+    from sheetanim.render._renderer import FrameRenderer
+    from tests.animation_fixtures import registered_example
 
     with FrameRenderer() as renderer:
         project, image = registered_example(renderer)

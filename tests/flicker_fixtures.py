@@ -8,14 +8,14 @@ import numpy as np
 def walk_frames(project, renderer, *, size=512, **job_options):
     """``(frames, fidelities, reused_share, strokes_seconds)`` of the default walk seen from
     30 degrees, one smoothing run over the whole motion; frames are
-    :class:`sheetanim.flicker.FlickerFrame`."""
-    from sheetanim.animation import iter_animation_frames
-    from sheetanim.animation_setup import job_from_project
-    from sheetanim.camera_paths import CameraPath
-    from sheetanim.default_motions import default_motion
-    from sheetanim.flicker import FlickerFrame
-    from sheetanim.stroke_metrics import fidelity
-    from sheetanim.temporal_smoothing import FramePose
+    :class:`sheetanim.strokes._flicker.FlickerFrame`."""
+    from sheetanim.animation._frames import iter_animation_frames
+    from sheetanim.animation._setup import job_from_project
+    from sheetanim.motion._default_motions import default_motion
+    from sheetanim.render._camera_paths import CameraPath
+    from sheetanim.strokes._flicker import FlickerFrame
+    from sheetanim.strokes._metrics import fidelity
+    from sheetanim.strokes._temporal_smoothing import FramePose
 
     walk = default_motion("walk", project.registered_mesh.skeleton)
     job = job_from_project(project, walk, size=(size, size), camera=CameraPath.fixed(30.0),

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from sheetanim.strokes import CapturedStroke, Stroke, StrokeStyle
+from sheetanim.strokes._stroke import CapturedStroke, Stroke, StrokeStyle
 
 
 def resample_closed(points: np.ndarray, spacing: float) -> np.ndarray:

@@ -3,7 +3,7 @@ import pytest
 
 from sheetanim.errors import InputError
 from sheetanim.project import Project
-from sheetanim.sheet import SheetView, ViewJoints
+from sheetanim.sheet._views import SheetView, ViewJoints
 
 
 def _view(name="front"):

@@ -2,7 +2,7 @@
 
 :class:`Document` holds a project's views, joints, strokes, details, colour layers, stroke
 style, registration, motion, current frame and what was drawn over generated frames
-(:class:`~sheetanim.frame_redraws.FrameDrawings`: redrawn strokes and details, bound to the
+(:class:`~sheetanim.animation.FrameDrawings`: redrawn strokes and details, bound to the
 registered mesh), emits a signal on every change and records
 every user action on its :class:`QUndoStack`. Views observe the signals and change the
 document only through its public action methods (each one undoable command).
@@ -20,19 +20,19 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoStack
 
+from sheetanim.animation import EXTRAS_KEY, FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.errors import InputError
-from sheetanim.frame_redraws import EXTRAS_KEY, FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.io.bvh import BvhData
-from sheetanim.motion import Motion
-from sheetanim.project import Project
-from sheetanim.rigged_mesh import RiggedMesh
-from sheetanim.sheet import ViewJoints
-from sheetanim.skeleton_edits import (
+from sheetanim.motion import (
+    Motion,
     SkeletonEdit,
     apply_skeleton_edits,
     edits_from_record,
     edits_to_record,
 )
+from sheetanim.project import Project
+from sheetanim.rigged_mesh import RiggedMesh
+from sheetanim.sheet import ViewJoints
 from sheetanim.strokes import Stroke
 from sheetanim_gui import commands
 from sheetanim_gui.colour_layer import Patch, apply_patch, blank_layer
@@ -108,7 +108,7 @@ class MotionState:
 
     @cached_property
     def mapping(self):
-        from sheetanim.retarget import map_joint_names
+        from sheetanim.motion import map_joint_names
 
         return map_joint_names(self.bvh.names, self.bvh.parents, self.overrides or None,
                                offsets=self.bvh.offsets)
@@ -117,7 +117,7 @@ class MotionState:
         """The motion on ``mesh``'s skeleton (cached per mesh)."""
         cache = self.__dict__.setdefault("_motions", {})
         if id(mesh) not in cache:
-            from sheetanim.retarget import retarget
+            from sheetanim.motion import retarget
 
             cache.clear()
             cache[id(mesh)] = retarget(self.bvh, mesh.skeleton, self.mapping).motion
@@ -165,7 +165,7 @@ class Document(QObject):
     def set_project(self, project: Project, path: str | Path | None = None,
                     sheets: list[SheetImage] | None = None) -> None:
         """Open ``project`` (clears the undo history). ``sheets`` are read when omitted."""
-        from sheetanim.joint_placement import place_joints
+        from sheetanim.sheet import place_joints
 
         self._clear()
         self.project = project
@@ -481,7 +481,7 @@ def new_project(front: str | Path, side: str | Path | None = None,
                 boxes: Mapping[str, tuple[int, int, int, int]] | None = None) -> Project:
     """A project traced from a model sheet (as ``sheetanim init`` does, without saving)."""
     from sheetanim.io.sheet_image import read_sheet_image
-    from sheetanim.sheet_tracing import trace_views
+    from sheetanim.sheet import trace_views
 
     views, sources = {}, {}
     if side is not None:

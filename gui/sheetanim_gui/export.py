@@ -2,8 +2,8 @@
 thread).
 
 The frames come out of the very pipeline ``sheetanim render`` uses:
-:func:`sheetanim.animation_setup.job_from_project` (registered mesh, the sheet's colours, the
-drawn strokes and details) and :func:`sheetanim.animation_export.export_animation` (composited
+:func:`sheetanim.animation.job_from_project` (registered mesh, the sheet's colours, the
+drawn strokes and details) and :func:`sheetanim.animation.export_animation` (composited
 PNGs in ``frames/``, SVGs in ``svg/``, per-layer PNGs, MP4, GIF and a sprite sheet, resumable
 through its manifest). The GUI's own state reaches it as a project snapshot, the motion with
 the pose corrections applied, and the sheet with the painted colour layer multiplied in.
@@ -25,7 +25,7 @@ from sheetanim.project import Project
 FORMATS = ("png", "svg", "gif", "mp4", "sprites")
 FORMAT_LABELS = {"png": "PNG frames", "svg": "SVG frames", "gif": "Animated GIF",
                  "mp4": "MP4 video", "sprites": "Sprite sheet"}
-#: The GUI's format names as :class:`~sheetanim.animation_export.ExportOptions` spells them.
+#: The GUI's format names as :class:`~sheetanim.animation.ExportOptions` spells them.
 PIPELINE_FORMATS = {"png": "png", "svg": "svg", "gif": "gif", "mp4": "mp4",
                     "sprites": "sprite"}
 #: Whole-animation files per format, in the export folder.
@@ -142,11 +142,9 @@ def export_frames(source: ExportSource, settings: ExportSettings,
     (from inside the pipeline's progress callback, so a cancel takes effect after the frame
     being written; a later export of the same settings resumes from the manifest).
     """
-    from sheetanim.animation_export import ExportOptions, export_animation
-    from sheetanim.animation_setup import job_from_project
-    from sheetanim.camera_paths import CameraPath
+    from sheetanim.animation import ExportOptions, export_animation, job_from_project
     from sheetanim.io.frame_writers import frame_path
-    from sheetanim.render import FrameRenderer
+    from sheetanim.render import CameraPath, FrameRenderer
 
     check_settings(settings, source.motion.frames)
     if source.project.registration is None:

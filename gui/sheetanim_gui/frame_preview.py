@@ -1,7 +1,7 @@
 """One frame of the animation as the preview draws it (no Qt).
 
 A registered document's frames come out of the animation pipeline itself
-(:func:`sheetanim.animation_setup.job_from_project` and
+(:func:`sheetanim.animation.job_from_project` and
 :func:`sheetanim.animation.iter_animation_frames`, as ``sheetanim render`` and the export
 draw them): lines, colours, details and the strokes redrawn over frames, composited. Before
 registration the template mesh's bone curves are drawn as lines; with a stroke style, they
@@ -19,18 +19,21 @@ from functools import cached_property
 import numpy as np
 
 from sheetanim.animation import AnimationJob, FrameLayers, iter_animation_frames
-from sheetanim.bone_curves import FrameCurves, extract_bone_curves
 from sheetanim.camera import Camera
-from sheetanim.camera_paths import CameraPath, camera_for_frame
-from sheetanim.curve_drawing import draw_bone_curves
 from sheetanim.errors import InputError
-from sheetanim.layer_compositing import drawn_box
 from sheetanim.motion import Motion
-from sheetanim.render import FrameRenderer
+from sheetanim.render import (
+    CameraPath,
+    FrameCurves,
+    FrameRenderer,
+    camera_for_frame,
+    draw_bone_curves,
+    drawn_box,
+    extract_bone_curves,
+    skin,
+)
 from sheetanim.rigged_mesh import RiggedMesh
-from sheetanim.skinning import skin
-from sheetanim.stroke_raster import render_strokes
-from sheetanim.strokes import Stroke, StrokeStyle
+from sheetanim.strokes import Stroke, StrokeStyle, render_strokes
 
 #: Ink of bone curves drawn as lines (RGB).
 LINE_INK = (40, 40, 48)
@@ -132,9 +135,9 @@ def styled_strokes(scene: PreviewScene, frame: int, view: FrameView,
     if scene.style is None:
         raise InputError("the scene has no stroke style", argument="scene")
     try:  # the animation pipeline's per-frame step, once it is there
-        from sheetanim.frame_strokes import frame_strokes as redraw
+        from sheetanim.strokes import frame_strokes as redraw
     except ImportError:
-        from sheetanim.stroke_synthesis import synthesize_frame as redraw
+        from sheetanim.strokes import synthesize_frame as redraw
 
     work = max(64, int(round(scene.style_height_px / 0.8)))
     curves = frame_curves(scene, frame, view, renderer, size=work)
@@ -157,7 +160,7 @@ class StyleSpec:
     Parameters
     ----------
     name : str
-        ``'drawn'`` or a name of :data:`sheetanim.stroke_styles.STYLE_NAMES`.
+        ``'drawn'`` or a name of :data:`sheetanim.strokes.STYLE_NAMES`.
     strokes : tuple of Stroke
         The front view's drawn style strokes (``'drawn'``).
     contour : (m, 2) float64
@@ -180,8 +183,7 @@ class StyleSpec:
 
     def build(self) -> StrokeStyle | None:
         """The captured style; None when there is nothing to draw with (no drawn strokes)."""
-        from sheetanim.stroke_capture import capture_strokes
-        from sheetanim.stroke_styles import style_strokes
+        from sheetanim.strokes import capture_strokes, style_strokes
 
         if self.name == "drawn":
             if not self.strokes:
@@ -208,7 +210,7 @@ def preview_job(source, scene: PreviewScene, view: FrameView, renderer: FrameRen
     draws the lines with its stroke style (else the plain bone curves). Smoothing is off:
     the preview draws single frames.
     """
-    from sheetanim.animation_setup import job_from_project
+    from sheetanim.animation import job_from_project
 
     size = (view.size, view.size)
     return job_from_project(source.project, source.motion, size=size,

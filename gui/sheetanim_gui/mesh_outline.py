@@ -7,10 +7,9 @@ from collections.abc import Mapping
 import cv2
 import numpy as np
 
-from sheetanim.registration import pose_from_record, register_sheet
+from sheetanim.registration import pose_from_record, register_sheet, render_silhouette
 from sheetanim.render import FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
-from sheetanim.shape_fitting import render_silhouette
 from sheetanim.sheet import SheetView, ViewJoints
 from sheetanim_gui.document import RegistrationState
 

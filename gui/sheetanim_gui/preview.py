@@ -6,7 +6,7 @@ scrubbing fast never queues stale frames.
 
 With the pen or the detail tool, strokes drawn over the preview are drawn over the generated
 frame: the pen redraws the lines of the bones it runs along at that frame, the detail pen adds
-a detail that from then on shows in every frame (:mod:`sheetanim.frame_redraws`). They are
+a detail that from then on shows in every frame (:mod:`sheetanim.animation._redraws`). They are
 bound to the frame's posed mesh, the same for its draft and styled frames.
 """
 
@@ -205,7 +205,7 @@ class PreviewPanel(QWidget):
 
     def correct_joint(self, joint: str, x: float, y: float) -> None:
         """Move ``joint`` of the current frame to pixel (x, y): an edit from this frame on."""
-        from sheetanim.skeleton_edits import SkeletonEdit
+        from sheetanim.motion import SkeletonEdit
 
         if self.scene() is None:
             return
@@ -221,7 +221,7 @@ class PreviewPanel(QWidget):
         """A stroke drawn over the current frame (frame pixels): the pen redraws the lines of
         the bone it runs along at this frame, the detail pen adds a detail (both undoable);
         bound to the mesh on the preview thread."""
-        from sheetanim.frame_redraws import bind_frame_detail, bind_frame_redraw
+        from sheetanim.animation import bind_frame_detail, bind_frame_redraw
 
         doc, scene = self.doc, self.scene()
         if scene is None or doc.registration is None:

@@ -29,8 +29,7 @@ from PySide6.QtWidgets import (
 )
 
 from sheetanim.skeleton import canonical_skeleton
-from sheetanim.stroke_raster import stroke_outline
-from sheetanim.strokes import Stroke
+from sheetanim.strokes import Stroke, stroke_outline
 from sheetanim_gui.colour_layer import brush_patch, fill_patch
 from sheetanim_gui.document import Document, SheetImage
 from sheetanim_gui.qt_images import qimage

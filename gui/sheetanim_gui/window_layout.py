@@ -19,7 +19,7 @@ from PySide6.QtWidgets import (
     QToolButton,
 )
 
-from sheetanim.stroke_styles import STYLE_NAMES
+from sheetanim.strokes import STYLE_NAMES
 from sheetanim_gui.document import DRAWN_STYLE
 from sheetanim_gui.icons import colour_swatch, icon
 from sheetanim_gui.sheet_canvas import LAYERS

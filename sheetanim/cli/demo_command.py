@@ -35,7 +35,7 @@ def _example_sheet(renderer):
     """The bundled sheet's image, views and joints: from examples/ in a checkout, else made."""
     from sheetanim.io.joints_file import read_joints_file
     from sheetanim.io.sheet_image import read_sheet_image
-    from sheetanim.sheet_tracing import trace_views
+    from sheetanim.sheet import trace_views
 
     sheet = _EXAMPLES / "hero_sheet.png"
     if sheet.is_file():
@@ -49,13 +49,10 @@ def _example_sheet(renderer):
 
 
 def run(args: argparse.Namespace) -> int:
-    from sheetanim.contact_sheet import motion_contact_sheet
-    from sheetanim.default_motions import DEFAULT_MOTIONS, default_motion
     from sheetanim.io.images import write_png
-    from sheetanim.registration import register_sheet
-    from sheetanim.registration_overlay import registration_overlay
-    from sheetanim.render import FrameRenderer
-    from sheetanim.shape_fitting import render_silhouette
+    from sheetanim.motion import DEFAULT_MOTIONS, default_motion
+    from sheetanim.registration import register_sheet, registration_overlay, render_silhouette
+    from sheetanim.render import FrameRenderer, motion_contact_sheet
 
     out: Path = args.out
     with FrameRenderer() as renderer:
@@ -118,13 +115,11 @@ def _cycles(motion, cycles: int):
 
 
 def _animate(args, out: Path, image, views, joints, reg, walk, renderer):
-    from sheetanim.animation_export import ExportOptions, export_animation
-    from sheetanim.animation_setup import job_from_project
-    from sheetanim.camera_paths import CameraPath
-    from sheetanim.contact_sheet import contact_sheet_frames
+    from sheetanim.animation import ExportOptions, export_animation, job_from_project
     from sheetanim.io.frame_writers import frame_path, read_frames, sprite_sheet
     from sheetanim.io.images import write_png
     from sheetanim.project import Project
+    from sheetanim.render import CameraPath, contact_sheet_frames
 
     project = Project("hero", dict(views), dict(joints),
                       registration=reg.to_record(), registered_mesh=reg.mesh)

@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from sheetanim.io.project_file import PROJECT_SUFFIX, save_project
     from sheetanim.io.sheet_image import read_sheet_image
     from sheetanim.project import Project
-    from sheetanim.sheet_tracing import trace_views
+    from sheetanim.sheet import trace_views
 
     out: Path = args.output
     if out.suffix != PROJECT_SUFFIX or not out.stem:
@@ -99,7 +99,7 @@ def _joints(views: dict, joints_path: Path | None) -> dict:
             raise InputError(f"has joints for the {', '.join(extra)} view, which the sheet does "
                              f"not have (views: {', '.join(views)})", path=joints_path)
     try:
-        from sheetanim.joint_placement import place_joints, validate_joints
+        from sheetanim.sheet import place_joints, validate_joints
     except ImportError:  # automatic placement not installed: the file must give every view
         missing = sorted(set(views) - set(given))
         if missing:

@@ -26,7 +26,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from sheetanim.io.bvh import read_bvh
     from sheetanim.io.joint_mapping import read_joint_mapping
-    from sheetanim.retarget import map_joint_names, retarget
+    from sheetanim.motion import map_joint_names, retarget
 
     source = read_bvh(args.bvh)
     user = read_joint_mapping(args.mapping) if args.mapping else None
@@ -40,8 +40,8 @@ def run(args: argparse.Namespace) -> int:
         write_joint_positions(args.positions, motion.positions, motion.skeleton.names,
                               motion.fps)
     if args.preview:
-        from sheetanim.contact_sheet import motion_contact_sheet
         from sheetanim.io.images import write_png
+        from sheetanim.render import motion_contact_sheet
         from sheetanim.template import load_template
 
         write_png(args.preview, motion_contact_sheet(load_template(), motion, count=args.frames))

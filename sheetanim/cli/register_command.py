@@ -24,9 +24,8 @@ def register(commands: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from sheetanim.io.images import write_png
     from sheetanim.io.project_file import load_project, save_project
-    from sheetanim.registration import register_sheet
+    from sheetanim.registration import register_sheet, render_silhouette
     from sheetanim.render import FrameRenderer
-    from sheetanim.shape_fitting import render_silhouette
 
     project = load_project(args.project)
     with FrameRenderer() as renderer:
@@ -40,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
             write_png(args.masks / f"{name}.png", (mask * 255).astype("uint8"))
     if args.overlay:
         from sheetanim.io.sheet_image import read_sheet_image
-        from sheetanim.registration_overlay import registration_overlay
+        from sheetanim.registration import registration_overlay
 
         for name, pose in reg.poses.items():
             image = read_sheet_image(project.source_images[name])

@@ -70,9 +70,8 @@ class _ProgressBar:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sheetanim.animation_export import formats_from_text
+    from sheetanim.animation import RenderWorkers, formats_from_text
     from sheetanim.errors import InputError
-    from sheetanim.render_workers import RenderWorkers
 
     started = time.perf_counter()
     if not 16 <= args.size <= 8192:
@@ -89,15 +88,19 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
-    from sheetanim.animation_export import ExportOptions, export_animation, parse_frame_range
-    from sheetanim.animation_setup import job_from_project, registered_poses
-    from sheetanim.camera_paths import parse_camera_spec
+    from sheetanim.animation import (
+        ExportOptions,
+        export_animation,
+        job_from_project,
+        parse_frame_range,
+        registered_poses,
+    )
     from sheetanim.io.bvh import read_bvh
     from sheetanim.io.project_file import load_project
     from sheetanim.io.sheet_image import read_sheet_image
-    from sheetanim.render import FrameRenderer
-    from sheetanim.retarget import retarget
-    from sheetanim.temporal_smoothing import SmoothingOptions
+    from sheetanim.motion import retarget
+    from sheetanim.render import FrameRenderer, parse_camera_spec
+    from sheetanim.strokes import SmoothingOptions
 
     camera = parse_camera_spec(args.camera)
     project = load_project(args.project)
@@ -105,7 +108,7 @@ def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
     motion = retarget(read_bvh(args.motion), project.registered_mesh.skeleton).motion
     if project.extras.get("edits"):
         # Skeleton corrections made in the application apply from their frame on.
-        from sheetanim.skeleton_edits import apply_skeleton_edits, edits_from_record
+        from sheetanim.motion import apply_skeleton_edits, edits_from_record
 
         motion = apply_skeleton_edits(motion, edits_from_record(project.extras["edits"]))
     frames = parse_frame_range(args.frames, motion.frames)

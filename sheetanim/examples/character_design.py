@@ -4,7 +4,7 @@ A :class:`CharacterDesign` says what a character looks like (a :class:`BodyShape
 the template's, flat colours per body region, sleeve and trouser lengths) and how it stands on
 the sheet: a front pose with the arms out in an A-pose so every limb separates from the torso,
 and optionally a different side-view pose (a stride or a gesture), as real sheets often draw.
-Poses are joint Euler angles like :class:`sheetanim.keyframes.KeyPose` angles (intrinsic
+Poses are joint Euler angles like :class:`sheetanim.motion._keyframes.KeyPose` angles (intrinsic
 'XYZ', degrees).
 """
 

@@ -27,7 +27,6 @@ import cv2
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from sheetanim.bone_curves import OCCLUDING, extract_bone_curves
 from sheetanim.camera import Camera, view_direction
 from sheetanim.errors import InputError
 from sheetanim.examples.character_design import (
@@ -44,13 +43,19 @@ from sheetanim.examples.hand_drawn_strokes import (
     offset_fill,
     paper,
 )
-from sheetanim.render import FrameBuffers, FrameRenderer
+from sheetanim.registration import ViewPose
+from sheetanim.render import (
+    OCCLUDING,
+    FrameBuffers,
+    FrameRenderer,
+    bone_transforms,
+    extract_bone_curves,
+    skin,
+)
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import VIEW_NAMES, SheetView, ViewJoints
 from sheetanim.skeleton import CANONICAL_JOINTS
-from sheetanim.skinning import bone_transforms, skin
 from sheetanim.template import BodyShape, load_template, reshape
-from sheetanim.view_pose import ViewPose
 
 #: Camera azimuth of the side view per facing direction (see the module docstring).
 SIDE_AZIMUTHS: Mapping[str, float] = MappingProxyType({"left": 90.0, "right": -90.0})
@@ -131,7 +136,7 @@ class GeneratedSheet:
     def true_views(self) -> dict[str, SheetView]:
         """Each view as a :class:`SheetView` traced from its true (rendered) silhouette, for
         tests and benchmarks that want the drawn outline without the ink line around it."""
-        from sheetanim.silhouette_matching import outer_outline
+        from sheetanim.registration import outer_outline
 
         views = {}
         for name, box in self.views.items():

@@ -3,7 +3,7 @@
 Hand-written against the glTF 2.0 specification with numpy (no glTF library): the container is
 small (a JSON chunk and a binary chunk) and only the skinning subset is needed. The reader only
 decodes: node hierarchy with local matrices, the skin, and the merged triangle primitives of
-the skinned mesh nodes; turning that into a rest pose is ``sheetanim.rig_import``'s job.
+the skinned mesh nodes; turning that into a rest pose is ``sheetanim.template.rig_import``'s job.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ Example (YAML)::
     left_clavicle: LeftShoulder
     head_top: null              # the source has no head-top joint; do not guess one
 
-Entries override the automatic match of :func:`sheetanim.retarget.map_joint_names`; only the
+Entries override the automatic match of :func:`sheetanim.motion.map_joint_names`; only the
 joints that need it have to be listed.
 """
 

@@ -12,13 +12,13 @@ Two formats are read:
   canonical ``head``; it sits higher on the head than the template's head joint (the skull's
   pivot), so a sheet read from it gets a longer neck bone and a shorter head bone. Canonical
   joints it lacks (spine, neck, clavicles, hands, toes, head top) stay NaN for
-  :func:`sheetanim.joint_placement.place_joints` to derive.
+  :func:`sheetanim.sheet.place_joints` to derive.
 
 Only the writer's JSON format is written. The files are checked as they are read: unknown
 joint names, required joints missing and malformed positions raise :class:`InputError` naming
 the file; left and right swapped in the front view give a :class:`SwappedJointsWarning`
 (or are swapped back with ``fix_swaps=True``). Joints outside the image need the image size:
-see :func:`sheetanim.joint_placement.validate_joints`.
+see :func:`sheetanim.sheet.validate_joints`.
 """
 
 from __future__ import annotations
@@ -34,8 +34,13 @@ import yaml
 
 from sheetanim.errors import InputError
 from sheetanim.io.atomic import atomic_path
-from sheetanim.joint_placement import REQUIRED_SHEET_JOINTS, left_right_swaps, swap_left_right
-from sheetanim.sheet import VIEW_NAMES, ViewJoints
+from sheetanim.sheet import (
+    REQUIRED_SHEET_JOINTS,
+    VIEW_NAMES,
+    ViewJoints,
+    left_right_swaps,
+    swap_left_right,
+)
 from sheetanim.skeleton import CANONICAL_JOINTS
 
 #: AnimatedDrawings joint name -> canonical joint name (``root`` duplicates ``hip``).

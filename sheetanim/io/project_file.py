@@ -21,7 +21,7 @@ Image layers: an ``extras`` entry whose value is a uint8 image array ((H, W), (H
 back into ``extras[KEY]``. Keys of image layers are letters, digits, ``_`` and ``-``.
 
 Frame drawings: ``extras['frame_drawings']`` holds strokes redrawn and details drawn over
-generated frames, bound to the mesh (:class:`sheetanim.frame_redraws.FrameDrawings`), written
+generated frames, bound to the mesh (:class:`sheetanim.animation.FrameDrawings`), written
 as its record (``{"redraws": [...], "details": [...]}``) and read back as the object; a
 malformed record is an InputError naming the file. This is additive: schema_version 1 files
 without it read as before.
@@ -61,8 +61,8 @@ SCHEMA_VERSION = 1
 PROJECT_SUFFIX = ".sheetanim"
 PROJECT_JSON = "project.json"
 MESH_FILE = "registration/mesh.npz"
-#: The extras key of :class:`~sheetanim.frame_redraws.FrameDrawings`
-#: (:data:`sheetanim.frame_redraws.EXTRAS_KEY`).
+#: The extras key of :class:`~sheetanim.animation.FrameDrawings`
+#: (:data:`sheetanim.animation.EXTRAS_KEY`).
 FRAME_DRAWINGS = "frame_drawings"
 
 
@@ -163,7 +163,7 @@ def load_project(folder: str | os.PathLike) -> Project:
     if not isinstance(extras, dict):
         raise InputError("expected extras to be an object", path=path)
     if FRAME_DRAWINGS in extras:
-        from sheetanim.frame_redraws import FrameDrawings
+        from sheetanim.animation import FrameDrawings
 
         try:
             extras[FRAME_DRAWINGS] = FrameDrawings.from_record(extras[FRAME_DRAWINGS])

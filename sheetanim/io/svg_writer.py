@@ -7,7 +7,7 @@ One ``<path>`` per stroke, in drawing order. Two ways to show pen pressure:
   width and pressure ride along as ``data-width`` and ``data-pressure``, so
   :func:`sheetanim.io.strokes_svg.read_strokes_svg` reads the strokes back unchanged and the
   path stays editable as a line in Inkscape.
-- ``'outline'``: the variable-width outline (:func:`sheetanim.stroke_raster.stroke_outline`)
+- ``'outline'``: the variable-width outline (:func:`sheetanim.strokes.stroke_outline`)
   as a filled path, nonzero fill rule; looks like the raster render but is a shape, not a line.
 
 The document has an XML declaration, the SVG namespace, ``width``/``height`` in pixels and a
@@ -24,8 +24,7 @@ import numpy as np
 
 from sheetanim.errors import InputError
 from sheetanim.io.atomic import atomic_path
-from sheetanim.stroke_raster import stroke_outline
-from sheetanim.strokes import Stroke
+from sheetanim.strokes import Stroke, stroke_outline
 
 MODES = ("centreline", "outline")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from PySide6.QtCore import QPointF
 
-from sheetanim.skeleton_edits import edits_from_record
+from sheetanim.motion._skeleton_edits import edits_from_record
 from tests.gui.gui_helpers import WALK, drag
 
 
@@ -67,7 +67,7 @@ def test_dragging_a_joint_in_the_preview_corrects_from_that_frame_on(example, qt
 
 
 def test_corrections_survive_save_and_open(example, qtbot, tmp_path):
-    from sheetanim.skeleton_edits import SkeletonEdit
+    from sheetanim.motion._skeleton_edits import SkeletonEdit
 
     assert example.load_motion(WALK)
     doc = example.doc

@@ -9,7 +9,7 @@ from PySide6.QtGui import QPointingDevice, QTabletEvent
 from PySide6.QtWidgets import QApplication
 
 from sheetanim.io.project_file import load_project
-from sheetanim.stroke_capture import capture_strokes
+from sheetanim.strokes._capture import capture_strokes
 from tests.gui.gui_helpers import drag, widget_point
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sheetanim.frame_redraws import EXTRAS_KEY
+from sheetanim.animation._redraws import EXTRAS_KEY
 from tests.gui.gui_helpers import drag
 
 FRAME = 10

@@ -1,0 +1,32 @@
+"""Animation jobs: per-frame layers, redraws on frames, and resumable parallel export."""
+
+from sheetanim.animation._export import (
+    ExportOptions,
+    export_animation,
+    formats_from_text,
+    parse_frame_range,
+)
+from sheetanim.animation._frames import (
+    AnimationJob,
+    FrameCancelled,
+    FrameLayers,
+    iter_animation_frames,
+    layers_from_geometry,
+)
+from sheetanim.animation._redraws import (
+    EXTRAS_KEY,
+    FrameDetail,
+    FrameDrawings,
+    FrameRedraw,
+    bind_frame_detail,
+    bind_frame_redraw,
+)
+from sheetanim.animation._setup import job_from_project, registered_poses
+from sheetanim.animation._workers import RenderWorkers
+
+__all__ = [
+    "AnimationJob", "bind_frame_detail", "bind_frame_redraw", "export_animation",
+    "ExportOptions", "EXTRAS_KEY", "formats_from_text", "FrameCancelled", "FrameDetail",
+    "FrameDrawings", "FrameLayers", "FrameRedraw", "iter_animation_frames", "job_from_project",
+    "layers_from_geometry", "parse_frame_range", "registered_poses", "RenderWorkers",
+]

@@ -1,0 +1,277 @@
+"""Export an animation: frames rendered (in parallel processes) and written, resumably.
+
+:func:`export_animation` renders an :class:`~sheetanim.animation.AnimationJob`'s frames and
+writes them (:mod:`sheetanim.io.frame_writers`): composited PNGs always, per-layer PNGs and
+SVGs on request, then MP4, GIF and a sprite sheet assembled from the PNGs.
+
+* **Parallel.** ``workers > 1`` renders in this process and in worker processes
+  (:mod:`sheetanim.animation._workers`: started for the export, or given warm), each taking
+  chunks (:meth:`AnimationJob.chunks`) from one queue and writing their files itself. Chunks
+  restart the smoothing, so frames are byte-identical to one worker's.
+* **Resume.** ``DIR/manifest.json`` records a fingerprint of the job and the frames whose
+  files are complete, rewritten atomically after each frame. A rerun with the same
+  fingerprint skips complete chunks and rewrites no complete frame; an interrupted chunk is
+  rendered again from its start (its smoothing state must be rebuilt) and only its missing
+  frames are written. Every file is written then renamed, so no half-written frame appears.
+* **Memory.** Frames stream: a worker holds one frame at a time, the parent only messages.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sheetanim import __version__
+from sheetanim.animation._frames import AnimationJob
+from sheetanim.animation._workers import RenderWorkers, render_chunk
+from sheetanim.errors import InputError
+from sheetanim.io.frame_writers import (
+    FORMATS,
+    frame_path,
+    read_frames,
+    read_manifest,
+    remove_stale_temporaries,
+    sprite_sheet,
+    write_manifest,
+    write_video,
+)
+from sheetanim.io.images import write_png
+from sheetanim.render import FrameRenderer
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    """What to write.
+
+    Parameters
+    ----------
+    formats : tuple of str
+        Among ``png`` (the composited sequence, always written), ``svg``, ``mp4``, ``gif``,
+        ``sprite``.
+    layers : bool
+        Also write ``lines/``, ``colour/``, ``details/`` PNG sequences.
+    fps : float, optional
+        Video frame rate; default the motion's.
+    """
+
+    formats: tuple[str, ...] = ("png",)
+    layers: bool = False
+    fps: float | None = None
+
+    def __post_init__(self) -> None:
+        formats = tuple(dict.fromkeys(str(f).strip().lower() for f in self.formats if f))
+        bad = [f for f in formats if f not in FORMATS]
+        if bad:
+            raise InputError(f"expected formats among {', '.join(FORMATS)}, got "
+                             f"{', '.join(bad)}", argument="--format")
+        object.__setattr__(self, "formats", formats)
+
+
+@dataclass(frozen=True)
+class ExportReport:
+    """What an export did.
+
+    Parameters
+    ----------
+    frames : int
+        Frames of the range (complete now).
+    rendered : int
+        Frames rendered by this call (0 when everything was already complete).
+    seconds : float
+    stages : dict of str to float
+        Seconds per stage, summed over workers (``geometry``, ``strokes``, ``colour``,
+        ``details``, ``raster``, ``write``), plus ``assemble`` (videos, sprite sheet).
+    outputs : tuple of str
+        Whole-animation files written, relative to the folder.
+    reused_share : float
+        Share of drawn bones whose strokes the smoothing reused.
+    """
+
+    frames: int
+    rendered: int
+    seconds: float
+    stages: dict[str, float] = field(default_factory=dict)
+    outputs: tuple[str, ...] = ()
+    reused_share: float = 0.0
+
+    @property
+    def fps(self) -> float:
+        return self.rendered / self.seconds if self.seconds > 0 else 0.0
+
+
+def job_fingerprint(job: AnimationJob, options: ExportOptions) -> str:
+    """A digest of everything that decides the exported files."""
+    digest = hashlib.sha256()
+
+    def add(*values) -> None:
+        for value in values:
+            if isinstance(value, np.ndarray):
+                digest.update(np.ascontiguousarray(value).tobytes())
+            else:
+                digest.update(repr(value).encode())
+
+    add(job.mesh.vertices, job.mesh.faces, job.mesh.weights, job.motion.rotations,
+        job.motion.root_positions, job.motion.skeleton.rest_positions, job.camera, job.size,
+        job.frame_range, job.smoothing, job.line_width, job.chunk_frames,
+        sorted(job.synthesis_options.items()), options.layers, sorted(options.formats))
+    add(__version__)  # another release may draw the same job differently
+    if job.style is not None:
+        add(job.style.contour, job.style.spacing, job.style.average_overlap,
+            job.style.break_penalty)
+        for s in job.style.strokes:
+            add(s.stroke.points, s.stroke.pressure, s.stroke.width, s.stroke.colour,
+                s.segment_start, s.segment_length, s.sample_indices, s.sample_positions)
+    if job.colours is not None:
+        add(job.colours.colours)
+    if job.details is not None:
+        add(job.details.faces, job.details.barycentric, job.details.offsets,
+            job.details.widths, job.details.colours)
+    if job.redraws is not None:
+        add(json.dumps(job.redraws.to_record(), sort_keys=True))
+    return digest.hexdigest()[:32]
+
+
+def export_animation(job: AnimationJob, folder: str | os.PathLike,
+                     options: ExportOptions = ExportOptions(), *,
+                     workers: int | RenderWorkers = 1,
+                     progress: Callable[[int, int], None] | None = None,
+                     renderer: FrameRenderer | None = None) -> ExportReport:
+    """Render and write every frame of ``job`` into ``folder``, resuming a previous run.
+
+    Parameters
+    ----------
+    job : AnimationJob
+    folder : str or PathLike
+        Export folder (created).
+    options : ExportOptions
+    workers : int or RenderWorkers
+        Processes rendering in parallel, this one included: 1 renders here only; more start
+        ``workers - 1`` for this export; a :class:`~sheetanim.animation.RenderWorkers`
+        (started earlier, warm) renders with this process.
+    progress : callable, optional
+        ``progress(done, total)`` after each frame.
+    renderer : FrameRenderer, optional
+        Reused when given (this process renders chunks also when it runs workers).
+
+    Returns
+    -------
+    ExportReport
+    """
+    start_time = time.perf_counter()
+    if isinstance(workers, RenderWorkers):
+        pool = workers.count + 1
+    else:
+        try:
+            pool = int(workers)
+        except (TypeError, ValueError):
+            pool = 0
+        if pool < 1:
+            raise InputError(f"expected at least one worker, got {workers!r}",
+                             argument="--workers")
+        pool = None if pool == 1 else pool
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InputError("exists and is not a folder", path=folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(folder)
+    fingerprint = job_fingerprint(job, options)
+    manifest = read_manifest(folder)
+    wanted = set(range(*job.frame_range))
+    done: set[int] = set()
+    if manifest is not None and manifest["fingerprint"] == fingerprint:
+        done = {f for f in manifest["done"] if f in wanted and
+                frame_path(folder, "composite", f).is_file()}
+    chunks = job.chunks()
+    todo = [i for i, c in enumerate(chunks) if not set(c) <= done]
+    total = job.frame_count
+    timings: dict[str, float] = {}
+    counts = [0, 0]
+    rendered = 0
+
+    def finished(frame: int, reused: int, drawn: int) -> None:
+        nonlocal rendered
+        done.add(frame)
+        rendered += 1
+        counts[0] += reused
+        counts[1] += drawn
+        write_manifest(folder, fingerprint, job.frame_range, done)
+        if progress is not None:
+            progress(len(done), total)
+
+    write_manifest(folder, fingerprint, job.frame_range, done)
+    if progress is not None:
+        progress(len(done), total)
+    if todo:
+        own = renderer is None
+        renderer = FrameRenderer() if own else renderer
+        try:
+            if pool is None or len(todo) == 1:
+                for i in todo:
+                    render_chunk(job, chunks[i], set(done), folder, options, renderer,
+                                 timings, finished)
+            elif isinstance(workers, RenderWorkers):
+                workers.run(job, folder, options, done, todo, timings, finished, renderer)
+            else:
+                with RenderWorkers(min(pool, len(todo)) - 1) as helpers:
+                    helpers.run(job, folder, options, done, todo, timings, finished, renderer)
+        finally:
+            if own:
+                renderer.close()
+    outputs = _assemble(job, folder, options, timings)
+    write_manifest(folder, fingerprint, job.frame_range, done, outputs)
+    reused_share = counts[0] / counts[1] if counts[1] else 0.0
+    return ExportReport(total, rendered, time.perf_counter() - start_time,
+                        {k: round(v, 4) for k, v in timings.items()}, tuple(outputs),
+                        reused_share)
+
+
+def _assemble(job: AnimationJob, folder: Path, options: ExportOptions,
+              timings: dict) -> list[str]:
+    """Videos and the sprite sheet from the composited PNGs."""
+    t = time.perf_counter()
+    frames = list(range(*job.frame_range))
+    paths = [frame_path(folder, "composite", f) for f in frames]
+    fps = options.fps or job.motion.fps
+    outputs = []
+    for kind in ("mp4", "gif"):
+        if kind in options.formats:
+            write_video(folder / f"animation.{kind}", read_frames(paths), fps)
+            outputs.append(f"animation.{kind}")
+    if "sprite" in options.formats:
+        write_png(folder / "sprite_sheet.png", sprite_sheet(read_frames(paths), len(paths)))
+        outputs.append("sprite_sheet.png")
+    timings["assemble"] = timings.get("assemble", 0.0) + time.perf_counter() - t
+    return outputs
+
+
+def parse_frame_range(text: str | None, frames: int) -> tuple[int, int]:
+    """``START:END`` (end exclusive, either side optional, negative counts from the end)."""
+    if text is None or text.strip() in ("", ":"):
+        return 0, frames
+    a, sep, b = text.partition(":")
+    try:
+        start = int(a) if a.strip() else 0
+        stop = int(b) if sep and b.strip() else frames
+    except ValueError:
+        raise InputError(f"expected START:END frame numbers, got {text!r}",
+                         argument="--frames") from None
+    start = start + frames if start < 0 else start
+    stop = stop + frames if stop < 0 else stop
+    stop = min(stop, frames)
+    if not 0 <= start < stop:
+        raise InputError(f"expected a non-empty range within 0:{frames}, got {text!r}",
+                         argument="--frames")
+    return start, stop
+
+
+def formats_from_text(text: str | Sequence[str]) -> tuple[str, ...]:
+    """``'png,svg,mp4'`` as a tuple (validated by :class:`ExportOptions`)."""
+    items = text.split(",") if isinstance(text, str) else list(text)
+    return ExportOptions(tuple(items)).formats

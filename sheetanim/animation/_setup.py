@@ -1,0 +1,237 @@
+"""An :class:`~sheetanim.animation.AnimationJob` from a registered project and a motion.
+
+Strokes are the project's own (``extras['strokes']['front']``, drawn over the front view in
+the sheet's pixels, the GUI's record format) when there are any, else a bundled style
+(:mod:`sheetanim.strokes._styles`) laid on the front view's contour. Either is captured at the
+sheet's scale and then moved to the frames' pixel scale (:func:`~sheetanim.animation._frames.
+scaled_style`): the camera path fixes metres per pixel, so a stroke keeps its size relative to
+the body. Colours come from the sheet's own fills; details from ``extras['details']``
+(``{view: [stroke record, ...]}``), the style's detail strokes and any given here, plus the
+details drawn over generated frames (``extras['frame_drawings']``, already bound to the mesh);
+the strokes redrawn over generated frames go to the job as its ``redraws``
+(:mod:`sheetanim.animation._redraws`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from sheetanim.animation._frames import AnimationJob, scaled_style
+from sheetanim.animation._redraws import EXTRAS_KEY, FrameDrawings
+from sheetanim.appearance import (
+    BoundDetails,
+    bind_details,
+    colour_from_sheet,
+    project_vertex_colours,
+    smooth_vertex_colours,
+)
+from sheetanim.errors import InputError
+from sheetanim.motion import Motion
+from sheetanim.project import Project
+from sheetanim.registration import ViewPose, pose_from_record
+from sheetanim.render import CameraPath, FrameRenderer, skin
+from sheetanim.strokes import (
+    DEFAULT_SPACING_PX,
+    STYLE_NAMES,
+    SmoothingOptions,
+    Stroke,
+    StrokeStyle,
+    bundled_style,
+    capture_strokes,
+    coverage,
+)
+
+DEFAULT_STYLE = "long"
+#: Without strokes of its own, a project draws with the sheet's line art when its outline
+#: strokes run along at least this share of the front view's outline (within 3 px), else
+#: with DEFAULT_STYLE (a sheet of flat colours without outlines, a faint or broken outline).
+SHEET_LINES_COVERAGE = 0.65
+DEFAULT_SMOOTHING = SmoothingOptions()
+
+
+def stroke_from_record(record: Any, where: str) -> Stroke:
+    """A stroke from ``{"points", "pressure", "width", "colour"}`` (the strokes JSON format)."""
+    if not isinstance(record, Mapping) or "points" not in record:
+        raise InputError(f"{where}: expected a stroke object with 'points'", argument="extras")
+    try:
+        points = np.asarray(record["points"], dtype=np.float64)
+        pressure = record.get("pressure")
+        pressure = np.ones(len(points)) if pressure is None else np.asarray(pressure, float)
+        return Stroke(points, pressure, float(record.get("width", 2.0)),
+                      np.asarray(record.get("colour", (0.1, 0.1, 0.12, 1.0)), np.float64))
+    except (TypeError, ValueError) as error:
+        raise InputError(f"{where}: expected numbers ({error})", argument="extras") from error
+
+
+def project_strokes(project: Project, layer: str) -> dict[str, list[Stroke]]:
+    """``{view: [Stroke]}`` stored in ``project.extras[layer]`` (empty when none)."""
+    records = project.extras.get(layer)
+    if records is None:
+        return {}
+    if not isinstance(records, Mapping):
+        raise InputError(f"expected extras[{layer!r}] as {{view: [stroke, ...]}}",
+                         argument="extras")
+    return {str(view): [stroke_from_record(r, f"{layer}.{view}[{n}]")
+                        for n, r in enumerate(items)]
+            for view, items in records.items() if items}
+
+
+def registered_poses(project: Project) -> dict[str, ViewPose]:
+    """Each view's stored pose; InputError telling to register when the project is not."""
+    if project.registration is None or project.registered_mesh is None:
+        raise InputError(f"project {project.name!r} is not registered yet: run "
+                         f"`sheetanim register {project.name}.sheetanim` first",
+                         argument="project")
+    records = project.registration.get("poses") or {}
+    return {name: pose_from_record(name, record, project.registered_mesh)
+            for name, record in records.items() if name in project.views}
+
+
+def sheet_style(project: Project, style: str | None = None,
+                sheet_image: np.ndarray | None = None) -> StrokeStyle:
+    """The strokes to draw frames with, captured on the front view at the sheet's scale.
+
+    The project's own front-view strokes when ``style`` is None or ``'drawn'`` and it has
+    some; else, for None or ``'drawn'``, the sheet's own lines (the ``line_art`` style) when
+    ``sheet_image`` is given and they outline the figure (:data:`SHEET_LINES_COVERAGE`);
+    else the bundled style ``style`` (default :data:`DEFAULT_STYLE`).
+    """
+    contour = project.views["front"].contour
+    own = project_strokes(project, "strokes").get("front")
+    if own and style in (None, "drawn"):
+        return capture_strokes(own, contour, spacing=DEFAULT_SPACING_PX)
+    if style in (None, "drawn") and sheet_image is not None:
+        # No strokes drawn over the sheet: the sheet's own lines are the animator's strokes
+        # (a scanned drawing animates in its own pen), where they outline the figure.
+        lines = bundled_style("line_art", contour, image=sheet_image)
+        loop = np.vstack([lines.contour, lines.contour[:1]])
+        if coverage([c.stroke for c in lines.strokes], [loop],
+                    tolerance_px=3.0) >= SHEET_LINES_COVERAGE:
+            return lines
+    name = DEFAULT_STYLE if style in (None, "drawn") else style
+    if name not in STYLE_NAMES:
+        raise InputError(f"expected a style among {', '.join(STYLE_NAMES)}, got {name!r}",
+                         argument="--style")
+    return bundled_style(name, contour, image=sheet_image)
+
+
+def project_frame_drawings(project: Project) -> FrameDrawings:
+    """The strokes and details drawn over generated frames (``extras['frame_drawings']``, as
+    the object or its record); empty when none."""
+    value = project.extras.get(EXTRAS_KEY)
+    if value is None or isinstance(value, FrameDrawings):
+        return value or FrameDrawings()
+    return FrameDrawings.from_record(value)
+
+
+def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
+                     frames: tuple[int, int] | None = None,
+                     camera: CameraPath | None = None, style: str | None = None,
+                     smoothing: SmoothingOptions | None = DEFAULT_SMOOTHING,
+                     sheet_image: np.ndarray | None = None, colour: bool = True,
+                     details: Sequence[tuple[str, Sequence[Stroke]]] = (),
+                     lines: bool = True, renderer: FrameRenderer,
+                     chunk_frames: int | None = None) -> AnimationJob:
+    """Everything a render of ``motion`` needs, from a registered project.
+
+    Parameters
+    ----------
+    project : Project
+        Registered (else InputError naming ``sheetanim register``).
+    motion : Motion
+        On the registered mesh's skeleton.
+    size : (2,) int
+        Frame (width, height), pixels.
+    frames : (2,) int, optional
+        ``[start, stop)``, default the whole motion.
+    camera : CameraPath, optional
+        Default front view; its pixel scale is fitted to the first frame when not fixed.
+    style : str, optional
+        Bundled style name, or None / ``'drawn'`` for the project's own strokes.
+    smoothing : SmoothingOptions or None
+    sheet_image : (H, W, 3|4) uint8, optional
+        The sheet the views were traced from: colours come from its fills (and the
+        ``line_art`` style from its lines). Without it, no colour layer.
+    colour : bool
+        Make the colour layer (needs ``sheet_image``).
+    details : sequence of (view, strokes)
+        Extra detail strokes drawn over a sheet view, in its source pixels.
+    lines : bool
+        Draw synthesized strokes; False draws the plain bone curves.
+    renderer : FrameRenderer
+    chunk_frames : int, optional
+        Default: :func:`sheetanim.animation._frames.automatic_chunk_frames` of the range.
+    """
+    poses = registered_poses(project)
+    mesh = project.registered_mesh
+    if len(motion.skeleton) != len(mesh.skeleton):
+        raise InputError("expected a motion on the registered mesh's skeleton",
+                         argument="motion")
+    start, stop = (0, motion.frames) if frames is None else frames
+    if not 0 <= start < stop <= motion.frames:
+        raise InputError(f"expected frames within 0:{motion.frames}, got {start}:{stop}",
+                         argument="--frames")
+    width, height = size
+    path = camera or CameraPath.fixed(0.0)
+    if path.metres_per_pixel is None:
+        first = skin(mesh, motion.rotations[start], motion.root_positions[start])
+        path = path.fitted(first, height)
+    front = poses.get("front")
+    if front is None:
+        raise InputError("expected a registered front view", argument="project")
+    sheet_metres_per_px = 2.0 * front.camera.ymag / front.camera.height
+    factor = sheet_metres_per_px / path.metres_per_pixel
+    style_at_sheet = sheet_style(project, style, sheet_image) if lines else None
+    job_style = scaled_style(style_at_sheet, factor) if style_at_sheet is not None else None
+    colours = None
+    if colour and sheet_image is not None:
+        layers = colour_from_sheet(sheet_image, project.views)
+        colours = smooth_vertex_colours(project_vertex_colours(mesh, poses, layers, renderer),
+                                        mesh)
+    detail_sets = list(project_strokes(project, "details").items()) + list(details)
+    if style_at_sheet is not None and style_at_sheet.details:
+        detail_sets.append(("front", list(style_at_sheet.details)))
+    drawings = project_frame_drawings(project)
+    for item in drawings.redraws + drawings.details:
+        if len(item.bound) and item.bound.faces.max() >= len(mesh.faces):
+            raise InputError(f"strokes drawn on frame {item.frame + 1} are bound to another "
+                             f"mesh than the registered one", argument="project")
+    bound = _bind_all(detail_sets, poses, mesh, renderer,
+                      [d.bound for d in drawings.details])
+    return AnimationJob(mesh, motion, path, (int(width), int(height)), (int(start), int(stop)),
+                        style=job_style, smoothing=smoothing, colours=colours, details=bound,
+                        redraws=FrameDrawings(drawings.redraws) if drawings.redraws else None,
+                        chunk_frames=chunk_frames)
+
+
+def _bind_all(detail_sets, poses, mesh, renderer,
+              bound_already: Sequence[BoundDetails] = ()) -> BoundDetails | None:
+    """All detail strokes bound to the mesh as one BoundDetails (None when there are none):
+    those drawn on sheet views, bound here, and ``bound_already`` (drawn on frames)."""
+    bound = []
+    for view, strokes in detail_sets:
+        if not strokes:
+            continue
+        if view not in poses:
+            raise InputError(f"details drawn on the {view!r} view, which is not registered",
+                             argument="details")
+        bound.append(bind_details(list(strokes), view, poses[view], mesh, renderer))
+    bound += [b for b in bound_already if len(b.widths)]
+    if not bound:
+        return None
+    if len(bound) == 1:
+        return bound[0]
+    offsets = np.cumsum([0] + [len(b.widths) for b in bound[:-1]])
+    return BoundDetails(
+        "+".join(b.view for b in bound),
+        np.concatenate([b.stroke_index + o for b, o in zip(bound, offsets, strict=True)]),
+        np.concatenate([b.faces for b in bound]),
+        np.concatenate([b.barycentric for b in bound]),
+        np.concatenate([b.offsets for b in bound]),
+        np.concatenate([b.pressure for b in bound]),
+        np.concatenate([b.widths * (bound[0].pixels_per_metre / b.pixels_per_metre)
+                        for b in bound]),
+        np.concatenate([b.colours for b in bound]), bound[0].pixels_per_metre)

@@ -1,0 +1,216 @@
+"""Render worker processes for parallel export, kept warm between exports.
+
+A worker is a process started with the ``spawn`` method (a GL context must never be forked)
+that loads sheetanim, makes its own :class:`~sheetanim.render.FrameRenderer` and then waits:
+for each export it is sent the job once, takes chunks (:meth:`AnimationJob.chunks`) from a
+queue it shares with the other workers and the exporting process, writes their files itself
+and reports each finished frame. Starting one takes seconds (imports, GL context, the first
+frame's kernels), so :class:`RenderWorkers` can be made early (the ``render`` command starts
+them before it loads and registers anything) and reused by several exports;
+:func:`sheetanim.animation.export_animation` makes a short-lived set when given a
+count instead.
+
+Chunks restart the smoothing, so which process renders a chunk changes nothing in it.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue
+import time
+import traceback
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from sheetanim.animation._frames import AnimationJob, FrameLayers, iter_animation_frames
+from sheetanim.errors import InputError, SheetanimError
+from sheetanim.io.frame_writers import frame_path, write_frame_layers, write_frame_svg
+from sheetanim.render import FrameRenderer
+
+
+def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int]) -> None:
+    """All of one frame's files (``options``: an ExportOptions); the composite last (see
+    :func:`~sheetanim.io.frame_writers.write_frame_layers`)."""
+    if "svg" in options.formats:
+        write_frame_svg(frame_path(folder, "svg", layers.frame),
+                        layers.detail_strokes + layers.strokes, size, layers.colour)
+    extra = {k: v for k, v in layers.layers().items() if v is not None} if options.layers else {}
+    write_frame_layers(folder, layers.frame, layers.composite, extra)
+
+
+def render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path, options,
+                 renderer: FrameRenderer, timings: dict,
+                 report: Callable[[int, int, int], None], pipelined: bool = True) -> None:
+    """Render one chunk from its start; write the frames not in ``done``;
+    ``report(frame, reused_bones, drawn_bones)`` after each."""
+    timings.setdefault("write", 0.0)
+    for layers in iter_animation_frames(job, chunk, renderer=renderer, timings=timings,
+                                        pipelined=pipelined):
+        if layers.frame in done:
+            continue
+        t = time.perf_counter()
+        write_frame(folder, layers, options, job.size)
+        timings["write"] += time.perf_counter() - t
+        report(layers.frame, layers.reused_bones, layers.drawn_bones)
+
+
+@contextmanager
+def one_thread_per_library() -> Iterator[None]:
+    """OpenCV and numba on one thread while export processes fill the cores (their own
+    thread pools on top only add contention); the previous settings come back after. A
+    user's explicit setting (environment) wins."""
+    import cv2
+    import numba
+
+    threads = cv2.getNumThreads(), numba.get_num_threads()
+    if "OPENCV_NUM_THREADS" not in os.environ:
+        cv2.setNumThreads(1)
+    if "NUMBA_NUM_THREADS" not in os.environ:
+        numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(threads[0])
+        numba.set_num_threads(threads[1])
+
+
+def _worker_main(inbox, tasks, results) -> None:
+    """A worker process: a renderer, then for every export sent to ``inbox`` chunks from
+    ``tasks`` until a None; a None in ``inbox`` ends it."""
+    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    # Mesa's rasteriser threads too (read when Mesa loads, after this).
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+    try:
+        with one_thread_per_library(), FrameRenderer() as renderer:
+            while (export := inbox.get()) is not None:
+                job, folder, options, done = export
+                timings: dict[str, float] = {}
+                while (index := tasks.get()) is not None:
+                    render_chunk(job, job.chunks()[index], done, Path(folder), options,
+                                 renderer, timings,
+                                 lambda f, r, d: results.put(("frame", f, r, d)), False)
+                results.put(("finished", timings))
+    except BaseException as exc:  # reported to the parent, which raises
+        results.put(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+
+
+class RenderWorkers:
+    """``count`` spawned render processes, started at once and kept until :meth:`close`.
+
+    Parameters
+    ----------
+    count : int
+        Processes besides the exporting one (which renders too): ``workers - 1``.
+
+    An export that fails or is interrupted ends the processes (they may be stuck in a
+    chunk); the next export through this object starts new ones.
+    """
+
+    def __init__(self, count: int) -> None:
+        if not (isinstance(count, int) and count >= 1):
+            raise InputError(f"expected at least one worker process, got {count!r}",
+                             argument="count")
+        self.count = count
+        self._procs: list = []
+        self._start()
+
+    def _start(self) -> None:
+        context = mp.get_context("spawn")
+        self._tasks, self._results = context.Queue(), context.Queue()
+        self._inboxes = [context.Queue() for _ in range(self.count)]
+        self._procs = [context.Process(target=_worker_main,
+                                       args=(inbox, self._tasks, self._results), daemon=True)
+                       for inbox in self._inboxes]
+        for p in self._procs:
+            p.start()
+
+    def __enter__(self) -> RenderWorkers:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """End the processes (idle ones finish at once)."""
+        for inbox in self._inboxes:
+            inbox.put(None)
+        self._stop(timeout=10)
+
+    def _stop(self, timeout: float) -> None:
+        for p in self._procs:
+            p.join(timeout=timeout)
+            if p.is_alive():
+                p.terminate()
+                p.join(timeout=timeout)
+        self._procs = []
+
+    def run(self, job: AnimationJob, folder: Path, options, done: set[int], todo: list[int],
+            timings: dict, finished: Callable[[int, int, int], None],
+            renderer: FrameRenderer) -> None:
+        """Render chunks ``todo`` of ``job`` over the workers and this process.
+
+        This process renders too: its imports, compiled kernels and GL context are warm,
+        and its frames need no messages. ``finished(frame, reused, drawn)`` runs here for
+        every frame, whoever rendered it; the workers' ``timings`` are added to ``timings``.
+        """
+        if not self._procs or not all(p.is_alive() for p in self._procs):
+            self._stop(timeout=1)
+            self._start()
+        for i in todo:
+            self._tasks.put(i)
+        helpers = min(self.count, len(todo))
+        for inbox in self._inboxes[:helpers]:
+            inbox.put((job, str(folder), options, set(done)))
+        for _ in range(helpers):
+            self._tasks.put(None)
+        running = helpers
+
+        def handle(message) -> None:
+            nonlocal running
+            kind = message[0]
+            if kind == "frame":
+                finished(*message[1:])
+            elif kind == "finished":
+                running -= 1
+                for key, value in message[1].items():
+                    timings[key] = timings.get(key, 0.0) + value
+            else:
+                raise SheetanimError(f"a render worker failed: {message[1]}")
+
+        def after_own_frame(frame: int, reused: int, drawn: int) -> None:
+            finished(frame, reused, drawn)
+            while True:  # the workers' frames so far, without waiting
+                try:
+                    handle(self._results.get_nowait())
+                except queue.Empty:
+                    return
+
+        ok = False
+        try:
+            with one_thread_per_library():
+                while True:
+                    try:  # the tasks were all put before: empty means the workers took the rest
+                        index = self._tasks.get(timeout=1.0)
+                    except queue.Empty:
+                        break
+                    if index is None:  # a worker's stop: leave it for the worker
+                        self._tasks.put(None)
+                        break
+                    render_chunk(job, job.chunks()[index], set(done), folder, options,
+                                 renderer, timings, after_own_frame, False)
+            while running:
+                try:
+                    message = self._results.get(timeout=1.0)
+                except queue.Empty:
+                    if not all(p.is_alive() for p in self._procs):
+                        raise SheetanimError("a render worker died without reporting") from None
+                    continue
+                handle(message)
+            ok = True
+        finally:
+            if not ok:  # stuck mid-chunk or dead: new processes next time
+                for p in self._procs:
+                    p.terminate()
+                self._stop(timeout=10)

@@ -1,0 +1,21 @@
+"""The sheet's colours and drawn details carried onto every frame (SheetAnim 5.3)."""
+
+from sheetanim.appearance._colour import (
+    VertexColours,
+    colour_from_sheet,
+    project_vertex_colours,
+    smooth_vertex_colours,
+)
+from sheetanim.appearance._details import (
+    BoundDetails,
+    bind_details,
+    bind_details_to_surface,
+    place_details,
+    unproject,
+)
+
+__all__ = [
+    "bind_details", "bind_details_to_surface", "BoundDetails", "colour_from_sheet",
+    "place_details", "project_vertex_colours", "smooth_vertex_colours", "unproject",
+    "VertexColours",
+]

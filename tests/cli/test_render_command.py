@@ -1,0 +1,167 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sheetanim.cli import main
+from sheetanim.io.bvh import read_bvh
+from sheetanim.io.frame_writers import read_manifest
+from tests.shared_files import shared_bvh_files
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("render")
+    folder = tmp / "hero.sheetanim"
+    assert main(["init", str(EXAMPLES / "hero_sheet.png"), "-o", str(folder), "--joints",
+                 str(EXAMPLES / "hero_joints.json")]) == 0
+    unregistered = tmp / "plain.sheetanim"
+    assert main(["init", str(EXAMPLES / "hero_sheet.png"), "-o", str(unregistered),
+                 "--joints", str(EXAMPLES / "hero_joints.json")]) == 0
+    assert main(["register", str(folder)]) == 0
+    return folder, unregistered
+
+
+def _bvh(shared_data, name="makehuman/walk1.bvh"):
+    return shared_data / "bvh" / name
+
+
+def test_render_writes_every_format_and_json_last(project, shared_data, tmp_path, capsys):
+    folder, _ = project
+    out = tmp_path / "out"
+    capsys.readouterr()
+    assert main(["render", str(folder), "--motion", str(_bvh(shared_data)), "--out", str(out),
+                 "--frames", "0:4", "--size", "96", "--format", "png,svg,mp4,gif,sprite",
+                 "--layers", "--camera", "side", "--json"]) == 0
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out.strip().splitlines()[-1])
+    assert set(summary) == {"frames", "seconds", "fps", "stages"} and summary["frames"] == 4
+    assert {"geometry", "strokes", "colour", "raster", "write"} <= set(summary["stages"])
+    assert "4/4 frames" in captured.err  # the progress bar
+    for sub in ("frames", "lines", "colour", "svg"):
+        assert len(list((out / sub).iterdir())) == 4, sub
+    for name in ("animation.mp4", "animation.gif", "sprite_sheet.png"):
+        assert (out / name).stat().st_size > 0
+    assert read_manifest(out)["done"] == {0, 1, 2, 3}
+
+
+def test_render_without_registration_says_to_register(project, shared_data, tmp_path, capsys):
+    _, unregistered = project
+    code = main(["render", str(unregistered), "--motion", str(_bvh(shared_data)), "--out",
+                 str(tmp_path / "x")])
+    assert code == 2
+    assert "sheetanim register" in capsys.readouterr().err
+
+
+def test_bad_arguments_are_input_errors(project, shared_data, tmp_path, capsys):
+    folder, _ = project
+    base = ["render", str(folder), "--motion", str(_bvh(shared_data)), "--out",
+            str(tmp_path / "x")]
+    for extra in (["--format", "png,avi"], ["--camera", "upside"], ["--frames", "9:3"],
+                  ["--style", "crayon"], ["--size", "4"]):
+        assert main(base + extra) == 2, extra
+    assert "--format" in capsys.readouterr().err
+
+
+def _command(folder, bvh, out, *extra):
+    return [sys.executable, "-m", "sheetanim", "render", str(folder), "--motion", str(bvh),
+            "--out", str(out), "--size", "128", "--no-progress", *extra]
+
+
+def test_killed_render_completes_when_run_again(project, shared_data, tmp_path):
+    folder, _ = project
+    bvh = _bvh(shared_data, "cmu_01_01/01_01.bvh")
+    out = tmp_path / "killed"
+    env = {**os.environ, "PYOPENGL_PLATFORM": "egl"}
+    proc = subprocess.Popen(_command(folder, bvh, out, "--frames", "0:40"), cwd=REPO, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline:
+            manifest = read_manifest(out)
+            if manifest is not None and len(manifest["done"]) >= 5:
+                break
+            if proc.poll() is not None:
+                pytest.fail("the render finished before it could be interrupted")
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    partial = read_manifest(out)["done"]
+    assert 5 <= len(partial) < 40
+    rerun = subprocess.run(_command(folder, bvh, out, "--frames", "0:40", "--json"), cwd=REPO,
+                           env=env, capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    assert read_manifest(out)["done"] == set(range(40))
+    assert not [p for p in out.rglob(".*") if p.is_file()]
+    # The resumed frames are the frames of an uninterrupted run.
+    fresh = tmp_path / "fresh"
+    assert main(["render", str(folder), "--motion", str(bvh), "--out", str(fresh), "--size",
+                 "128", "--no-progress", "--frames", "0:40"]) == 0
+    for f in range(40):
+        name = f"frame_{f:06d}.png"
+        assert (out / "frames" / name).read_bytes() == (fresh / "frames" / name).read_bytes()
+
+
+def test_two_workers_give_the_same_pngs(project, shared_data, tmp_path):
+    folder, _ = project
+    bvh = _bvh(shared_data, "cmu_01_01/01_01.bvh")
+    runs = {}
+    for workers in (1, 2):
+        out = tmp_path / f"w{workers}"
+        assert main(["render", str(folder), "--motion", str(bvh), "--out", str(out), "--size",
+                     "96", "--frames", "0:30", "--workers", str(workers), "--layers",
+                     "--no-progress"]) == 0
+        runs[workers] = {p.relative_to(out): p.read_bytes() for p in out.rglob("*.png")}
+    # frames, lines, colour, details (the sheet's line art's inner lines)
+    assert len(runs[1]) == 30 * 4 and runs[1] == runs[2]
+
+
+@pytest.mark.parametrize("bvh", shared_bvh_files(), ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_every_shared_bvh_renders(project, shared_data, tmp_path, bvh):
+    folder, _ = project
+    out = tmp_path / "bvh"
+    assert main(["render", str(folder), "--motion", str(bvh), "--out", str(out), "--size", "80",
+                 "--frames", "0:3", "--no-progress"]) == 0
+    frames = read_bvh(bvh).frames
+    assert len(list((out / "frames").iterdir())) == min(3, frames)
+
+
+def test_skeleton_corrections_in_the_project_apply_from_their_frame(project, tmp_path):
+    import shutil
+
+    import imageio.v3 as iio
+    import numpy as np
+
+    from sheetanim.io.project_file import load_project, save_project
+    from sheetanim.motion import retarget
+    from sheetanim.motion._skeleton_edits import SkeletonEdit, edits_to_record
+
+    folder, _ = project
+    walk = REPO / "motions" / "walk.bvh"
+    edited = tmp_path / "edited.sheetanim"
+    shutil.copytree(folder, edited)
+    stored = load_project(edited)
+    motion = retarget(read_bvh(walk), stored.registered_mesh.skeleton).motion
+    wrist = motion.skeleton.index("left_wrist")
+    target = motion.positions[2, wrist] + np.array([0.0, 0.35, 0.1])
+    edit = SkeletonEdit(2, "left_wrist", target)
+    save_project(stored.with_extras(edits=edits_to_record([edit])), edited)
+    outs = {}
+    for name, proj in (("plain", folder), ("edited", edited)):
+        outs[name] = tmp_path / name
+        assert main(["render", str(proj), "--motion", str(walk), "--out", str(outs[name]),
+                     "--frames", "0:4", "--size", "96", "--no-smoothing",
+                     "--no-progress"]) == 0
+    frames = sorted(p.name for p in (outs["plain"] / "frames").iterdir())
+    same = [np.array_equal(iio.imread(outs["plain"] / "frames" / f),
+                           iio.imread(outs["edited"] / "frames" / f)) for f in frames]
+    assert same == [True, True, False, False]

@@ -1,0 +1,104 @@
+import imageio.v2 as iio2
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from defusedxml import ElementTree
+
+from sheetanim.errors import InputError
+from sheetanim.io.frame_writers import (
+    colour_regions,
+    format_frame_svg,
+    frame_path,
+    read_manifest,
+    remove_stale_temporaries,
+    sprite_sheet,
+    write_frame_layers,
+    write_manifest,
+    write_video,
+)
+from sheetanim.strokes._stroke import Stroke
+
+
+def _two_colours():
+    layer = np.zeros((60, 80, 4), np.uint8)
+    layer[10:50, 10:40] = (200, 40, 40, 255)
+    layer[10:50, 40:70] = (40, 60, 200, 255)
+    layer[25:35, 20:30] = 0  # a hole in the red part
+    return layer
+
+
+def test_colour_regions_trace_each_colour_with_holes():
+    regions = colour_regions(_two_colours())
+    assert len(regions) == 2
+    (red, red_polys), (blue, blue_polys) = sorted(regions, key=lambda r: -r[0][0])
+    assert np.allclose(red[:3], (200 / 255, 40 / 255, 40 / 255), atol=0.01)
+    assert len(red_polys) == 2 and len(blue_polys) == 1  # outline + hole
+    import cv2
+
+    area = cv2.contourArea(blue_polys[0].astype(np.float32))
+    assert area == pytest.approx(29 * 39, rel=0.05)
+    assert colour_regions(np.zeros((5, 5, 4), np.uint8)) == []
+
+
+def test_frame_svg_has_colour_paths_under_stroke_paths():
+    strokes = [Stroke.from_points([[5, 5], [70, 50]], 2.0)]
+    text = format_frame_svg(strokes, (80, 60), _two_colours())
+    root = ElementTree.fromstring(text.encode())
+    groups = [g.get("id") for g in root]
+    assert groups == ["colour", "strokes"]
+    fills = [p.get("fill") for p in root[0]]
+    assert sorted(fills) == ["#283cc8", "#c82828"]  # (40, 60, 200) and (200, 40, 40)
+    assert root[0][0].get("fill-rule") == "evenodd"
+    assert len(root[1]) == 1
+    assert '<g id="colour">' not in format_frame_svg(strokes, (80, 60))
+
+
+def test_frame_layers_png_and_paths(tmp_path):
+    image = _two_colours()
+    written = write_frame_layers(tmp_path, 7, image, {"lines": image, "colour": None})
+    assert written[-1] == frame_path(tmp_path, "composite", 7)
+    assert frame_path(tmp_path, "lines", 7).name == "frame_000007.png"
+    assert np.array_equal(iio.imread(written[-1]), image)
+    assert not frame_path(tmp_path, "colour", 7).exists()
+    with pytest.raises(InputError):
+        frame_path(tmp_path, "shadows", 1)
+
+
+def test_videos_stream_every_frame(tmp_path):
+    frames = [np.dstack([np.full((33, 47, 3), 20 * i, np.uint8),
+                         np.full((33, 47), 255, np.uint8)]) for i in range(9)]
+    assert write_video(tmp_path / "a.mp4", frames, 12) == 9
+    reader = iio2.get_reader(tmp_path / "a.mp4")
+    assert reader.count_frames() == 9 and reader.get_meta_data()["fps"] == 12
+    assert write_video(tmp_path / "a.gif", frames, 10) == 9
+    gif = iio.imread(tmp_path / "a.gif", index=None)
+    assert gif.shape[:3] == (9, 33, 47)
+    assert abs(int(gif[8, 5, 5, 0]) - 160) < 24 and gif[8, 5, 5, 0] > gif[4, 5, 5, 0]
+    with pytest.raises(InputError):
+        write_video(tmp_path / "a.avi", frames, 10)
+    with pytest.raises(InputError):
+        write_video(tmp_path / "b.mp4", [], 10)
+    assert not (tmp_path / "b.mp4").exists()
+
+
+def test_sprite_sheet_tiles_in_rows():
+    frames = [np.full((10, 20, 4), (i, 0, 0, 255), np.uint8) for i in range(5)]
+    sheet = sprite_sheet(iter(frames), 5, columns=2)
+    assert sheet.shape == (30, 40, 4)
+    assert sheet[15, 25, 0] == 3 and sheet[25, 5, 0] == 4 and sheet[25, 25, 3] == 0
+    small = sprite_sheet(frames, 5, columns=5, max_side=50)
+    assert small.shape[1] <= 50
+
+
+def test_manifest_round_trip_and_stale_temporaries(tmp_path):
+    write_manifest(tmp_path, "abc", (10, 20), [10, 11, 12, 15], ["animation.mp4"])
+    record = read_manifest(tmp_path)
+    assert record["done"] == {10, 11, 12, 15} and record["frames"] == [10, 20]
+    assert record["outputs"] == ["animation.mp4"]
+    (tmp_path / "manifest.json").write_text("{broken")
+    assert read_manifest(tmp_path) is None
+    (tmp_path / "frames").mkdir()
+    (tmp_path / "frames" / ".frame_000001.png.x1.png").write_bytes(b"half")
+    (tmp_path / "frames" / "frame_000000.png").write_bytes(b"whole")
+    assert remove_stale_temporaries(tmp_path) == 1
+    assert [p.name for p in (tmp_path / "frames").iterdir()] == ["frame_000000.png"]

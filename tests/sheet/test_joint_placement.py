@@ -1,0 +1,152 @@
+"""Automatic joint placement and joint validation on synthetic masks and the shared drawings."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from sheetanim.errors import InputError
+from sheetanim.sheet._joint_placement import (
+    REQUIRED_SHEET_JOINTS,
+    left_right_swaps,
+    place_joints,
+    swap_left_right,
+    validate_joints,
+)
+from sheetanim.sheet._views import SheetView, ViewJoints
+from sheetanim.skeleton import CANONICAL_JOINTS
+
+MAJOR = ("pelvis", "chest", "head", "left_shoulder", "right_shoulder", "left_elbow",
+         "right_elbow", "left_wrist", "right_wrist", "left_hip", "right_hip", "left_knee",
+         "right_knee", "left_ankle", "right_ankle")
+
+
+def _view(mask: np.ndarray, name: str = "front") -> SheetView:
+    ys, xs = np.nonzero(mask)
+    box = (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1)
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                   cv2.CHAIN_APPROX_NONE)
+    contour = max(contours, key=cv2.contourArea)[:, 0].astype(float)
+    return SheetView(name, (mask.shape[1], mask.shape[0]), box,
+                     mask[box[1]:box[3], box[0]:box[2]], contour)
+
+
+def _stick_figure() -> tuple[np.ndarray, dict[str, tuple[float, float]]]:
+    """A thick-lined figure (arms out and down, legs apart) and where its joints are."""
+    j = {"head": (200, 70), "neck": (200, 115), "chest": (200, 150), "pelvis": (200, 260),
+         "left_shoulder": (235, 145), "left_elbow": (285, 185), "left_wrist": (325, 225),
+         "right_shoulder": (165, 145), "right_elbow": (115, 185), "right_wrist": (75, 225),
+         "left_hip": (222, 268), "left_knee": (240, 360), "left_ankle": (255, 450),
+         "right_hip": (178, 268), "right_knee": (160, 360), "right_ankle": (145, 450)}
+    img = np.zeros((500, 400), np.uint8)
+    cv2.circle(img, j["head"], 40, 255, -1)
+    cv2.ellipse(img, (200, 200), (45, 75), 0, 0, 360, 255, -1)
+    for a, b in (("left_shoulder", "left_elbow"), ("left_elbow", "left_wrist"),
+                 ("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist"),
+                 ("left_hip", "left_knee"), ("left_knee", "left_ankle"),
+                 ("right_hip", "right_knee"), ("right_knee", "right_ankle")):
+        cv2.line(img, j[a], j[b], 255, 22)
+    for w, sign in (("left_wrist", 1), ("right_wrist", -1)):
+        cv2.circle(img, (j[w][0] + sign * 12, j[w][1] + 12), 16, 255, -1)
+    for a in ("left_ankle", "right_ankle"):
+        cv2.ellipse(img, (j[a][0], j[a][1] + 14), (22, 14), 0, 0, 360, 255, -1)
+    return img > 0, j
+
+
+def test_synthetic_figure_auto_placement():
+    mask, truth = _stick_figure()
+    view = _view(mask)
+    joints = place_joints(view)
+    assert joints.names == CANONICAL_JOINTS
+    assert not np.any(np.isnan(joints.positions))
+    height = view.height_px
+    errors = {n: np.linalg.norm(joints.get(n) - truth[n]) / height for n in MAJOR}
+    assert np.mean(list(errors.values())) < 0.06, errors
+    assert max(errors.values()) < 0.12, errors
+    assert left_right_swaps(joints) == []
+    assert validate_joints(joints, view) == []
+    top = joints.get("head_top")
+    assert abs(top[1] - 30) < 0.03 * height
+
+
+def test_known_joints_are_kept_and_missing_ones_derived():
+    mask, truth = _stick_figure()
+    view = _view(mask)
+    pos = np.full((len(CANONICAL_JOINTS), 2), np.nan)
+    for name in REQUIRED_SHEET_JOINTS + ("chest",):
+        pos[CANONICAL_JOINTS.index(name)] = truth[name]
+    known = ViewJoints("front", CANONICAL_JOINTS, pos)
+    joints = place_joints(view, known=known)
+    for name in REQUIRED_SHEET_JOINTS:
+        np.testing.assert_array_equal(joints.get(name), truth[name])
+    chest, head = joints.get("chest"), joints.get("head")
+    neck = joints.get("neck")
+    assert chest[1] > neck[1] > head[1]
+    assert abs(neck[1] - 110) < 15          # the narrow spot between the head and the body
+    assert joints.get("head_top")[1] < 35   # top of the head disc (y 30)
+    for side, sign in (("left", 1), ("right", -1)):
+        hand, wrist = joints.get(f"{side}_hand"), joints.get(f"{side}_wrist")
+        assert sign * (hand[0] - wrist[0]) > 0 and hand[1] > wrist[1]
+        toe, ankle = joints.get(f"{side}_toe"), joints.get(f"{side}_ankle")
+        assert toe[1] > ankle[1]
+        clavicle = joints.get(f"{side}_clavicle")
+        assert sign * (clavicle[0] - 200) > 0 and abs(clavicle[0] - 200) < 15
+
+
+def test_side_view_places_toes_forward():
+    img = np.zeros((400, 200), np.uint8)
+    cv2.circle(img, (100, 50), 30, 255, -1)
+    cv2.rectangle(img, (80, 80), (120, 220), 255, -1)
+    cv2.rectangle(img, (88, 220), (112, 370), 255, -1)
+    cv2.rectangle(img, (60, 360), (112, 380), 255, -1)   # feet pointing image-left
+    view = _view(img > 0, "side")
+    joints = place_joints(view)
+    for side in ("left", "right"):
+        assert joints.get(f"{side}_toe")[0] < joints.get(f"{side}_ankle")[0] - 10
+
+
+def test_validate_joints_outside_image_and_swaps():
+    mask, truth = _stick_figure()
+    view = _view(mask)
+    joints = place_joints(view)
+    pos = joints.positions.copy()
+    pos[CANONICAL_JOINTS.index("left_wrist")] = (450, 100)
+    with pytest.raises(InputError, match="outside the 400x500 image.*left_wrist"):
+        validate_joints(ViewJoints("front", CANONICAL_JOINTS, pos), view)
+    swapped = swap_left_right(joints, ["knee", "ankle"])
+    assert left_right_swaps(swapped) == ["knee", "ankle"]
+    warnings = validate_joints(swapped, view)
+    assert any("swapped for knee, ankle" in w for w in warnings)
+    pos = joints.positions.copy()
+    pos[CANONICAL_JOINTS.index("head")] = (20, 480)   # inside the image, far off the figure
+    warnings = validate_joints(ViewJoints("front", CANONICAL_JOINTS, pos), view)
+    assert any("outside the character: head" in w for w in warnings)
+    pos[CANONICAL_JOINTS.index("pelvis")] = np.nan
+    with pytest.raises(InputError, match="lacks required joints pelvis"):
+        validate_joints(ViewJoints("front", CANONICAL_JOINTS, pos), view)
+    with pytest.raises(InputError, match="empty mask"):
+        place_joints(SheetView("front", (10, 10), (0, 0, 5, 5), np.zeros((5, 5), bool),
+                               np.array([[0.0, 0], [1, 0], [1, 1]])))
+
+
+@pytest.mark.parametrize("char", ["char1", "char2", "char3", "char4"])
+def test_shared_drawings_auto_vs_annotated(shared_data, char):
+    import imageio.v3 as iio
+
+    from sheetanim.io.joints_file import read_joints_file
+
+    folder = shared_data / "drawings" / "animateddrawings" / char
+    view = _view(iio.imread(folder / "mask.png") > 127)
+    annotated = read_joints_file(folder / "char_cfg.yaml")["front"]
+    auto = place_joints(view)
+    errors = np.array([np.linalg.norm(auto.get(n) - annotated.get(n)) for n in MAJOR])
+    errors /= view.height_px
+    # Children's drawings: a plausible skeleton, not the annotation (the arm chains are the
+    # weakest; see the report). Mean over the major joints within ~10% of the height.
+    assert errors.mean() < 0.11, dict(zip(MAJOR, errors.round(3), strict=True))
+    assert left_right_swaps(auto) == []
+    filled = place_joints(view, known=annotated)
+    assert not np.any(np.isnan(filled.positions))
+    assert validate_joints(filled, view) == [] or all("outside the character" in w
+                                                      for w in validate_joints(filled, view))
