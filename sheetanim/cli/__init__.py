@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
+import tempfile
+import traceback
 from collections.abc import Sequence
+from pathlib import Path
 
 from sheetanim import __version__
 from sheetanim.errors import SheetanimError
@@ -44,6 +48,41 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("sheetanim: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:
+        print(f"sheetanim: error: {_os_error_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # noqa: BLE001 - any fault ends in one line and a log file
+        log = _write_crash_log()
+        print(f"sheetanim: internal error: {type(exc).__name__}: {exc}"[:300]
+              + f" (details in {log}; please report it)", file=sys.stderr)
+        return 1
+
+
+def _os_error_line(exc: OSError) -> str:
+    """One line naming the path and what to do, for a file-system fault."""
+    where = f"{exc.filename}: " if exc.filename else ""
+    hint = {errno.ENOSPC: "free some disk space and run it again (it resumes)",
+            errno.EACCES: "choose a folder you can write to, or change its permissions",
+            errno.EROFS: "choose a folder on a writable disk",
+            errno.ENOTDIR: "a file stands where a folder is needed; choose another path",
+            errno.EISDIR: "a folder stands where a file is needed; choose another path",
+            errno.ENOENT: "check the path"}.get(exc.errno, "check the path and try again")
+    return f"{where}{exc.strerror or exc}; {hint}"
+
+
+def _write_crash_log() -> str:
+    """The current exception's traceback in a log file; returns its path."""
+    folder = Path(os.environ.get("XDG_STATE_HOME", Path.home() / ".local" / "state"))
+    try:
+        folder = folder / "sheetanim"
+        folder.mkdir(parents=True, exist_ok=True)
+        handle, path = tempfile.mkstemp(prefix="crash-", suffix=".log", dir=folder)
+    except OSError:
+        handle, path = tempfile.mkstemp(prefix="sheetanim-crash-", suffix=".log")
+    with os.fdopen(handle, "w", encoding="utf-8") as file:
+        file.write(f"sheetanim {__version__}: {' '.join(sys.argv)}\n")
+        traceback.print_exc(file=file)
+    return path
 
 
 if __name__ == "__main__":

@@ -48,6 +48,12 @@ _CHUNK_LINES = 8192
 _NUMBER_FORMAT = "%.10g"
 _FRAMES = re.compile(r"frames:\s*(\S+)$", re.IGNORECASE)
 _FRAME_TIME = re.compile(r"frame\s+time:\s*(\S+)$", re.IGNORECASE)
+# Counts are ASCII digits only: str.isdigit() also accepts '²', which int() refuses.
+_COUNT = re.compile(r"[0-9]{1,9}")
+#: Frame times a motion file can mean (10 kHz to one frame a minute), in seconds.
+FRAME_TIME_RANGE: tuple[float, float] = (1e-4, 60.0)
+#: Largest offset or channel value accepted (file units; 1e7 cm is 100 km).
+MAX_VALUE = 1e7
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,6 +113,9 @@ class BvhData:
                                  argument=argument, path=self.path)
         if not np.isfinite(offsets).all():
             raise InputError("offsets must be finite", argument="offsets", path=self.path)
+        if offsets.size and np.abs(offsets).max() > MAX_VALUE:
+            raise InputError(f"offsets must be at most {MAX_VALUE:g} in size, found "
+                             f"{np.abs(offsets).max():g}", argument="offsets", path=self.path)
         if len(channels) != count:
             raise InputError(f"expected {count} channel tuples, got {len(channels)}",
                              argument="channels", path=self.path)
@@ -120,6 +129,9 @@ class BvhData:
                              argument="motion", path=self.path)
         if not np.isfinite(motion).all():
             raise InputError("motion values must be finite", argument="motion", path=self.path)
+        if motion.size and np.abs(motion).max() > MAX_VALUE:
+            raise InputError(f"motion values must be at most {MAX_VALUE:g} in size, found "
+                             f"{np.abs(motion).max():g}", argument="motion", path=self.path)
         frame_time = float(self.frame_time)
         if not (np.isfinite(frame_time) and frame_time > 0):
             raise InputError(f"frame time must be a positive number, got {self.frame_time!r}",
@@ -221,7 +233,7 @@ def _block_name(tokens: list[str], source: _Source, keyword: str) -> tuple[str, 
 
 
 def _parse_channels(tokens: list[str], source: _Source) -> tuple[str, ...]:
-    if len(tokens) < 2 or not tokens[1].isdigit():
+    if len(tokens) < 2 or not _COUNT.fullmatch(tokens[1]):
         raise source.error("expected 'CHANNELS <count> <names...>'")
     count = int(tokens[1])
     if len(tokens) - 2 != count:
@@ -435,15 +447,18 @@ def parse_bvh(lines: Iterable[str], path: str | os.PathLike | None = None) -> Bv
     if width == 0:
         raise source.error("the hierarchy declares no channels")
     frames_text = _header_value(source, _FRAMES, "Frames: <count>")
-    if not frames_text.isdigit():
-        raise source.error(f"expected a whole number of frames, found {frames_text!r}")
+    if not _COUNT.fullmatch(frames_text) or int(frames_text) < 1:
+        raise source.error(f"expected a whole number of frames of at least 1, found "
+                           f"{frames_text[:20]!r}")
     time_text = _header_value(source, _FRAME_TIME, "Frame Time: <seconds>")
     try:
         frame_time = float(time_text)
     except ValueError:
         frame_time = float("nan")
-    if not (np.isfinite(frame_time) and frame_time > 0):
-        raise source.error(f"expected a positive frame time in seconds, found {time_text!r}")
+    low, high = FRAME_TIME_RANGE
+    if not low <= frame_time <= high:  # NaN fails too
+        raise source.error(f"expected a frame time between {low:g} and {high:g} seconds, "
+                           f"found {time_text[:20]!r}")
     motion = _parse_motion(source, int(frames_text), width)
     return BvhData(**hierarchy, frame_time=frame_time, motion=motion, path=path)
 
@@ -458,7 +473,8 @@ def read_bvh(path: str | os.PathLike) -> BvhData:
     """
     try:
         # Undecodable bytes become U+FFFD so binary garbage fails as a bad token on its line.
-        with open(path, encoding="utf-8", errors="replace", newline=None) as file:
+        # utf-8-sig: a byte-order mark written by some editors is not part of 'HIERARCHY'.
+        with open(path, encoding="utf-8-sig", errors="replace", newline=None) as file:
             return parse_bvh(file, path=path)
     except OSError as error:
         raise InputError(f"cannot read BVH file: {error.strerror or error}",

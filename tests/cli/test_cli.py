@@ -65,3 +65,31 @@ def test_bad_file_gives_one_clear_line_and_status_2(tmp_path, capsys):
     assert main(["motion", str(bad)]) == 2
     err = capsys.readouterr().err
     assert str(bad) in err and "line 4" in err and "Traceback" not in err
+
+
+def test_a_file_system_fault_is_one_line(tmp_path, capsys):
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("a file")
+    status = main(["motion", str(ROOT / "motions" / "walk.bvh"), "--positions",
+                   str(blocker / "positions.npz")])
+    err = capsys.readouterr().err.strip()
+    assert status == 2 and len(err.splitlines()) == 1, err
+    assert err.startswith("sheetanim: error: ") and "not_a_folder" in err
+    assert "Traceback" not in err
+
+
+def test_an_unexpected_fault_is_one_line_and_a_log(tmp_path, capsys, monkeypatch):
+    from sheetanim.cli import motion_command
+
+    def broken(args):
+        raise RuntimeError("something the code did not foresee")
+
+    monkeypatch.setattr(motion_command, "run", broken)
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path))
+    status = main(["motion", str(ROOT / "motions" / "walk.bvh")])
+    err = capsys.readouterr().err.strip()
+    assert status == 1 and len(err.splitlines()) == 1, err
+    assert "RuntimeError: something the code did not foresee" in err
+    logs = list((tmp_path / "sheetanim").glob("crash-*.log"))
+    assert len(logs) == 1 and str(logs[0]) in err
+    assert "Traceback" in logs[0].read_text() and "foresee" in logs[0].read_text()

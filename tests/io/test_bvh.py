@@ -150,7 +150,17 @@ def _malformed_cases() -> list[tuple[str, str, int, str]]:
         ("missing motion", good.split("MOTION")[0], 15, "unexpected end of file"),
         ("missing frames", good.replace("Frames: 2\n", ""), 17, "Frames:"),
         ("bad frame count", good.replace("Frames: 2", "Frames: two"), 17, "whole number"),
-        ("bad frame time", good.replace("Frame Time: 0.04", "Frame Time: -1"), 18, "positive"),
+        ("bad frame time", good.replace("Frame Time: 0.04", "Frame Time: -1"), 18, "between"),
+        # Reproducers from fuzzing: '²' passes str.isdigit() but not int(); 1e-320 s overflows
+        # 1 / frame time; zero frames left later steps nothing to index.
+        ("superscript frames", good.replace("Frames: 2", "Frames: \u00b2"), 17, "whole number"),
+        ("superscript channels", good.replace("CHANNELS 3", "CHANNELS \u00b3"), 9,
+         "CHANNELS <count>"),
+        ("zero frames", good.replace("Frames: 2", "Frames: 0"), 17, "at least 1"),
+        ("tiny frame time", good.replace("Frame Time: 0.04", "Frame Time: 1e-320"), 18,
+         "between 0.0001 and 60"),
+        ("huge frame time", good.replace("Frame Time: 0.04", "Frame Time: 1e308"), 18,
+         "between"),
         ("too few values", good.replace("4 5 6 -10 -20 -30 -40 -50 -60", "4 5 6 -10"),
          frame_start + 1, "expected 9 values"),
         ("too many values", good.replace("1 2 3 10", "1 2 3 10 11"), frame_start, "found 10"),
@@ -191,6 +201,19 @@ def test_errors_after_the_first_chunk_name_the_right_line() -> None:
     frames[15000] = "14999"
     data = parse_bvh(header + frames)
     np.testing.assert_array_equal(data.motion[:, 0], np.arange(20000))
+
+
+@pytest.mark.parametrize("where", ["OFFSET 0 5 0", "1 2 3 10"])
+def test_implausible_values_are_refused(where: str) -> None:
+    text = _chain().replace(where, where.replace("5", "1e308").replace("2", "1e308"))
+    with pytest.raises(InputError, match="at most 1e"):
+        _parse(text)
+
+
+def test_a_byte_order_mark_is_read(tmp_path: Path) -> None:
+    path = tmp_path / "bom.bvh"
+    path.write_bytes(b"\xef\xbb\xbf" + _chain().encode())
+    assert read_bvh(path).frames == 2
 
 
 def test_read_binary_garbage_and_missing_file(tmp_path: Path) -> None:
