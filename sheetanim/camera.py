@@ -21,7 +21,9 @@ from functools import cached_property
 
 import numpy as np
 
+from sheetanim._checks import array_of_shape
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 
 
 def _look_at_pose(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
@@ -53,10 +55,7 @@ def _check_size(width: int, height: int) -> tuple[int, int]:
 
 
 def _check_points(points: np.ndarray, argument: str = "points") -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 3 or not np.all(np.isfinite(p)):
-        raise InputError(f"expected finite (N, 3) points, got shape {p.shape}", argument=argument)
-    return p
+    return array_of_shape(points, ("N", 3), argument, finite=True, what="points")
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,9 +88,8 @@ class Camera:
     yfov: float | None = None
 
     def __post_init__(self) -> None:
-        pose = np.array(self.pose, dtype=np.float64)
-        if pose.shape != (4, 4) or not np.all(np.isfinite(pose)):
-            raise InputError(f"expected a finite (4, 4) matrix, got {pose.shape}", argument="pose")
+        pose = array_of_shape(frozen_array(self.pose), (4, 4), "pose", finite=True,
+                              what="matrix")
         rot = pose[:3, :3]
         if not np.allclose(rot.T @ rot, np.eye(3), atol=1e-6) or np.linalg.det(rot) < 0:
             raise InputError("expected a rigid transform (rotation + translation)",
@@ -111,7 +109,6 @@ class Camera:
                 and (ortho or self.znear > 0)):
             raise InputError(f"expected 0 < znear < zfar (finite), got {self.znear}, {self.zfar}",
                              argument="znear/zfar")
-        pose.setflags(write=False)
         object.__setattr__(self, "pose", pose)
         object.__setattr__(self, "width", width)
         object.__setattr__(self, "height", height)
@@ -137,10 +134,7 @@ class Camera:
             The camera sits ``depth_range / 2`` from ``center``; everything within that
             distance of ``center`` along the view axis is kept.
         """
-        center = np.asarray(center, dtype=np.float64)
-        if center.shape != (3,) or not np.all(np.isfinite(center)):
-            raise InputError(f"expected a finite (3,) point, got {center.shape}",
-                             argument="center")
+        center = array_of_shape(center, (3,), "center", finite=True, what="point")
         if not extent > 0:
             raise InputError(f"expected a positive half-height, got {extent}", argument="extent")
         width, height = _check_size(width, height)
@@ -168,10 +162,7 @@ class Camera:
             Vertical field of view, degrees.
         znear, zfar : float
         """
-        center = np.asarray(center, dtype=np.float64)
-        if center.shape != (3,) or not np.all(np.isfinite(center)):
-            raise InputError(f"expected a finite (3,) point, got {center.shape}",
-                             argument="center")
+        center = array_of_shape(center, (3,), "center", finite=True, what="point")
         if not distance > znear:
             raise InputError(f"expected a distance beyond znear={znear}, got {distance}",
                              argument="distance")

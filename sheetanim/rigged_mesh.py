@@ -7,7 +7,9 @@ from functools import cached_property
 
 import numpy as np
 
+from sheetanim._checks import array_of_shape
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.skeleton import Skeleton
 
 
@@ -33,13 +35,11 @@ class RiggedMesh:
     skeleton: Skeleton
 
     def __post_init__(self) -> None:
-        v = np.array(self.vertices, dtype=np.float64)
-        f = np.array(self.faces, dtype=np.int64)
-        w = np.array(self.weights, dtype=np.float64)
+        v = array_of_shape(frozen_array(self.vertices), ("V", 3), "vertices", finite=True,
+                           what="positions")
+        f = frozen_array(self.faces, np.int64)
+        w = frozen_array(self.weights)
         n = len(self.skeleton)
-        if v.ndim != 2 or v.shape[1] != 3 or not np.all(np.isfinite(v)):
-            raise InputError(f"expected finite (V, 3) positions, got {v.shape}",
-                             argument="vertices")
         if f.ndim != 2 or f.shape[1] != 3 or (f.size and (f.min() < 0 or f.max() >= len(v))):
             raise InputError(f"expected (T, 3) indices into {len(v)} vertices", argument="faces")
         if w.shape != (len(v), n) or not np.all(np.isfinite(w)) or np.any(w < 0):
@@ -48,7 +48,6 @@ class RiggedMesh:
         if not np.allclose(w.sum(axis=1), 1.0, atol=1e-6):
             raise InputError("expected every vertex's weights to sum to 1", argument="weights")
         for name, value in (("vertices", v), ("faces", f), ("weights", w)):
-            value.setflags(write=False)
             object.__setattr__(self, name, value)
 
     @cached_property

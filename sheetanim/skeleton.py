@@ -18,6 +18,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 
 # name, parent, rest position (x, y, z) in metres. Anatomical placement for a 1.75 m adult.
 _CANONICAL: tuple[tuple[str, str | None, tuple[float, float, float]], ...] = (
@@ -130,8 +131,8 @@ class Skeleton:
     def __post_init__(self) -> None:
         names = tuple(self.names)
         n = len(names)
-        parents = np.asarray(self.parents, dtype=np.int64)
-        rest = np.asarray(self.rest_positions, dtype=np.float64)
+        parents = frozen_array(self.parents, np.int64)
+        rest = frozen_array(self.rest_positions)
         if len(set(names)) != n or n == 0:
             raise InputError("expected at least one joint and unique joint names", argument="names")
         if parents.shape != (n,):
@@ -146,14 +147,12 @@ class Skeleton:
                              argument="rest_positions")
         lower = np.full((n, 3), -np.pi) if self.lower_limits is None else self.lower_limits
         upper = np.full((n, 3), np.pi) if self.upper_limits is None else self.upper_limits
-        lower = np.asarray(lower, dtype=np.float64)
-        upper = np.asarray(upper, dtype=np.float64)
+        lower = frozen_array(lower)
+        upper = frozen_array(upper)
         if lower.shape != (n, 3) or upper.shape != (n, 3):
             raise InputError(f"expected ({n}, 3) limits", argument="lower_limits/upper_limits")
         for attr, value in (("names", names), ("parents", parents), ("rest_positions", rest),
                             ("lower_limits", lower), ("upper_limits", upper)):
-            if isinstance(value, np.ndarray):
-                value.setflags(write=False)
             object.__setattr__(self, attr, value)
 
     def __len__(self) -> int:

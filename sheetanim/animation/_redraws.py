@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 from sheetanim.appearance import BoundDetails, bind_details_to_surface, place_details
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.render import FrameCurves, FrameGeometry, FrameRenderer, extract_bone_curves
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.strokes import Stroke, resample_stroke
@@ -67,11 +68,10 @@ class FrameRedraw:
         if not isinstance(self.bound, BoundDetails):
             raise InputError(f"expected BoundDetails, got {type(self.bound).__name__}",
                              argument="bound")
-        bones = np.array(self.bones, dtype=np.int64).reshape(-1)
+        bones = frozen_array(self.bones, np.int64).reshape(-1)
         if len(bones) != len(self.bound.widths) or (len(bones) and bones.min() < 0):
             raise InputError(f"expected one bone index >= 0 per stroke "
                              f"({len(self.bound.widths)}), got {len(bones)}", argument="bones")
-        bones.setflags(write=False)
         object.__setattr__(self, "bones", bones)
 
     def to_record(self) -> dict[str, Any]:

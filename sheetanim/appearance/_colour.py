@@ -32,6 +32,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.registration import ViewPose, blended_transforms
 from sheetanim.render import FrameGeometry, FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
@@ -78,16 +79,15 @@ class VertexColours:
     seen: np.ndarray
 
     def __post_init__(self) -> None:
-        colours = np.array(self.colours, dtype=np.float64)
-        seen = np.array(self.seen, dtype=bool)
+        colours = frozen_array(self.colours)
+        seen = frozen_array(self.seen, bool)
         if colours.ndim != 2 or colours.shape[1] != 4 or seen.shape != (len(colours),):
             raise InputError(f"expected (V, 4) colours and (V,) seen flags, got {colours.shape} "
                              f"and {seen.shape}", argument="colours/seen")
         if not np.all((colours >= 0) & (colours <= 1)):
             raise InputError("expected RGBA in [0, 1]", argument="colours")
-        for name, value in (("colours", colours), ("seen", seen)):
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
+        object.__setattr__(self, "colours", colours)
+        object.__setattr__(self, "seen", seen)
 
 
 # ----------------------------------------------------------------------------- colour layers

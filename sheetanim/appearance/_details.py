@@ -24,6 +24,7 @@ from scipy import ndimage
 from sheetanim.appearance._colour import visible_points
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.render import FrameGeometry, FrameRenderer, skin
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.strokes import Stroke, resample_stroke
@@ -101,11 +102,10 @@ class BoundDetails:
                   "pressure": (np.float64, (n,)), "widths": (np.float64, None),
                   "colours": (np.float64, None)}
         for name, (dtype, shape) in arrays.items():
-            value = np.array(getattr(self, name), dtype=dtype)
+            value = frozen_array(getattr(self, name), dtype)
             if shape is not None and value.shape != shape:
                 raise InputError(f"expected {name} of shape {shape}, got {value.shape}",
                                  argument=name)
-            value.setflags(write=False)
             object.__setattr__(self, name, value)
         s = len(self.widths)
         if self.colours.shape != (s, 4) or (n and (self.stroke_index.min() < 0

@@ -43,6 +43,7 @@ from sheetanim.examples.hand_drawn_strokes import (
     offset_fill,
     paper,
 )
+from sheetanim.frozen_array import frozen_array
 from sheetanim.registration import ViewPose
 from sheetanim.render import (
     OCCLUDING,
@@ -111,18 +112,14 @@ class GeneratedSheet:
     height_px: float
 
     def __post_init__(self) -> None:
-        image = np.asarray(self.image)
+        image = frozen_array(self.image, None)
         if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
             raise InputError(f"expected an (H, W, 3) uint8 image, got {image.dtype} "
                              f"{image.shape}", argument="image")
-        image.setflags(write=False)
         object.__setattr__(self, "image", image)
         for name in ("views", "masks"):
-            frozen = {}
-            for view, value in getattr(self, name).items():
-                value = np.array(value)
-                value.setflags(write=False)
-                frozen[view] = value
+            frozen = {view: frozen_array(value, None)
+                      for view, value in getattr(self, name).items()}
             object.__setattr__(self, name, MappingProxyType(frozen))
         for name in ("joints", "cameras", "poses"):
             object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))

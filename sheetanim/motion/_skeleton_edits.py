@@ -26,6 +26,7 @@ from scipy.spatial.transform import Rotation
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.motion._motion import Motion
 from sheetanim.skeleton import Skeleton
 
@@ -61,7 +62,7 @@ class SkeletonEdit:
         if isinstance(self.frame, bool) or int(self.frame) != self.frame or self.frame < 0:
             raise InputError(f"expected a frame index >= 0, got {self.frame!r}",
                              argument="frame")
-        position = np.array(self.position, dtype=np.float64)
+        position = frozen_array(self.position)
         if position.shape not in ((2,), (3,)) or not np.all(np.isfinite(position)):
             raise InputError(f"expected a finite (2,) pixel or (3,) world position, got "
                              f"{position.shape}", argument="position")
@@ -70,7 +71,6 @@ class SkeletonEdit:
         if self.camera is not None and not isinstance(self.camera, Camera):
             raise InputError(f"expected a Camera, got {type(self.camera).__name__}",
                              argument="camera")
-        position.setflags(write=False)
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "frame", int(self.frame))
         object.__setattr__(self, "joint", str(self.joint))

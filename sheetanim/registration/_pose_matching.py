@@ -49,6 +49,7 @@ from scipy.spatial.transform import Rotation
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.motion import world_rotations_from_points
 from sheetanim.registration._pose_refinement import refine_poses
 from sheetanim.registration._view_pose import ViewPose
@@ -528,7 +529,8 @@ def match_pose(front: ViewJoints, side: ViewJoints | None = None, *,
         views, bone_scale = _refined(skeleton, bone_scale, views,
                                      {"front": fpx, "side": spx}, separate)
     return PoseMatch(views=views, separate_poses=separate,
-                     bone_disagreement=_frozen(disagreement), bone_scale=_frozen(bone_scale),
+                     bone_disagreement=frozen_array(disagreement),
+                     bone_scale=frozen_array(bone_scale),
                      warnings=tuple(notes))
 
 
@@ -566,9 +568,3 @@ def _camera(skeleton: Skeleton, rot: np.ndarray, root: np.ndarray, pixels: np.nd
             azimuth: float, size: tuple[int, int]) -> Camera:
     positions = skeleton.forward_kinematics(rot, root)[1]
     return _fit_camera(positions, pixels, azimuth, size)
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    out = np.array(a, dtype=np.float64)
-    out.setflags(write=False)
-    return out

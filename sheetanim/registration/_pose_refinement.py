@@ -36,6 +36,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
+from sheetanim._checks import array_of_shape
 from sheetanim.errors import InputError
 from sheetanim.registration._view_pose import ViewPose
 from sheetanim.skeleton import Skeleton
@@ -137,10 +138,8 @@ def refine_poses(template: Skeleton, bone_scale: np.ndarray, views: Mapping[str,
     scale0 = np.asarray(bone_scale, dtype=np.float64)
     if scale0.shape != (n,) or np.any(scale0 <= 0):
         raise InputError(f"expected ({n},) positive bone scales", argument="bone_scale")
-    px = {v: np.asarray(pixels[v], dtype=np.float64) for v in names}
-    for v in names:
-        if px[v].shape != (n, 2):
-            raise InputError(f"expected ({n}, 2) joint pixels", argument=f"pixels[{v!r}]")
+    px = {v: array_of_shape(pixels[v], (n, 2), f"pixels[{v!r}]", what="joint pixels")
+          for v in names}
     parents = template.parents
     rotated = np.array([j for j in range(n) if template.children[j]])  # leaves move nothing
     girdle = np.array([template.index(nm) for nm in GIRDLE_JOINTS])

@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from sheetanim._checks import array_of_shape
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.render import FrameBuffers
@@ -320,9 +321,7 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
     -------
     ContourMatch
     """
-    samples = np.asarray(samples, dtype=np.float64)
-    if samples.ndim != 2 or samples.shape[1] != 2 or len(samples) < 3:
-        raise InputError("expected (n, 2) contour samples, n >= 3", argument="samples")
+    samples = array_of_shape(samples, ("n", 2), "samples", min_len=3, what="contour samples")
     m = len(silhouette.indices)
     if m == 0:
         return ContourMatch(np.zeros((0, 2)), np.zeros(0, np.int64), np.zeros(0))

@@ -9,6 +9,7 @@ import numpy as np
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.sheet import VIEW_NAMES
 from sheetanim.skeleton import Skeleton
 
@@ -42,16 +43,15 @@ class ViewPose:
     def __post_init__(self) -> None:
         if self.view not in VIEW_NAMES:
             raise InputError(f"expected one of {VIEW_NAMES}, got {self.view!r}", argument="view")
-        rot = np.array(self.rotations, dtype=np.float64)
-        root = np.array(self.root_position, dtype=np.float64)
+        rot = frozen_array(self.rotations)
+        root = frozen_array(self.root_position)
         if rot.shape != (len(self.skeleton), 4) or root.shape != (3,):
             raise InputError(f"expected ({len(self.skeleton)}, 4) rotations and a (3,) root",
                              argument="rotations/root_position")
         if not self.camera.is_orthographic:
             raise InputError("expected an orthographic camera", argument="camera")
-        for name, value in (("rotations", rot), ("root_position", root)):
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
+        object.__setattr__(self, "rotations", rot)
+        object.__setattr__(self, "root_position", root)
 
     @cached_property
     def joint_positions(self) -> np.ndarray:

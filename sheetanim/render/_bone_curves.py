@@ -22,7 +22,9 @@ from functools import cached_property
 import cv2
 import numpy as np
 
+from sheetanim._checks import array_of_shape
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.render._renderer import FrameBuffers
 
 SILHOUETTE = "silhouette"
@@ -65,17 +67,14 @@ class BoneCurve:
     bezier_error_px: float = 1.0
 
     def __post_init__(self) -> None:
-        p = np.asarray(self.points, dtype=np.float64)
-        if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2 or not np.all(np.isfinite(p)):
-            raise InputError(f"expected finite (n >= 2, 2) points, got {p.shape}",
-                             argument="points")
+        p = array_of_shape(frozen_array(self.points), ("n", 2), "points", finite=True,
+                           min_len=2, what="points")
         if self.kind not in CURVE_KINDS:
             raise InputError(f"expected one of {CURVE_KINDS}, got {self.kind!r}",
                              argument="kind")
         if not self.bezier_error_px > 0:
             raise InputError(f"expected a positive tolerance, got {self.bezier_error_px}",
                              argument="bezier_error_px")
-        p.setflags(write=False)
         object.__setattr__(self, "points", p)
         object.__setattr__(self, "bone", int(self.bone))
         object.__setattr__(self, "closed", bool(self.closed))
@@ -101,9 +100,7 @@ class BoneCurve:
         import igl  # only for vector output; export workers start faster without it
 
         segments = igl.fit_cubic_bezier(np.ascontiguousarray(p), self.bezier_error_px ** 2)
-        out = np.array(segments, dtype=np.float64).reshape(-1, 4, 2)
-        out.setflags(write=False)
-        return out
+        return frozen_array(segments).reshape(-1, 4, 2)
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,8 +12,10 @@ from functools import cached_property
 
 import numpy as np
 
+from sheetanim._checks import array_of_shape
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 
 BACKGROUND_BONE = -1
 """Bone id of pixels that no face covers."""
@@ -47,21 +49,17 @@ class FrameBuffers:
     colour: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        depth = np.asarray(self.depth, dtype=np.float32)
-        ids = np.asarray(self.bone_ids, dtype=np.int16)
+        depth = frozen_array(self.depth, np.float32)
+        ids = frozen_array(self.bone_ids, np.int16)
         if depth.ndim != 2 or ids.shape != depth.shape:
             raise InputError(f"expected equal (H, W) buffers, got {depth.shape} and {ids.shape}",
                              argument="depth/bone_ids")
-        values = [("depth", depth), ("bone_ids", ids)]
+        object.__setattr__(self, "depth", depth)
+        object.__setattr__(self, "bone_ids", ids)
         if self.colour is not None:
-            colour = np.asarray(self.colour, dtype=np.uint8)
-            if colour.shape != depth.shape + (4,):
-                raise InputError(f"expected an (H, W, 4) colour buffer, got {colour.shape}",
-                                 argument="colour")
-            values.append(("colour", colour))
-        for name, value in values:
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
+            colour = array_of_shape(frozen_array(self.colour, np.uint8), (*depth.shape, 4),
+                                    "colour", dtype=np.uint8, what="colour buffer")
+            object.__setattr__(self, "colour", colour)
 
     @property
     def height(self) -> int:
@@ -79,11 +77,9 @@ class FrameBuffers:
 
 def check_mesh(vertices: np.ndarray, faces: np.ndarray, face_bones: np.ndarray):
     """``(vertices, faces, face_bones)`` as arrays, or InputError naming the bad one."""
-    v = np.asarray(vertices)
+    v = array_of_shape(vertices, ("V", 3), "vertices", dtype=None, what="positions")
     f = np.asarray(faces)
     b = np.asarray(face_bones)
-    if v.ndim != 2 or v.shape[1] != 3:
-        raise InputError(f"expected (V, 3) positions, got {v.shape}", argument="vertices")
     if f.ndim != 2 or f.shape[1] != 3 or (f.size and (f.min() < 0 or f.max() >= len(v))):
         raise InputError(f"expected (T, 3) indices into {len(v)} vertices", argument="faces")
     if b.shape != (len(f),) or (b.size and (b.min() < 0 or b.max() >= np.iinfo(np.int16).max)):
@@ -115,10 +111,8 @@ def outward_winding(faces: np.ndarray, vertices: np.ndarray) -> int:
 
 def check_colours(vertex_colours: np.ndarray, n_vertices: int) -> np.ndarray:
     """(V, 4) float32 in [0, 1], or InputError."""
-    colours = np.asarray(vertex_colours, dtype=np.float32)
-    if colours.shape != (n_vertices, 4) or not np.all(np.isfinite(colours)):
-        raise InputError(f"expected finite ({n_vertices}, 4) RGBA per vertex, got "
-                         f"{colours.shape}", argument="vertex_colours")
+    colours = array_of_shape(vertex_colours, (n_vertices, 4), "vertex_colours",
+                             dtype=np.float32, finite=True, what="RGBA per vertex")
     return np.clip(colours, 0.0, 1.0)
 
 

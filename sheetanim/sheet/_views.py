@@ -12,6 +12,7 @@ from functools import cached_property
 
 import numpy as np
 
+from sheetanim._checks import array_of_shape
 from sheetanim.errors import InputError
 from sheetanim.frozen_array import frozen_array
 
@@ -53,7 +54,8 @@ class SheetView:
         size = frozen_array(self.image_size, np.int64)
         box = frozen_array(self.box, np.int64)
         mask = frozen_array(self.mask, bool)
-        contour = frozen_array(self.contour, np.float64)
+        contour = array_of_shape(frozen_array(self.contour), ("n", 2), "contour", finite=True,
+                                 min_len=3, what="closed contour", path=self.source)
         if size.shape != (2,) or np.any(size <= 0):
             raise InputError("expected (width, height) > 0", argument="image_size")
         x0, y0, x1, y1 = (int(v) for v in box) if box.shape == (4,) else (0, 0, -1, -1)
@@ -63,10 +65,6 @@ class SheetView:
         if mask.shape != (y1 - y0, x1 - x0):
             raise InputError(f"expected mask shape {(y1 - y0, x1 - x0)}, got {mask.shape}",
                              argument="mask", path=self.source)
-        if contour.ndim != 2 or contour.shape[1] != 2 or len(contour) < 3 or not np.all(
-                np.isfinite(contour)):
-            raise InputError("expected a finite closed contour of at least 3 points",
-                             argument="contour", path=self.source)
         for attr, value in (("image_size", size), ("box", box), ("mask", mask),
                             ("contour", contour)):
             object.__setattr__(self, attr, value)
@@ -105,11 +103,9 @@ class ViewJoints:
     positions: np.ndarray
 
     def __post_init__(self) -> None:
-        pos = frozen_array(self.positions, np.float64)
         names = tuple(self.names)
-        if pos.shape != (len(names), 2):
-            raise InputError(f"expected ({len(names)}, 2) positions, got {pos.shape}",
-                             argument="positions")
+        pos = array_of_shape(frozen_array(self.positions), (len(names), 2), "positions",
+                             what="positions")
         object.__setattr__(self, "positions", pos)
         object.__setattr__(self, "names", names)
 

@@ -16,17 +16,12 @@ from functools import cached_property
 
 import numpy as np
 
+from sheetanim._checks import array_of_shape
 from sheetanim.errors import InputError
 
 
 def _points(value, argument: str) -> np.ndarray:
-    pts = np.asarray(value, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1:
-        raise InputError(f"expected (n >= 1, 2) points, got {pts.shape}", argument=argument)
-    if not np.all(np.isfinite(pts)):
-        raise InputError("expected finite coordinates, found NaN or infinity",
-                         argument=argument)
-    return pts
+    return array_of_shape(value, ("n", 2), argument, finite=True, min_len=1, what="points")
 
 
 def rotation_matrix(angle: float | np.ndarray) -> np.ndarray:

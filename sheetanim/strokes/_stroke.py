@@ -13,13 +13,9 @@ from functools import cached_property
 
 import numpy as np
 
+from sheetanim._checks import array_of_shape
 from sheetanim.errors import InputError
-
-
-def _frozen(array, dtype=np.float64) -> np.ndarray:
-    out = np.array(array, dtype=dtype)
-    out.setflags(write=False)
-    return out
+from sheetanim.frozen_array import frozen_array
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,14 +40,10 @@ class Stroke:
     colour: np.ndarray = (0.1, 0.1, 0.12, 1.0)  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        pts = _frozen(self.points)
-        pressure = _frozen(self.pressure)
-        colour = _frozen(self.colour)
-        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
-            raise InputError(f"expected (n >= 2, 2) points, got {pts.shape}", argument="points")
-        if not np.all(np.isfinite(pts)):
-            raise InputError("expected finite coordinates, found NaN or infinity",
-                             argument="points")
+        pts = array_of_shape(frozen_array(self.points), ("n", 2), "points", finite=True,
+                             min_len=2, what="points")
+        pressure = frozen_array(self.pressure)
+        colour = frozen_array(self.colour)
         if pressure.shape != (len(pts),) or not np.all((pressure >= 0) & (pressure <= 1)):
             raise InputError(f"expected ({len(pts)},) pressures in [0, 1]", argument="pressure")
         if not (np.isfinite(self.width) and self.width > 0):
@@ -133,7 +125,7 @@ class CapturedStroke:
     sample_positions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        idx = _frozen(self.sample_indices, np.int64)
+        idx = frozen_array(self.sample_indices, np.int64)
         if idx.shape != (len(self.stroke.points),):
             raise InputError(f"expected ({len(self.stroke.points)},) indices",
                              argument="sample_indices")
@@ -142,12 +134,12 @@ class CapturedStroke:
                              argument="sample_indices")
         object.__setattr__(self, "sample_indices", idx)
         positions = idx if self.sample_positions is None else self.sample_positions
-        positions = _frozen(positions)
+        positions = frozen_array(positions)
         if positions.shape != idx.shape or not np.all(np.abs(positions - idx) <= 1.0):
             raise InputError("expected one position per sample, within a sample of its index",
                              argument="sample_positions")
         object.__setattr__(self, "sample_positions",
-                           _frozen(np.clip(positions, 0.0, self.segment_length - 1)))
+                           frozen_array(np.clip(positions, 0.0, self.segment_length - 1)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -180,9 +172,8 @@ class StrokeStyle:
     break_penalty: float | None = None
 
     def __post_init__(self) -> None:
-        contour = _frozen(self.contour)
-        if contour.ndim != 2 or contour.shape[1] != 2 or len(contour) < 3:
-            raise InputError("expected a closed (m >= 3, 2) contour", argument="contour")
+        contour = array_of_shape(frozen_array(self.contour), ("m", 2), "contour", min_len=3,
+                                 what="closed contour")
         if not self.spacing > 0:
             raise InputError("expected a positive spacing", argument="spacing")
         object.__setattr__(self, "contour", contour)

@@ -16,6 +16,7 @@ from functools import cached_property
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.skeleton import CANONICAL_JOINTS, END_JOINTS, Skeleton, canonical_skeleton
 
 # Default girths for a 1.75 m mannequin: bone -> ((front start, front end), (side start, end)).
@@ -95,9 +96,9 @@ class BodyShape:
 
     def __post_init__(self) -> None:
         n = len(CANONICAL_JOINTS)
-        scale = np.array(self.bone_scale, dtype=np.float64)
-        front = np.array(self.front_radii, dtype=np.float64)
-        side = np.array(self.side_radii, dtype=np.float64)
+        scale = frozen_array(self.bone_scale)
+        front = frozen_array(self.front_radii)
+        side = frozen_array(self.side_radii)
         if scale.shape != (n,) or not np.all(np.isfinite(scale)) or np.any(scale <= 0):
             raise InputError(f"expected ({n},) finite positive factors, got shape {scale.shape}",
                              argument="bone_scale")
@@ -110,7 +111,6 @@ class BodyShape:
                 raise InputError("expected positive radii for every bone that is not an end "
                                  "joint", argument=name)
         for name, value in (("bone_scale", scale), ("front_radii", front), ("side_radii", side)):
-            value.setflags(write=False)
             object.__setattr__(self, name, value)
 
     @classmethod
