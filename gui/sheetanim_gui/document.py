@@ -20,26 +20,17 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoStack
 
-from sheetanim.animation import EXTRAS_KEY, FrameDetail, FrameDrawings, FrameRedraw
+from sheetanim.animation import FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.errors import InputError
 from sheetanim.io.bvh import BvhData
-from sheetanim.motion import (
-    Motion,
-    SkeletonEdit,
-    apply_skeleton_edits,
-    edits_from_record,
-    edits_to_record,
-)
-from sheetanim.project import Project
+from sheetanim.motion import Motion, SkeletonEdit, apply_skeleton_edits
+from sheetanim.project import STROKE_LAYERS, MotionReference, Project, ProjectLayers
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import ViewJoints
 from sheetanim.strokes import Stroke
 from sheetanim_gui import commands
 from sheetanim_gui.colour_layer import Patch, apply_patch, blank_layer
-from sheetanim_gui.stroke_records import stroke_record, strokes_by_view
 
-#: Stroke layers of a view.
-STROKE_LAYERS = ("strokes", "details")
 #: Style names the preview can redraw curves with: the drawn strokes or a bundled style.
 DRAWN_STYLE = "drawn"
 
@@ -173,31 +164,29 @@ class Document(QObject):
         self.sheets = read_sheets(project) if sheets is None else sheets
         self.joints = {name: place_joints(view, known=project.joints.get(name))
                        for name, view in project.views.items()}
-        extras = dict(project.extras)
+        layers = project.layers
         for layer in STROKE_LAYERS:
-            self.layers[layer] = strokes_by_view(extras.get(layer), layer)
+            self.layers[layer] = {view: list(strokes)
+                                  for view, strokes in getattr(layers, layer).items()}
         for sheet in self.sheets:
-            layer = extras.get(f"colours_{sheet.key}")
-            ok = isinstance(layer, np.ndarray) and layer.shape == (sheet.height, sheet.width, 4)
-            self.colours[sheet.key] = layer.copy() if ok else blank_layer(sheet.width,
+            paint = layers.paint.get(sheet.key)
+            ok = paint is not None and paint.shape == (sheet.height, sheet.width, 4)
+            self.colours[sheet.key] = paint.copy() if ok else blank_layer(sheet.width,
                                                                           sheet.height)
-        self.style = str(extras.get("style", DRAWN_STYLE))
-        self.edits = edits_from_record(extras.get("edits") or [])
-        drawings = extras.get(EXTRAS_KEY)
-        self.frame_drawings = drawings if isinstance(drawings, FrameDrawings) else \
-            FrameDrawings.from_record(drawings)
+        self.style = layers.style or DRAWN_STYLE
+        self.edits = layers.edits
+        self.frame_drawings = layers.frame_drawings
         if project.registration is not None and project.registered_mesh is not None:
             self.registration = RegistrationState(dict(project.registration),
                                                   project.registered_mesh)
-        motion = extras.get("motion")
-        if isinstance(motion, dict) and motion.get("bvh"):
+        motion = layers.motion
+        if motion is not None:
             from sheetanim.io.bvh import read_bvh
 
             try:
-                self.motion_state = MotionState(str(motion["bvh"]), read_bvh(motion["bvh"]),
-                                                dict(motion.get("mapping") or {}))
-                self.frame = int(np.clip(int(extras.get("frame", 0)), 0,
-                                         self.frame_count() - 1))
+                self.motion_state = MotionState(motion.path, read_bvh(motion.path),
+                                                dict(motion.mapping))
+                self.frame = int(np.clip(motion.frame, 0, self.frame_count() - 1))
             except InputError:
                 self.motion_state = None  # the motion file moved: the project still opens
         self.undo_stack.clear()
@@ -209,27 +198,17 @@ class Document(QObject):
         """The document as a :class:`Project` (what Save writes)."""
         if self.project is None:
             raise InputError("no project is open", argument="document")
-        extras = {k: v for k, v in self.project.extras.items() if not k.startswith("colours_")}
-        for layer in STROKE_LAYERS:
-            extras[layer] = {view: [stroke_record(s) for s in strokes]
-                             for view, strokes in self.layers[layer].items() if strokes}
-        extras["style"] = self.style
-        extras["edits"] = edits_to_record(self.edits)
-        extras.pop(EXTRAS_KEY, None)
-        if self.frame_drawings:
-            extras[EXTRAS_KEY] = self.frame_drawings
-        for key, layer in self.colours.items():
-            if layer[..., 3].any():
-                extras[f"colours_{key}"] = layer.copy()
-        extras.pop("motion", None)
-        if self.motion_state is not None:
-            extras["motion"] = {"bvh": self.motion_state.path,
-                                "mapping": dict(self.motion_state.overrides)}
-            extras["frame"] = self.frame
+        motion = None if self.motion_state is None else MotionReference(
+            self.motion_state.path, self.motion_state.overrides, self.frame)
+        layers = ProjectLayers(
+            **{layer: self.layers[layer] for layer in STROKE_LAYERS},
+            paint={key: layer for key, layer in self.colours.items() if layer[..., 3].any()},
+            frame_drawings=self.frame_drawings, edits=self.edits, style=self.style,
+            motion=motion)
         reg = self.registration
         project = Project(name=self.project.name, views=dict(self.project.views),
                           joints=dict(self.joints),
-                          source_images=dict(self.project.source_images), extras=extras)
+                          source_images=dict(self.project.source_images), layers=layers)
         return project.with_registration(None if reg is None else reg.record,
                                           None if reg is None else reg.mesh)
 
@@ -459,20 +438,13 @@ class Document(QObject):
 
 def read_sheets(project: Project) -> list[SheetImage]:
     """The project's source images, side by side in view order."""
-    from sheetanim.io.sheet_image import read_sheet_image
+    from sheetanim.sheet import read_source_images
 
     sheets: list[SheetImage] = []
-    by_path: dict[str, list[str]] = {}
-    for name, view in project.views.items():
-        path = project.source_images.get(name) or view.source
-        if path is None:
-            raise InputError(f"the {name} view has no source image", argument="project")
-        by_path.setdefault(str(Path(path).resolve()), []).append(name)
     offset = 0.0
-    for path, views in by_path.items():
-        pixels = read_sheet_image(path)
-        sheets.append(SheetImage(views[0], path, pixels, offset, tuple(views)))
-        offset += pixels.shape[1] + 40.0
+    for image in read_source_images(project.views, project.source_images):
+        sheets.append(SheetImage(image.views[0], image.path, image.pixels, offset, image.views))
+        offset += image.pixels.shape[1] + 40.0
     return sheets
 
 
@@ -480,23 +452,8 @@ def new_project(front: str | Path, side: str | Path | None = None,
                 joints: str | Path | None = None,
                 boxes: Mapping[str, tuple[int, int, int, int]] | None = None) -> Project:
     """A project traced from a model sheet (as ``sheetanim init`` does, without saving)."""
-    from sheetanim.io.sheet_image import read_sheet_image
-    from sheetanim.sheet import trace_views
+    from sheetanim.sheet import trace_sheet_images
 
-    views, sources = {}, {}
-    if side is not None:
-        for name, path in (("front", front), ("side", side)):
-            box = None if not boxes or name not in boxes else {name: boxes[name]}
-            views.update(trace_views(read_sheet_image(path), boxes=box, views=(name,),
-                                     source=str(path)))
-            sources[name] = str(path)
-    else:
-        views = trace_views(read_sheet_image(front), boxes=boxes or None,
-                            views=tuple(boxes) if boxes else None, source=str(front))
-        sources = {name: str(front) for name in views}
-    given = {}
-    if joints is not None:
-        from sheetanim.io.joints_file import read_joints_file
-
-        given = {k: v for k, v in read_joints_file(joints).items() if k in views}
-    return Project(name=Path(front).stem, views=views, joints=given, source_images=sources)
+    sheet = trace_sheet_images(front, side, joints=joints, boxes=boxes)
+    return Project(name=Path(front).stem, views=dict(sheet.views), joints=dict(sheet.joints),
+                   source_images=dict(sheet.source_images))

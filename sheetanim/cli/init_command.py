@@ -46,9 +46,8 @@ def _box(text: str) -> tuple[int, int, int, int]:
 
 def run(args: argparse.Namespace) -> int:
     from sheetanim.io.project_file import PROJECT_SUFFIX, save_project
-    from sheetanim.io.sheet_image import read_sheet_image
     from sheetanim.project import Project
-    from sheetanim.sheet import trace_views
+    from sheetanim.sheet import trace_sheet_images
 
     out: Path = args.output
     if out.suffix != PROJECT_SUFFIX or not out.stem:
@@ -56,26 +55,17 @@ def run(args: argparse.Namespace) -> int:
                          path=out)
     if out.exists() and not args.force:
         raise InputError("already exists: pass --force to replace it", argument="-o", path=out)
+    if args.side is None and args.box_side and not args.box_front:
+        raise InputError("expected --box-front too when the side view is boxed on the "
+                         "same image", argument="--box-side")
 
-    views, sources = {}, {}
-    if args.side is not None:
-        for name, path, box in (("front", args.front, args.box_front),
-                                ("side", args.side, args.box_side)):
-            boxes = None if box is None else {name: box}
-            views.update(trace_views(read_sheet_image(path), boxes=boxes, views=(name,),
-                                     source=str(path)))
-            sources[name] = str(path)
-    else:
-        given = {n: b for n, b in (("front", args.box_front), ("side", args.box_side)) if b}
-        if "side" in given and "front" not in given:
-            raise InputError("expected --box-front too when the side view is boxed on the "
-                             "same image", argument="--box-side")
-        views = trace_views(read_sheet_image(args.front), boxes=given or None,
-                            views=tuple(given) or None, source=str(args.front))
-        sources = {name: str(args.front) for name in views}
-
-    joints = _joints(views, args.joints)
-    project = Project(name=out.stem, views=views, joints=joints, source_images=sources)
+    boxes = {n: b for n, b in (("front", args.box_front), ("side", args.box_side)) if b}
+    sheet = trace_sheet_images(args.front, args.side, joints=args.joints, boxes=boxes)
+    for warning in sheet.warnings:
+        print(f"sheetanim: warning: {warning}", file=sys.stderr)
+    views, joints = sheet.views, sheet.joints
+    project = Project(name=out.stem, views=dict(views), joints=dict(joints),
+                      source_images=dict(sheet.source_images))
     save_project(project, out)
 
     print(f"{out}: {len(views)} view{'s' if len(views) > 1 else ''}")
@@ -85,30 +75,3 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {name:<5}  box {x0},{y0},{x1},{y1}  contour {len(view.contour)} points  "
               f"height {view.height_px:.0f} px  joints {placed}/{len(joints[name].names)}")
     return 0
-
-
-def _joints(views: dict, joints_path: Path | None) -> dict:
-    """Joints per view: from the file where given, placed from the mask for the rest."""
-    given = {}
-    if joints_path is not None:
-        from sheetanim.io.joints_file import read_joints_file
-
-        given = read_joints_file(joints_path)
-        extra = sorted(set(given) - set(views))
-        if extra:
-            raise InputError(f"has joints for the {', '.join(extra)} view, which the sheet does "
-                             f"not have (views: {', '.join(views)})", path=joints_path)
-    try:
-        from sheetanim.sheet import place_joints, validate_joints
-    except ImportError:  # automatic placement not installed: the file must give every view
-        missing = sorted(set(views) - set(given))
-        if missing:
-            raise InputError(f"automatic joint placement is unavailable: expected --joints "
-                             f"with the {', '.join(missing)} view") from None
-        return given
-    out = {}
-    for name, view in views.items():
-        out[name] = place_joints(view, known=given.get(name))
-        for warning in validate_joints(out[name], view):
-            print(f"sheetanim: warning: {name} view: {warning}", file=sys.stderr)
-    return out

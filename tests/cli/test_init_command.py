@@ -5,6 +5,7 @@ from PIL import Image
 
 from sheetanim.cli import main
 from sheetanim.io.project_file import load_project
+from tests.sheet.test_from_images import FRONT_JOINTS, front_side_sheet
 from tests.sheet.test_tracing import blank_sheet, draw_figure
 
 
@@ -19,20 +20,11 @@ def _snapshot(folder):
 
 
 def _front_side_sheet(tmp_path):
-    image = blank_sheet(900, 480)
-    draw_figure(image, 250, 40, 380, thickness=4)
-    draw_figure(image, 680, 40, 380, side=True, thickness=4)
-    return _save(tmp_path / "sheet.png", image)
+    return str(front_side_sheet(tmp_path))
 
 
 def _joints_file(tmp_path):
-    front = {"pelvis": [250, 250], "chest": [250, 170], "head": [250, 86],
-             "left_shoulder": [290, 140], "right_shoulder": [210, 140],
-             "left_elbow": [335, 145], "right_elbow": [165, 145],
-             "left_wrist": [380, 150], "right_wrist": [120, 150],
-             "left_hip": [280, 280], "right_hip": [220, 280],
-             "left_knee": [280, 340], "right_knee": [220, 340],
-             "left_ankle": [280, 400], "right_ankle": [220, 400]}
+    front = FRONT_JOINTS
     side = {name: [680 + (x - 250) * 0.1, y] for name, (x, y) in front.items()}
     joints = {"front": front, "side": side}
     path = tmp_path / "joints.json"
