@@ -19,7 +19,6 @@ SVGs on request, then MP4, GIF and a sprite sheet assembled from the PNGs.
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from sheetanim import __version__
+from sheetanim._timing import timed
 from sheetanim.animation._frames import AnimationJob
 from sheetanim.animation._workers import RenderWorkers, render_chunk
 from sheetanim.errors import InputError
@@ -134,7 +134,10 @@ def job_fingerprint(job: AnimationJob, options: ExportOptions) -> str:
         add(job.details.faces, job.details.barycentric, job.details.offsets,
             job.details.widths, job.details.colours)
     if job.redraws is not None:
-        add(json.dumps(job.redraws.to_record(), sort_keys=True))
+        for r in job.redraws.redraws:
+            add(r.frame, r.bones, r.bound.view, r.bound.stroke_index, r.bound.faces,
+                r.bound.barycentric, r.bound.offsets, r.bound.pressure, r.bound.widths,
+                r.bound.colours, r.bound.pixels_per_metre)
     return digest.hexdigest()[:32]
 
 
@@ -235,19 +238,17 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
 def _assemble(job: AnimationJob, folder: Path, options: ExportOptions,
               timings: dict) -> list[str]:
     """Videos and the sprite sheet from the composited PNGs."""
-    t = time.perf_counter()
-    frames = list(range(*job.frame_range))
-    paths = [frame_path(folder, "composite", f) for f in frames]
+    paths = [frame_path(folder, "composite", f) for f in range(*job.frame_range)]
     fps = options.fps or job.motion.fps
     outputs = []
-    for kind in ("mp4", "gif"):
-        if kind in options.formats:
-            write_video(folder / f"animation.{kind}", read_frames(paths), fps)
-            outputs.append(f"animation.{kind}")
-    if "sprite" in options.formats:
-        write_png(folder / "sprite_sheet.png", sprite_sheet(read_frames(paths), len(paths)))
-        outputs.append("sprite_sheet.png")
-    timings["assemble"] = timings.get("assemble", 0.0) + time.perf_counter() - t
+    with timed(timings, "assemble"):
+        for kind in ("mp4", "gif"):
+            if kind in options.formats:
+                write_video(folder / f"animation.{kind}", read_frames(paths), fps)
+                outputs.append(f"animation.{kind}")
+        if "sprite" in options.formats:
+            write_png(folder / "sprite_sheet.png", sprite_sheet(read_frames(paths), len(paths)))
+            outputs.append("sprite_sheet.png")
     return outputs
 
 

@@ -26,13 +26,13 @@ over workers renders the very same frames as one worker.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
+from sheetanim._timing import timed
 from sheetanim.animation._redraws import FrameDrawings, redrawn_strokes
 from sheetanim.appearance import BoundDetails, VertexColours, place_details
 from sheetanim.camera import Camera
@@ -299,10 +299,8 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
                                      pipelined=len(frames) > 1 if pipelined is None
                                      else bool(pipelined), cancelled=cancelled)
         while True:
-            t0 = time.perf_counter()
-            geometry = next(stream, None)
-            t1 = time.perf_counter()
-            timings["geometry"] += t1 - t0
+            with timed(timings, "geometry"):
+                geometry = next(stream, None)
             if geometry is None:
                 break
             if (geometry.frame - job.frame_range[0]) % job.chunk_frames == 0:
@@ -356,9 +354,30 @@ def _frame_layers(job: AnimationJob, geometry: FrameGeometry, state, synthesize,
                   timings: dict[str, float], cancelled) -> tuple[FrameLayers, object]:
     """A frame's layers from its geometry and the smoothing state so far; the new state."""
     stop_if_cancelled(cancelled)
-    t1 = time.perf_counter()
     f = geometry.frame
-    size = job.size
+    with timed(timings, "strokes"):
+        strokes, state, reused = _frame_strokes(job, geometry, state, synthesize)
+    with timed(timings, "colour"):
+        stop_if_cancelled(cancelled)
+        # The fill is the bone pass's colour buffer: smoothed on the mesh at set-up.
+        colour = geometry.buffers.colour if job.colours is not None else None
+    with timed(timings, "details"):
+        detail_strokes: tuple[Stroke, ...] = ()
+        if job.details is not None:
+            detail_strokes = place_details(job.details, geometry, job.mesh)
+    with timed(timings, "raster"):
+        lines = render_strokes(strokes, job.size)
+        details = (render_strokes(detail_strokes, job.size) if job.details is not None
+                   else None)
+        layers = FrameLayers(f, lines, colour, details, strokes, detail_strokes, reused,
+                             len(geometry.curves.by_bone()), geometry)
+        _ = layers.composite
+    return layers, state
+
+
+def _frame_strokes(job: AnimationJob, geometry: FrameGeometry, state, synthesize):
+    """A frame's line strokes, the new smoothing state and how many bones reused theirs."""
+    f = geometry.frame
     reused = 0
     if synthesize is None:
         strokes = curve_strokes(geometry.curves, job.line_width)
@@ -378,22 +397,4 @@ def _frame_layers(job: AnimationJob, geometry: FrameGeometry, state, synthesize,
             for b, c in geometry.curves.by_bone().items()}
         strokes = redrawn_strokes(job.redraws.redraws_at(f), geometry, job.mesh,
                                   by_bone)
-    t2 = time.perf_counter()
-    timings["strokes"] += t2 - t1
-    stop_if_cancelled(cancelled)
-    # The fill is the bone pass's colour buffer: smoothed on the mesh at set-up.
-    colour = geometry.buffers.colour if job.colours is not None else None
-    t3 = time.perf_counter()
-    timings["colour"] += t3 - t2
-    detail_strokes: tuple[Stroke, ...] = ()
-    if job.details is not None:
-        detail_strokes = place_details(job.details, geometry, job.mesh)
-    t4 = time.perf_counter()
-    timings["details"] += t4 - t3
-    lines = render_strokes(strokes, size)
-    details = render_strokes(detail_strokes, size) if job.details is not None else None
-    layers = FrameLayers(f, lines, colour, details, strokes, detail_strokes, reused,
-                         len(geometry.curves.by_bone()), geometry)
-    _ = layers.composite
-    timings["raster"] += time.perf_counter() - t4
-    return layers, state
+    return strokes, state, reused

@@ -18,12 +18,12 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import queue
-import time
 import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from sheetanim._timing import timed
 from sheetanim.animation._frames import AnimationJob, FrameLayers, iter_animation_frames
 from sheetanim.errors import InputError, SheetanimError
 from sheetanim.io.frame_writers import frame_path, write_frame_layers, write_frame_svg
@@ -50,9 +50,8 @@ def render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path, 
                                         pipelined=pipelined):
         if layers.frame in done:
             continue
-        t = time.perf_counter()
-        write_frame(folder, layers, options, job.size)
-        timings["write"] += time.perf_counter() - t
+        with timed(timings, "write"):
+            write_frame(folder, layers, options, job.size)
         report(layers.frame, layers.reused_bones, layers.drawn_bones)
 
 

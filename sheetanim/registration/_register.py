@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from sheetanim.camera import Camera
+from sheetanim._timing import timed
 from sheetanim.errors import InputError
+from sheetanim.io.camera_record import camera_from_record, camera_record
 from sheetanim.registration._pose_matching import match_pose
 from sheetanim.registration._shape_fitting import fit_shape
 from sheetanim.registration._view_pose import ViewPose
@@ -78,24 +79,18 @@ class Registration:
 
 
 def _pose_record(pose: ViewPose) -> dict[str, Any]:
-    cam = pose.camera
     return {
         "rotations": pose.rotations.round(9).tolist(),
         "root_position": pose.root_position.round(9).tolist(),
         "bone_rest_positions": pose.skeleton.rest_positions.round(9).tolist(),
-        "camera": {"pose": cam.pose.round(12).tolist(), "width": cam.width,
-                   "height": cam.height, "xmag": cam.xmag, "ymag": cam.ymag,
-                   "znear": cam.znear, "zfar": cam.zfar},
+        "camera": camera_record(pose.camera),
     }
 
 
 def pose_from_record(view: str, record: Mapping[str, Any], mesh: RiggedMesh) -> ViewPose:
     """Rebuild a :class:`ViewPose` stored by :meth:`Registration.to_record`."""
     try:
-        cam = record["camera"]
-        camera = Camera(np.array(cam["pose"]), int(cam["width"]), int(cam["height"]),
-                        float(cam["znear"]), float(cam["zfar"]), xmag=float(cam["xmag"]),
-                        ymag=float(cam["ymag"]))
+        camera = camera_from_record(record["camera"], f"the {view} view's camera")
         skeleton = mesh.skeleton.with_rest_positions(np.array(record["bone_rest_positions"]))
         return ViewPose(view, skeleton, np.array(record["rotations"]),
                         np.array(record["root_position"]), camera)
@@ -149,20 +144,21 @@ def register_sheet(
             raise InputError(f"expected SheetViews keyed by their names {VIEW_NAMES}",
                              argument="views")
     joints = dict(joints or {})
-    stages = {}
-    complete = {name: place_joints(view, known=joints.get(name)) for name, view in views.items()}
-    stages["joints"] = time.perf_counter() - start
+    stages: dict[str, float] = {}
+    with timed(stages, "joints"):
+        complete = {name: place_joints(view, known=joints.get(name))
+                    for name, view in views.items()}
     sizes = {name: (int(v.image_size[0]), int(v.image_size[1])) for name, v in views.items()}
-    match = match_pose(complete["front"], complete.get("side"), image_sizes=sizes)
-    stages["pose"] = time.perf_counter() - start - stages["joints"]
+    with timed(stages, "pose"):
+        match = match_pose(complete["front"], complete.get("side"), image_sizes=sizes)
     template = load_template() if template is None else template
     own = renderer is None
     renderer = FrameRenderer() if own else renderer
     try:
-        shape_start = time.perf_counter()
-        fit = fit_shape(template, {name: (views[name], match.views[name]) for name in views},
-                        renderer=renderer, iterations=iterations)
-        stages["shape"] = time.perf_counter() - shape_start
+        with timed(stages, "shape"):
+            fit = fit_shape(template, {name: (views[name], match.views[name])
+                                       for name in views},
+                            renderer=renderer, iterations=iterations)
     finally:
         if own:
             renderer.close()
