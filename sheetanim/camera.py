@@ -297,3 +297,32 @@ class Camera:
             return Camera(self.pose, width, height, self.znear, self.zfar,
                           xmag=self.ymag * width / height, ymag=self.ymag)
         return Camera(self.pose, width, height, self.znear, self.zfar, yfov=self.yfov)
+
+    def cropped(self, box) -> Camera:
+        """The pixels ``(x0, y0, x1, y1)`` of this orthographic view as an image of their own.
+
+        Same pose axes and pixel scale, the view volume narrowed to the box: a point's pixel
+        in the result is its pixel here minus ``(x0, y0)`` (a sheet view's box, so a frame
+        lies over the drawn view pixel for pixel).
+
+        Parameters
+        ----------
+        box : (4,) int
+            ``x1``/``y1`` exclusive; may reach outside the image.
+        """
+        if not self.is_orthographic:
+            raise InputError("expected an orthographic camera to crop", argument="camera")
+        try:
+            x0, y0, x1, y1 = (int(v) for v in box)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"expected a box (x0, y0, x1, y1), got {box!r}",
+                             argument="box") from exc
+        width, height = _check_size(x1 - x0, y1 - y0)
+        per_px = np.array([2.0 * self.xmag / self.width, 2.0 * self.ymag / self.height])
+        # Image x runs along the camera's +X, image y down its -Y.
+        shift = np.array([(x0 + x1) / 2.0 - self.width / 2.0,
+                          (y0 + y1) / 2.0 - self.height / 2.0]) * per_px
+        pose = self.pose.copy()
+        pose[:3, 3] += self.pose[:3, 0] * shift[0] - self.pose[:3, 1] * shift[1]
+        return Camera(pose, width, height, self.znear, self.zfar,
+                      xmag=width * per_px[0] / 2.0, ymag=height * per_px[1] / 2.0)

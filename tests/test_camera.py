@@ -68,6 +68,17 @@ def test_with_size_keeps_the_view():
     np.testing.assert_allclose(big.project(p), 4 * cam.project(p))
 
 
+def test_cropped_moves_pixels_by_the_box_corner():
+    cam = Camera.orthographic_view(np.zeros(3), 1.0, 30, 10, 300, 200)
+    crop = cam.cropped((40, 25, 170, 190))
+    assert (crop.width, crop.height) == (130, 165)
+    p = np.random.default_rng(0).normal(size=(20, 3)) * 0.4
+    np.testing.assert_allclose(crop.project(p), cam.project(p) - [40, 25], atol=1e-9)
+    np.testing.assert_allclose(crop.view_depth(p), cam.view_depth(p))
+    with pytest.raises(InputError):
+        Camera.perspective_view(np.zeros(3), 3.0).cropped((0, 0, 10, 10))
+
+
 @pytest.mark.parametrize("kwargs, argument", [
     (dict(pose=np.eye(3)), "pose"),
     (dict(pose=np.diag([1.0, 1.0, -1.0, 1.0])), "pose"),

@@ -14,7 +14,6 @@ from sheetanim.animation._frames import (
     layers_from_geometry,
 )
 from sheetanim.animation._redraws import (
-    EXTRAS_KEY,
     FrameDetail,
     FrameDrawings,
     FrameRedraw,
@@ -22,11 +21,13 @@ from sheetanim.animation._redraws import (
     bind_frame_redraw,
 )
 from sheetanim.animation._setup import job_from_project, registered_poses
+from sheetanim.animation._sheet_pose import sheet_pose_job, sheet_pose_motion
 from sheetanim.animation._workers import RenderWorkers
 
 __all__ = [
     "AnimationJob", "bind_frame_detail", "bind_frame_redraw", "export_animation",
-    "ExportOptions", "EXTRAS_KEY", "formats_from_text", "FrameCancelled", "FrameDetail",
+    "ExportOptions", "formats_from_text", "FrameCancelled", "FrameDetail",
     "FrameDrawings", "FrameLayers", "FrameRedraw", "iter_animation_frames", "job_from_project",
     "layers_from_geometry", "parse_frame_range", "registered_poses", "RenderWorkers",
+    "sheet_pose_job", "sheet_pose_motion",
 ]

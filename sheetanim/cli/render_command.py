@@ -1,4 +1,9 @@
-"""``sheetanim render NAME.sheetanim --motion FILE.bvh --out DIR``: animation frames and videos."""
+"""``sheetanim render NAME.sheetanim --motion FILE.bvh --out DIR``: animation frames and videos.
+
+``--pose sheet --camera front|side`` renders instead the one frame of the round trip: that
+view's registered pose through its own registered camera, at the view's box size, so it lies
+over the drawn view pixel for pixel (:func:`sheetanim.animation.sheet_pose_job`).
+"""
 
 from __future__ import annotations
 
@@ -16,8 +21,12 @@ def register(commands: argparse._SubParsersAction) -> None:
                     "alpha) in DIR/frames/, and on request SVG frames, an MP4, a GIF, a sprite "
                     "sheet and per-layer PNGs. Rerunning an interrupted render resumes it.")
     p.add_argument("project", type=Path, metavar="NAME.sheetanim")
-    p.add_argument("--motion", type=Path, required=True, metavar="FILE.bvh",
-                   help="BVH motion, retargeted onto the character")
+    p.add_argument("--motion", type=Path, metavar="FILE.bvh",
+                   help="BVH motion, retargeted onto the character (needed unless --pose)")
+    p.add_argument("--pose", choices=("sheet",), default=None,
+                   help="sheet: one frame, the --camera view's registered pose through its "
+                        "own registered camera, at the view's box size (lies over the drawn "
+                        "view pixel for pixel; --size and --motion are ignored)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="export folder")
     p.add_argument("--frames", metavar="START:END", help="frame range, END exclusive")
     p.add_argument("--size", type=int, default=512, metavar="PX",
@@ -74,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
     from sheetanim.errors import InputError
 
     started = time.perf_counter()
+    if args.pose is None and args.motion is None:
+        raise InputError("expected a motion to render (or --pose sheet)", argument="--motion")
     if not 16 <= args.size <= 8192:
         raise InputError(f"expected 16..8192 pixels, got {args.size}", argument="--size")
     if args.workers < 1:
@@ -88,47 +99,67 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
-    from sheetanim.animation import (
-        ExportOptions,
-        export_animation,
-        job_from_project,
-        parse_frame_range,
-        registered_poses,
-    )
+    from sheetanim.animation import job_from_project, parse_frame_range, registered_poses
     from sheetanim.io.bvh import read_bvh
     from sheetanim.io.project_file import load_project
-    from sheetanim.io.sheet_image import read_sheet_image
     from sheetanim.motion import retarget
     from sheetanim.render import FrameRenderer, parse_camera_spec
     from sheetanim.strokes import SmoothingOptions
 
-    camera = parse_camera_spec(args.camera)
     project = load_project(args.project)
     registered_poses(project)  # fails early, naming `sheetanim register`
+    if args.pose == "sheet":
+        return _render_sheet_pose(args, project, formats, workers, started)
+    camera = parse_camera_spec(args.camera)
     motion = retarget(read_bvh(args.motion), project.registered_mesh.skeleton).motion
-    if project.extras.get("edits"):
+    if project.layers.edits:
         # Skeleton corrections made in the application apply from their frame on.
-        from sheetanim.motion import apply_skeleton_edits, edits_from_record
+        from sheetanim.motion import apply_skeleton_edits
 
-        motion = apply_skeleton_edits(motion, edits_from_record(project.extras["edits"]))
+        motion = apply_skeleton_edits(motion, project.layers.edits)
     frames = parse_frame_range(args.frames, motion.frames)
     smoothing = None
     if not args.no_smoothing:
         smoothing = SmoothingOptions() if args.threshold is None else SmoothingOptions(
             threshold_deg=args.threshold)
-    image = None
-    source = project.source_images.get("front")
-    if source:
-        image = read_sheet_image(source)
     with FrameRenderer() as renderer:
         job = job_from_project(project, motion, size=(args.size, args.size), frames=frames,
                                camera=camera, style=args.style, smoothing=smoothing,
-                               sheet_image=image, renderer=renderer)
-        setup = time.perf_counter() - started
-        progress = None if args.no_progress else _ProgressBar()
-        report = export_animation(job, args.out,
-                                  ExportOptions(formats, args.layers, args.fps),
-                                  workers=workers, progress=progress, renderer=renderer)
+                               sheet_image=_sheet_image(project), renderer=renderer)
+        return _export(args, job, formats, workers, renderer, started)
+
+
+def _sheet_image(project):
+    """The image the front view was traced from (colours and line art), None without it."""
+    from sheetanim.io.sheet_image import read_sheet_image
+
+    source = project.source_images.get("front")
+    return read_sheet_image(source) if source else None
+
+
+def _render_sheet_pose(args: argparse.Namespace, project, formats, workers,
+                       started: float) -> int:
+    from sheetanim.animation import sheet_pose_job
+    from sheetanim.errors import InputError
+    from sheetanim.render import FrameRenderer
+
+    if args.camera not in project.views:
+        raise InputError(f"expected --camera naming a view of the sheet "
+                         f"({', '.join(sorted(project.views))}) with --pose sheet, got "
+                         f"{args.camera!r}", argument="--camera")
+    with FrameRenderer() as renderer:
+        job = sheet_pose_job(project, args.camera, style=args.style, smoothing=None,
+                             sheet_image=_sheet_image(project), renderer=renderer)
+        return _export(args, job, formats, workers, renderer, started)
+
+
+def _export(args: argparse.Namespace, job, formats, workers, renderer, started: float) -> int:
+    from sheetanim.animation import ExportOptions, export_animation
+
+    setup = time.perf_counter() - started
+    progress = None if args.no_progress else _ProgressBar()
+    report = export_animation(job, args.out, ExportOptions(formats, args.layers, args.fps),
+                              workers=workers, progress=progress, renderer=renderer)
     stages = {"setup": round(setup, 4), **report.stages}
     summary = {"frames": report.frames, "seconds": round(report.seconds, 4),
                "fps": round(report.fps, 3), "stages": stages}

@@ -28,7 +28,7 @@ from sheetanim.errors import InputError
 #: view, facing image-left), 180 the back.
 NAMED_AZIMUTHS = {"front": 0.0, "side": 90.0, "back": 180.0, "left": 90.0, "right": -90.0}
 
-KINDS = ("fixed", "orbit", "keyframed")
+KINDS = ("fixed", "orbit", "keyframed", "still")
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,8 @@ class CameraPath:
     ----------
     kind : str
         ``'fixed'``, ``'orbit'`` (azimuth from ``azimuth_deg`` to ``azimuth_end_deg`` at constant
-        speed over the frames) or ``'keyframed'`` (``keys`` interpolated smoothly).
+        speed over the frames), ``'keyframed'`` (``keys`` interpolated smoothly) or
+        ``'still'`` (``still_camera`` as it is, e.g. a sheet view's registered one).
     azimuth_deg, elevation_deg : float
         Fixed viewpoint, or the orbit's start and its elevation.
     azimuth_end_deg : float
@@ -90,6 +91,9 @@ class CameraPath:
         Fixed look-at point for ``follow=False``.
     margin : float
         Free border when fitting the scale, fraction of the half-size.
+    still_camera : Camera, optional
+        The orthographic camera of every frame of a ``'still'`` path (its size is the
+        frames' size; ``metres_per_pixel`` is its own).
     """
 
     kind: str = "fixed"
@@ -104,6 +108,7 @@ class CameraPath:
     follow: bool = True
     centre: tuple[float, float, float] | None = None
     margin: float = 0.08
+    still_camera: Camera | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -128,6 +133,14 @@ class CameraPath:
         if not 0 <= self.margin < 1:
             raise InputError(f"expected a margin in [0, 1), got {self.margin}",
                              argument="margin")
+        if (self.kind == "still") != isinstance(self.still_camera, Camera) or (
+                self.still_camera is not None and not self.still_camera.is_orthographic):
+            raise InputError("a still camera path needs an orthographic Camera, no other "
+                             "path has one", argument="still_camera")
+        if self.still_camera is not None:
+            # Its scale is the camera's own: strokes captured on the sheet keep their size.
+            object.__setattr__(self, "metres_per_pixel",
+                               2.0 * self.still_camera.ymag / self.still_camera.height)
         keys = tuple(sorted(self.keys, key=lambda k: k.frame))
         if self.kind == "keyframed":
             if not keys or not all(isinstance(k, CameraKey) for k in keys):
@@ -148,6 +161,12 @@ class CameraPath:
     def orbit(cls, start_deg: float = 0.0, end_deg: float = 360.0, elevation_deg: float = 0.0,
               **options) -> CameraPath:
         return cls("orbit", start_deg, elevation_deg, azimuth_end_deg=end_deg, **options)
+
+    @classmethod
+    def still(cls, camera: Camera) -> CameraPath:
+        """Every frame seen through the orthographic ``camera`` as it is (no follow, no
+        fitting)."""
+        return cls("still", still_camera=camera, follow=False)
 
     @classmethod
     def keyframed(cls, keys: Sequence[CameraKey], **options) -> CameraPath:
@@ -179,7 +198,7 @@ class CameraPath:
 
     def viewpoint(self, frame: float, frames_total: int) -> tuple[float, float, float]:
         """``(azimuth_deg, elevation_deg, zoom)`` at ``frame`` of ``frames_total``."""
-        if self.kind == "fixed":
+        if self.kind in ("fixed", "still"):
             return self.azimuth_deg, self.elevation_deg, 1.0
         if self.kind == "orbit":
             t = frame / (frames_total - 1) if frames_total > 1 else 0.0
@@ -234,6 +253,12 @@ def camera_for_frame(path: CameraPath, frame: int, frames_total: int,
         raise InputError(f"expected frames_total >= 1, got {frames_total}",
                          argument="frames_total")
     p = _check_points(character_points)
+    if path.kind == "still":
+        if (path.still_camera.width, path.still_camera.height) != (width, height):
+            raise InputError(f"expected {path.still_camera.width}x{path.still_camera.height} "
+                             f"frames for the still camera, got {width}x{height}",
+                             argument="size")
+        return path.still_camera
     if path.metres_per_pixel is None:
         path = path.fitted(p, height)
     azimuth, elevation, zoom = path.viewpoint(frame, int(frames_total))

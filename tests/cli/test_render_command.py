@@ -165,3 +165,39 @@ def test_skeleton_corrections_in_the_project_apply_from_their_frame(project, tmp
     same = [np.array_equal(iio.imread(outs["plain"] / "frames" / f),
                            iio.imread(outs["edited"] / "frames" / f)) for f in frames]
     assert same == [True, True, False, False]
+
+
+@pytest.mark.parametrize("view", ["front", "side"])
+def test_sheet_pose_lies_over_the_drawn_view(project, tmp_path, capsys, view):
+    """--pose sheet: the view's registered pose through its own camera, the view's box in
+    size; its silhouette covers the drawn one (the strokes along the outline stick out by
+    half their width: 0.95 on the bundled example's front, the mesh alone 0.99)."""
+    import imageio.v3 as iio
+    import numpy as np
+
+    from sheetanim.io.project_file import load_project
+
+    folder, _ = project
+    out = tmp_path / view
+    assert main(["render", str(folder), "--pose", "sheet", "--camera", view, "--out", str(out),
+                 "--layers", "--size", "64", "--no-progress"]) == 0
+    sheet_view = load_project(folder).views[view]
+    frames = sorted((out / "frames").iterdir())
+    assert len(frames) == 1
+    for sub in ("lines", "colour", "details"):
+        assert len(list((out / sub).iterdir())) == 1, sub
+    frame = iio.imread(frames[0])
+    assert frame.shape[:2] == sheet_view.mask.shape  # --size is ignored
+    # Covered: at least half a pixel (the strokes' antialiased rims are not the figure).
+    drawn, ours = sheet_view.mask, frame[..., 3] >= 128
+    iou = np.count_nonzero(drawn & ours) / np.count_nonzero(drawn | ours)
+    assert iou >= 0.95, iou
+
+
+def test_sheet_pose_names_the_views(project, tmp_path, capsys):
+    folder, _ = project
+    assert main(["render", str(folder), "--pose", "sheet", "--camera", "back", "--out",
+                 str(tmp_path / "x")]) == 2
+    assert "--camera" in capsys.readouterr().err
+    assert main(["render", str(folder), "--out", str(tmp_path / "y")]) == 2
+    assert "--motion" in capsys.readouterr().err
