@@ -52,6 +52,8 @@ _FRAME_TIME = re.compile(r"frame\s+time:\s*(\S+)$", re.IGNORECASE)
 _COUNT = re.compile(r"[0-9]{1,9}")
 #: Frame times a motion file can mean (10 kHz to one frame a minute), in seconds.
 FRAME_TIME_RANGE: tuple[float, float] = (1e-4, 60.0)
+#: Longest joint name accepted (name matching looks at every part of a name).
+MAX_NAME_LENGTH = 200
 #: Largest offset or channel value accepted (file units; 1e7 cm is 100 km).
 MAX_VALUE = 1e7
 
@@ -229,7 +231,11 @@ def _block_name(tokens: list[str], source: _Source, keyword: str) -> tuple[str, 
     name_tokens = tokens[1:-1] if opens else tokens[1:]
     if not name_tokens:
         raise source.error(f"expected a joint name after {keyword}")
-    return " ".join(name_tokens), opens
+    name = " ".join(name_tokens)
+    if len(name) > MAX_NAME_LENGTH:
+        raise source.error(f"expected a joint name of at most {MAX_NAME_LENGTH} characters, "
+                           f"found {len(name)}")
+    return name, opens
 
 
 def _parse_channels(tokens: list[str], source: _Source) -> tuple[str, ...]:

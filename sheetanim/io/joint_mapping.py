@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import yaml
 
 from sheetanim.errors import InputError
+from sheetanim.io._documents import parse_json, parse_yaml
 from sheetanim.skeleton import CANONICAL_JOINTS
 
 
@@ -80,18 +81,7 @@ def parse_joint_mapping(text: str, path: str | os.PathLike | None = None) -> Joi
     """
     where = None if path is None else str(path)
     as_json = where is not None and where.lower().endswith(".json")
-    try:
-        if as_json:
-            data = json.loads(text)
-        else:
-            data = yaml.safe_load(text)
-    except json.JSONDecodeError as error:
-        raise InputError(f"not valid JSON: {error.msg}", path=where, line=error.lineno) from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        line = None if mark is None else mark.line + 1
-        problem = getattr(error, "problem", None) or str(error)
-        raise InputError(f"not valid YAML: {problem}", path=where, line=line) from None
+    data = (parse_json if as_json else parse_yaml)(text, where, "joint mapping")
     if data is None:
         data = {}
     if not isinstance(data, dict):

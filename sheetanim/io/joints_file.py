@@ -30,9 +30,9 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from sheetanim.errors import InputError
+from sheetanim.io._documents import parse_json, parse_yaml, read_text
 from sheetanim.io.atomic import atomic_path
 from sheetanim.sheet import (
     REQUIRED_SHEET_JOINTS,
@@ -141,28 +141,16 @@ def read_joints_file(path: str | os.PathLike, *, fix_swaps: bool = False
         Unreadable or malformed file, unknown joint names, required joints missing.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read joints file: {exc}", argument="path", path=path) from None
+    text = read_text(path, "joints file")
     where = str(path)
     if path.suffix.lower() in (".yaml", ".yml"):
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            line = getattr(getattr(exc, "problem_mark", None), "line", None)
-            raise InputError(f"broken YAML: {exc}", argument="path", path=path,
-                             line=None if line is None else line + 1) from None
+        data = parse_yaml(text, path, "joints file")
         if not isinstance(data, dict):
             raise InputError("expected an AnimatedDrawings char_cfg mapping", argument="path",
                              path=path)
         tables = _parse_animated_drawings(data, where)
     else:
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"broken JSON: {exc.msg}", argument="path", path=path,
-                             line=exc.lineno) from None
+        data = parse_json(text, path, "joints file")
         tables = _parse_json(data, where)
     joints = {view: _view_joints(view, table, where) for view, table in tables.items()}
     if "front" not in joints:

@@ -6,18 +6,22 @@ The file is a list of strokes, each an object::
 
 ``points`` (pixels, x right, y down) is required; ``pressure`` (each in [0, 1], default all 1),
 ``width`` (pixels at full pressure, default 2) and ``colour`` (RGBA in [0, 1], default near
-black) are optional. An object ``{"strokes": [...]}`` is read too.
+black) are optional. An object ``{"strokes": [...]}`` is read too. This module owns the
+stroke object: :func:`stroke_record` and :func:`stroke_from_record` are what project files
+(:mod:`sheetanim.io.project_records`) store strokes as.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.io._documents import parse_json, read_text
 from sheetanim.io.atomic import atomic_path
 from sheetanim.strokes import Stroke
 
@@ -39,18 +43,8 @@ def read_strokes_json(path: str | os.PathLike) -> list[Stroke]:
         infinite coordinates, pressures outside [0, 1] or a bad width or colour; the message
         names the stroke's index.
     """
-    try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
-    except OSError as error:
-        raise InputError(f"cannot read the file: {error.strerror}", path=path) from error
-    except UnicodeDecodeError as error:
-        raise InputError("expected UTF-8 JSON text", path=path) from error
-    try:
-        document = json.loads(text, parse_constant=_reject_constant)
-    except ValueError as error:
-        line = getattr(error, "lineno", None)
-        raise InputError(f"expected JSON: {error}", path=path, line=line) from error
+    text = read_text(path, "strokes file")
+    document = parse_json(text, path, "strokes file", parse_constant=_reject_constant)
     if isinstance(document, dict) and "strokes" in document:
         document = document["strokes"]
     if not isinstance(document, list):
@@ -58,23 +52,45 @@ def read_strokes_json(path: str | os.PathLike) -> list[Stroke]:
     return [_stroke(item, n, path) for n, item in enumerate(document)]
 
 
-def _stroke(item: object, index: int, path: str | os.PathLike) -> Stroke:
-    where = f"stroke {index}"
-    if not isinstance(item, dict) or "points" not in item:
-        raise InputError(f"{where}: expected an object with 'points'", path=path)
+def stroke_record(stroke: Stroke) -> dict[str, Any]:
+    """One stroke as its JSON object, coordinates rounded to 1/1000 px."""
+    return {
+        "points": [[round(float(x), 3), round(float(y), 3)] for x, y in stroke.points],
+        "pressure": [round(float(p), 4) for p in stroke.pressure],
+        "width": round(stroke.width, 4),
+        "colour": [round(float(c), 4) for c in stroke.colour],
+    }
+
+
+def stroke_from_record(record: Any, where: str) -> Stroke:
+    """A stroke from its JSON object (:func:`stroke_record`'s, or one written by hand).
+
+    Raises
+    ------
+    InputError
+        A malformed object; the message starts with ``where`` (e.g. ``'stroke 3'``).
+    """
+    if not isinstance(record, Mapping) or "points" not in record:
+        raise InputError(f"{where}: expected an object with 'points'")
     try:
-        points = np.asarray(item["points"], dtype=np.float64)
-        pressure = (np.ones(len(points)) if item.get("pressure") is None
-                    else np.asarray(item["pressure"], dtype=np.float64))
-        width = float(item.get("width", _DEFAULT_WIDTH))
-        colour = np.asarray(item.get("colour", _DEFAULT_COLOUR), dtype=np.float64)
+        points = np.asarray(record["points"], dtype=np.float64)
+        pressure = (np.ones(len(points)) if record.get("pressure") is None
+                    else np.asarray(record["pressure"], dtype=np.float64))
+        width = float(record.get("width", _DEFAULT_WIDTH))
+        colour = np.asarray(record.get("colour", _DEFAULT_COLOUR), dtype=np.float64)
     except (TypeError, ValueError) as error:
-        raise InputError(f"{where}: expected numbers ({error})", path=path) from error
+        raise InputError(f"{where}: expected numbers ({error})") from error
     try:
         return Stroke(points, pressure, width, colour)
     except InputError as error:
-        raise InputError(f"{where}: {error.message}", argument=error.argument,
-                         path=path) from error
+        raise InputError(f"{where}: {error.message}", argument=error.argument) from error
+
+
+def _stroke(item: object, index: int, path: str | os.PathLike) -> Stroke:
+    try:
+        return stroke_from_record(item, f"stroke {index}")
+    except InputError as error:
+        raise InputError(error.message, argument=error.argument, path=path) from error
 
 
 def write_strokes_json(path: str | os.PathLike, strokes: Sequence[Stroke]) -> None:
@@ -84,11 +100,6 @@ def write_strokes_json(path: str | os.PathLike, strokes: Sequence[Stroke]) -> No
         if not isinstance(stroke, Stroke):
             raise InputError(f"expected Stroke objects, item {n} is {type(stroke).__name__}",
                              argument="strokes")
-        document.append({
-            "points": [[round(float(x), 3), round(float(y), 3)] for x, y in stroke.points],
-            "pressure": [round(float(p), 4) for p in stroke.pressure],
-            "width": round(stroke.width, 4),
-            "colour": [round(float(c), 4) for c in stroke.colour],
-        })
+        document.append(stroke_record(stroke))
     with atomic_path(path, suffix=".json") as tmp:
         tmp.write_text(json.dumps(document, separators=(",", ":")) + "\n", encoding="utf-8")

@@ -156,6 +156,7 @@ def _malformed_cases() -> list[tuple[str, str, int, str]]:
         ("superscript frames", good.replace("Frames: 2", "Frames: \u00b2"), 17, "whole number"),
         ("superscript channels", good.replace("CHANNELS 3", "CHANNELS \u00b3"), 9,
          "CHANNELS <count>"),
+        ("long name", good.replace("JOINT Spine", "JOINT " + "S" * 10_000), 6, "at most 200"),
         ("zero frames", good.replace("Frames: 2", "Frames: 0"), 17, "at least 1"),
         ("tiny frame time", good.replace("Frame Time: 0.04", "Frame Time: 1e-320"), 18,
          "between 0.0001 and 60"),

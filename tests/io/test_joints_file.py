@@ -70,7 +70,7 @@ def test_malformed_position_and_broken_json(tmp_path):
     with pytest.raises(InputError, match="pelvis"):
         read_joints_file(path)
     path.write_text('{"front": {\n  "pelvis": [1, 2],\n')
-    with pytest.raises(InputError, match="broken JSON") as info:
+    with pytest.raises(InputError, match="not valid JSON") as info:
         read_joints_file(path)
     assert info.value.line == 3
 

@@ -33,8 +33,8 @@ def test_defaults_and_wrapped_list(tmp_path):
 
 
 @pytest.mark.parametrize("text, needle", [
-    ("", "expected JSON"),
-    ("{", "expected JSON"),
+    ("", "not valid JSON"),
+    ("{", "not valid JSON"),
     ('{"a": 1}', "list of stroke objects"),
     ('[{"pressure": [1]}]', "stroke 0"),
     ('[{"points": [[0, 0]]}]', "stroke 0"),
