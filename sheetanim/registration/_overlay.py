@@ -1,11 +1,19 @@
-"""Pictures that let a person check a registration: silhouette and skeleton over the drawing."""
+"""Pictures that let a person check a registration: silhouette and skeleton over the drawing,
+and the registered mesh's outline in each view."""
 
 from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
 
 import cv2
 import numpy as np
 
+from sheetanim.registration._register import pose_from_record
+from sheetanim.registration._shape_fitting import render_silhouette
 from sheetanim.registration._view_pose import ViewPose
+from sheetanim.render import FrameRenderer
+from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import SheetView, ViewJoints
 
 _LEFT, _RIGHT, _CENTRE = (40, 110, 230), (230, 60, 40), (40, 170, 60)  # RGB
@@ -70,3 +78,54 @@ def registration_overlay(image: np.ndarray, view: SheetView, pose: ViewPose,
                        scale, cv2.LINE_AA)
     x0, y0, x1, y1 = (int(v) for v in view.box)
     return canvas[max(0, y0 - margin):min(h, y1 + margin), max(0, x0 - margin):min(w, x1 + margin)]
+
+
+def _silhouette_outlines(mask: np.ndarray) -> list[np.ndarray]:
+    """Outer boundaries of a silhouette.
+
+    Parameters
+    ----------
+    mask : (H, W) bool
+        Silhouette in source-image pixels.
+
+    Returns
+    -------
+    list of (n, 2) float64
+        Closed polylines (the first point not repeated) through the boundary pixels' centres,
+        source-image coordinates; boundaries of fewer than three points are left out.
+    """
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                   cv2.CHAIN_APPROX_SIMPLE)
+    # Boundary pixels' centres sit at +0.5 in sheet coordinates.
+    return [c.reshape(-1, 2).astype(np.float64) + 0.5 for c in contours if len(c) >= 3]
+
+
+def registered_outlines(mesh: RiggedMesh, record: Mapping[str, Any], renderer: FrameRenderer,
+                        views: Iterable[str] | None = None) -> dict[str, list[np.ndarray]]:
+    """The registered mesh posed as in each view, rendered into the view's image and outlined.
+
+    Parameters
+    ----------
+    mesh : RiggedMesh
+        The registered mesh, rest pose.
+    record : mapping
+        The registration as ``to_record()`` of :func:`register_sheet`'s result stores it
+        (its ``poses`` per view).
+    renderer : FrameRenderer
+        Renders the silhouettes (on the thread that owns its GL context).
+    views : iterable of str, optional
+        Views to outline, default every view the record poses; a view it does not pose is
+        left out.
+
+    Returns
+    -------
+    dict of str to list of (n, 2) float64
+        Per view, the outer boundaries of the rendered silhouette: closed polylines (first
+        point not repeated) through the boundary pixels' centres, source-image pixels;
+        boundaries of fewer than three points left out.
+    """
+    poses = record.get("poses", {})
+    names = poses if views is None else views
+    return {name: _silhouette_outlines(render_silhouette(
+                mesh, pose_from_record(name, poses[name], mesh), renderer))
+            for name in names if poses.get(name) is not None}
