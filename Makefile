@@ -23,7 +23,7 @@ bench: venv
 	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
 
 lint: venv
-	$(BIN)/ruff check sheetanim tests benchmarks
+	$(BIN)/ruff check sheetanim gui tests benchmarks
 
 clean:
 	rm -rf $(VENV) out
