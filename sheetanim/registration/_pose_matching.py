@@ -40,18 +40,24 @@ limits.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.frozen_array import frozen_array
-from sheetanim.motion import world_rotations_from_points
 from sheetanim.registration._pose_refinement import refine_poses
+from sheetanim.registration._segment_posing import (
+    DEPTH_EPS,
+    RIGID_PAIRS,
+    choose_signs,
+    fit_girdles,
+    pose_segments,
+    solve_segments,
+    violation,
+)
 from sheetanim.registration._view_pose import ViewPose
 from sheetanim.sheet import REQUIRED_SHEET_JOINTS, ViewJoints
 from sheetanim.skeleton import CANONICAL_JOINTS, Skeleton, canonical_skeleton
@@ -65,21 +71,9 @@ _LEG_CHAIN = ("hip", "knee", "ankle")
 # Joints whose vertical positions give the figure's height (side/front scale ratio).
 _SPAN_JOINTS = ("head_top", "head", "neck", "chest", "spine", "pelvis", "left_ankle",
                 "right_ankle")
-# Limb chains whose unknown depth signs are searched together, and the sign each segment
-# prefers when the joint limits allow both (+1 forward, 0 none).
-_CHAINS: tuple[tuple[tuple[str, int], ...], ...] = (
-    (("spine", 0), ("chest", 0), ("neck", 0), ("head", 0), ("head_top", 1)),
-    (("left_hip", 0), ("right_hip", 0), ("left_clavicle", 0), ("right_clavicle", 0)),
-    (("left_shoulder", 0), ("left_elbow", 1), ("left_wrist", 1), ("left_hand", 1)),
-    (("right_shoulder", 0), ("right_elbow", 1), ("right_wrist", 1), ("right_hand", 1)),
-    (("left_knee", 1), ("left_ankle", -1), ("left_toe", 1)),
-    (("right_knee", 1), ("right_ankle", -1), ("right_toe", 1)),
-)
 # Without a side view, only a segment drawn shorter than this fraction of the template's
 # (scaled to the drawing) counts as foreshortened: cartoon limbs are often just short.
 _FORESHORTENED = 0.8
-_PREFERENCE_COST = 1e-3   # radians of limit violation one unpreferred sign is worth
-_DEPTH_EPS = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -202,82 +196,6 @@ def _chain_length(skeleton: Skeleton, lengths: np.ndarray) -> float:
     return float(trunk + legs)
 
 
-def _violation(skeleton: Skeleton, local: np.ndarray, joints: list[int]) -> np.ndarray:
-    """(F,) summed radians by which the local rotations (F, J, 3, 3) leave the limits."""
-    flat = local[:, joints].reshape(-1, 3, 3)
-    euler = Rotation.from_matrix(flat).as_euler("XYZ").reshape(len(local), len(joints), 3)
-    lo, hi = skeleton.lower_limits[joints], skeleton.upper_limits[joints]
-    return np.sum(np.maximum(lo - euler, 0) + np.maximum(euler - hi, 0), axis=(1, 2))
-
-
-def _solve(skeleton: Skeleton, directions: np.ndarray, lengths: np.ndarray,
-           present: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Local rotations (F, J, 4), world rotations and positions (F, J, 3) of posed joints.
-
-    ``directions`` (F, J, 3) are unit parent -> joint directions, ``lengths`` (J,) metres;
-    joints not ``present`` (J,) keep their parent's frame.
-    """
-    frames = len(directions)
-    n = len(skeleton)
-    pos = np.zeros((frames, n, 3))
-    for j in range(1, n):
-        pos[:, j] = pos[:, skeleton.parents[j]] + lengths[j] * directions[:, j]
-    points = {skeleton.names[j]: pos[:, j] for j in range(n) if present[j]}
-
-    def unit(v: np.ndarray) -> np.ndarray:
-        return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
-
-    hips = unit(points["left_hip"] - points["right_hip"])
-    shoulders = unit(points["left_shoulder"] - points["right_shoulder"])
-    lateral = {"pelvis": hips, "spine": unit(hips + shoulders), "chest": shoulders,
-               "neck": shoulders, "head": shoulders}
-    world = world_rotations_from_points(skeleton, points, lateral, frames)
-    local = world.copy()
-    for j in range(1, n):
-        local[:, j] = np.swapaxes(world[:, skeleton.parents[j]], -1, -2) @ world[:, j]
-    quats = Rotation.from_matrix(local.reshape(-1, 3, 3)).as_quat().reshape(frames, n, 4)
-    return quats, local, pos
-
-
-_RIGID_PAIRS = tuple((CANONICAL_JOINTS.index(f"left_{p}"), CANONICAL_JOINTS.index(f"right_{p}"))
-                     for p in ("hip", "clavicle"))
-
-
-def _choose_signs(skeleton: Skeleton, planar: np.ndarray, depth: np.ndarray,
-                  free: np.ndarray, lengths: np.ndarray, present: np.ndarray) -> np.ndarray:
-    """Depths (J,) with the sign of each ``free`` one chosen by the joint limits.
-
-    ``planar`` (J, 2) holds each segment's x, y; ``depth`` (J,) its z, magnitude only where
-    ``free``. Chains are searched one after another, every sign combination at once.
-    """
-    depth = depth.copy()
-    for chain in _CHAINS:
-        idx = [skeleton.index(n) for n, _ in chain]
-        prefer = dict(chain)
-        open_ = [j for j in idx if free[j] and abs(depth[j]) > _DEPTH_EPS]
-        if not open_:
-            continue
-        combos = np.array(list(itertools.product((1.0, -1.0), repeat=len(open_))))
-        for a, b in _RIGID_PAIRS:
-            if a in open_ and b in open_:
-                # Both ends of a rigid pelvis or shoulder girdle: opposite depths (a turn).
-                ia, ib = open_.index(a), open_.index(b)
-                combos = combos[combos[:, ia] != combos[:, ib]]
-        dz = np.repeat(depth[None], len(combos), axis=0)
-        dz[:, open_] = np.abs(depth[open_]) * combos
-        dirs = np.concatenate([np.repeat(planar[None], len(combos), 0), dz[..., None]], -1)
-        dirs /= np.maximum(np.linalg.norm(dirs, axis=-1, keepdims=True), 1e-12)
-        _, local, _ = _solve(skeleton, dirs, lengths, present)
-        judged = sorted({int(skeleton.parents[j]) for j in idx} | set(idx))
-        cost = _violation(skeleton, local, judged)
-        for k, j in enumerate(open_):
-            want = prefer[skeleton.names[j]]
-            if want:
-                cost += _PREFERENCE_COST * (combos[:, k] != want)
-        depth[open_] = dz[int(np.argmin(cost)), open_]
-    return depth
-
-
 def _fit_camera(positions: np.ndarray, pixels: np.ndarray, azimuth: float,
                 size: tuple[int, int]) -> Camera:
     """Orthographic camera at ``azimuth`` whose projection of ``positions`` (J, 3) best meets
@@ -313,48 +231,6 @@ def _bone_disagreement(skeleton: Skeleton, segment: np.ndarray) -> np.ndarray:
             p = skeleton.parents[j]
             out[p] = max(out[p], segment[j])
     return out
-
-
-def _fit_girdles(skeleton: Skeleton, planar: np.ndarray, depth: np.ndarray,
-                 lengths: np.ndarray, present: np.ndarray) -> np.ndarray:
-    """(J, 3) parent -> joint segments (metres) the rig can hold exactly.
-
-    The pelvis and chest are rigid: the rig puts the hips and clavicles where the template's
-    offsets say, which is rarely where a drawing puts them (AnimatedDrawings' hip joint is the
-    hips' midpoint, the template's pelvis sits above it). The pelvis moves so the rig's hip
-    centre meets the drawn one, the hips and clavicles stay where the rig puts them, and the
-    segments to their children (thighs, upper-arm chains' first bones) and to the spine take
-    up the difference, so every other drawn joint is met.
-    """
-    dirs = np.concatenate([planar, depth[:, None]], axis=1)
-    dirs /= np.maximum(np.linalg.norm(dirs, axis=1, keepdims=True), 1e-12)
-    dirs[~present] = 0.0
-    quats, _, walked = _solve(skeleton, dirs[None], lengths, present)
-    walked = walked[0]
-    _, rig = skeleton.forward_kinematics(quats[0], walked[0])
-    hips = [skeleton.index("left_hip"), skeleton.index("right_hip")]
-    girdle = hips + [skeleton.index("left_clavicle"), skeleton.index("right_clavicle")]
-    target = walked.copy()
-    shift = walked[hips].mean(axis=0) - rig[hips].mean(axis=0)
-    target[0] += shift
-    target[hips] = rig[hips] + shift
-    target[girdle[2:]] = rig[girdle[2:]]
-    segments = np.zeros_like(target)
-    segments[1:] = target[1:] - target[skeleton.parents[1:]]
-    segments[~present] = 0.0
-    return segments
-
-
-def _pose_segments(skeleton: Skeleton, segments: np.ndarray,
-                   present: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rotations (J, 4) and root (3,) posing ``skeleton`` along ``segments`` (J, 3)."""
-    lengths = np.linalg.norm(segments, axis=1)
-    dirs = segments / np.maximum(lengths, 1e-12)[:, None]
-    quats, _, _ = _solve(skeleton, dirs[None], lengths, present)
-    # Stand the figure with its lowest joint where the rest pose's lowest joint is.
-    _, fk = skeleton.forward_kinematics(quats[0], np.zeros(3))
-    root = np.array([0.0, skeleton.rest_positions[:, 1].min() - fk[:, 1].min(), 0.0])
-    return quats[0], root
 
 
 def match_pose(front: ViewJoints, side: ViewJoints | None = None, *,
@@ -400,8 +276,97 @@ def match_pose(front: ViewJoints, side: ViewJoints | None = None, *,
     sizes = {"front": _image_size(image_sizes, "front")}
     if spx is not None:
         sizes["side"] = _image_size(image_sizes, "side")
-    n = len(skeleton)
-    notes: list[str] = []
+    drawn = _front_drawing(skeleton, fpx)
+    if spx is None:
+        cues = _front_only_cues(skeleton, drawn)
+    else:
+        cues = _side_cues(skeleton, drawn, spx, side_azimuth_deg, disagreement_threshold)
+    template = np.linalg.norm(skeleton.offsets, axis=1)
+    lengths_px = np.where(drawn.present, cues.lengths_px, drawn.k2d * template)
+    lengths_px[0] = 0.0
+    k = _chain_length(skeleton, lengths_px) / _chain_length(skeleton, template)
+    bone_scale = _bone_scale(lengths_px / k, template, np.ones(len(skeleton)))
+    segments, lengths_m = _segments_3d(skeleton, drawn, cues, lengths_px, k, bone_scale)
+    bone_scale = _bone_scale(lengths_m, template, bone_scale)
+    shaped = skeleton.with_bone_scale(bone_scale)
+    views = _view_poses(shaped, drawn, cues, spx, segments, (lengths_m, k), sizes)
+    if refine:
+        views, bone_scale = _refined(skeleton, bone_scale, views,
+                                     {"front": fpx, "side": spx}, cues.separate)
+    return PoseMatch(views=views, separate_poses=cues.separate,
+                     bone_disagreement=frozen_array(cues.disagreement),
+                     bone_scale=frozen_array(bone_scale),
+                     warnings=cues.notes)
+
+
+@dataclass(frozen=True, eq=False)
+class _FrontDrawing:
+    """What the front view's joints give before any depth, per joint ``J`` of the skeleton.
+
+    Parameters
+    ----------
+    pixels : (J, 2) float64
+        Front-view joints, pixels; NaN rows for joints not drawn.
+    present : (J,) bool
+        The joint is drawn.
+    planar : (J, 2) float64
+        Drawn offset of each joint from its parent, pixels (0 where either is not drawn).
+    lengths : (J,) float64
+        Drawn length of each offset, pixels.
+    height_px : float
+        Figure height (:data:`_SPAN_JOINTS`' rows), pixels.
+    k2d : float
+        Front pixels per template metre, from the 2D chain (a lower bound: bones foreshorten).
+    mirror : (J,) int64
+        Each joint's left/right counterpart (itself on the midline).
+    """
+
+    pixels: np.ndarray
+    present: np.ndarray
+    planar: np.ndarray
+    lengths: np.ndarray
+    height_px: float
+    k2d: float
+    mirror: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class _DepthCues:
+    """What the side view (or, without one, the template) says about each offset's depth.
+
+    Parameters
+    ----------
+    lengths_px : (J,) float64
+        Each offset's length in front pixels as the views suggest (drawn joints only).
+    depth : (J,) float64
+        Depth of each offset, front pixels, where the side view agrees; 0 elsewhere.
+    free : (J,) bool
+        Drawn non-root offsets whose depth no view gives (magnitude from the length, sign
+        from the joint limits).
+    disagreement : (J,) float64
+        As :attr:`PoseMatch.bone_disagreement`.
+    separate : bool
+        The side view is drawn in another pose.
+    zsign : int
+        Sign of depth in the side view's columns (-1: azimuth 90, +1: -90, 0: no side view).
+    side_planar : (J, 2) float64 or None
+        The side view's (y, z) of each offset in front pixels.
+    notes : tuple of str
+        Warnings for :attr:`PoseMatch.warnings`.
+    """
+
+    lengths_px: np.ndarray
+    depth: np.ndarray
+    free: np.ndarray
+    disagreement: np.ndarray
+    separate: bool
+    zsign: int
+    side_planar: np.ndarray | None
+    notes: tuple[str, ...]
+
+
+def _front_drawing(skeleton: Skeleton, fpx: np.ndarray) -> _FrontDrawing:
+    """The front view's offsets, figure height and scale (InputError when it is flat)."""
     present = ~np.isnan(fpx[:, 0])
     planar = np.nan_to_num(_segments(skeleton, fpx))
     flen = np.linalg.norm(planar, axis=1)
@@ -410,79 +375,105 @@ def match_pose(front: ViewJoints, side: ViewJoints | None = None, *,
     height_px = float(np.ptp(fpx[span, 1]))
     if height_px <= 0:
         raise InputError("the front joints have no height", argument="front")
-
-    # Front pixels per template metre, from the 2D chain (a lower bound: bones foreshorten).
     k2d = _chain_length(skeleton, flen) / _chain_length(skeleton, template)
     mirror = np.array([skeleton.index(nm.replace("left_", "right_")) if nm.startswith("left_")
                        else skeleton.index(nm.replace("right_", "left_"))
                        if nm.startswith("right_") else j for j, nm in enumerate(skeleton.names)])
-    # Without a side view a segment is as long as the template's (scaled) or its mirror
-    # image's drawing, whichever is longer; the rest of its length is depth.
-    guess = np.maximum.reduce([_FORESHORTENED * k2d * template, flen, flen[mirror]])
-    # Hips and clavicles hang off rigid girdles whose turn the front cannot show: no depth.
-    girdle = [j for pair in _RIGID_PAIRS for j in pair]
-    guess[girdle] = np.maximum(flen, flen[mirror])[girdle]
+    return _FrontDrawing(fpx, present, planar, flen, height_px, k2d, mirror)
 
-    disagreement = np.zeros(n)
-    depth = np.zeros(n)
-    free = present.copy()
+
+def _free_offsets(drawn: _FrontDrawing) -> np.ndarray:
+    free = drawn.present.copy()
     free[0] = False
-    side_planar = None
-    separate = False
-    zsign = 0
-    if spx is not None:
-        ratio = _scale_ratio(fpx, spx)
-        zsign, how = _side_sign(fpx, spx, side_azimuth_deg)
-        sseg = _segments(skeleton, spx) / ratio
-        both = present & ~np.isnan(spx[:, 0])
-        both[1:] &= both[skeleton.parents[1:]]
-        seg_dis = np.where(both, np.abs(np.nan_to_num(sseg[:, 1]) - planar[:, 1]) / height_px,
-                           np.nan)
-        seg_dis[0] = np.nan
-        agree = both & (np.nan_to_num(seg_dis, nan=np.inf) <= disagreement_threshold)
-        disagreement = _bone_disagreement(skeleton, seg_dis)
-        separate = bool(np.any(both[1:] & ~agree[1:]))
-        if zsign == 0:
-            # Facing unknown: take the side whose depths break fewer joint limits.
-            costs = []
-            for sign in (-1, 1):
-                dz = np.where(both, sign * np.nan_to_num(sseg[:, 0]), 0.0)
-                dirs = np.concatenate([planar, dz[:, None]], 1)[None]
-                dirs /= np.maximum(np.linalg.norm(dirs, axis=-1, keepdims=True), 1e-12)
-                _, local, _ = _solve(skeleton, dirs, np.maximum(flen, 1.0), present)
-                costs.append(_violation(skeleton, local, list(range(n)))[0])
-            zsign = -1 if costs[0] <= costs[1] else 1
-        notes.append(f"side view azimuth {90 if zsign < 0 else -90} ({how})")
-        side_dz = zsign * np.nan_to_num(sseg[:, 0])
-        side_planar = np.column_stack([np.nan_to_num(sseg[:, 1]), side_dz])  # (y, z)
-        depth = np.where(agree, side_dz, 0.0)
-        free &= ~agree
-        side2d = np.linalg.norm(side_planar, axis=1)
-        measured = np.sqrt(flen ** 2 + depth ** 2)
-        partner = np.where(agree[mirror], measured[mirror], 0.0)
-        guess = np.where(agree, measured, np.maximum.reduce([flen, np.where(both, side2d, 0),
-                                                             partner]))
-        if separate:
-            bad = [skeleton.names[j] for j in range(1, n) if both[j] and not agree[j]]
-            notes.append("the side view is drawn in another pose (segments into "
-                         f"{', '.join(bad)} disagree); each view is posed on its own")
-    else:
-        notes.append("front view only: depths from the template's bone lengths and the joint "
-                     "limits")
-    lengths_px = np.where(present, guess, k2d * template)
-    lengths_px[0] = 0.0
-    k = _chain_length(skeleton, lengths_px) / _chain_length(skeleton, template)
-    bone_scale = np.ones(n)
-    nonzero = template > 1e-9
-    bone_scale[nonzero] = np.maximum(lengths_px[nonzero] / k, 1e-6) / template[nonzero]
-    bone_scale[0] = 1.0
-    shaped = skeleton.with_bone_scale(bone_scale)
+    return free
 
-    magnitude = np.sqrt(np.maximum(lengths_px ** 2 - flen ** 2, 0.0))
-    depth = np.where(free, magnitude, depth)
-    depth = _choose_signs(shaped, planar, depth, free, lengths_px, present)
+
+def _front_only_cues(skeleton: Skeleton, drawn: _FrontDrawing) -> _DepthCues:
+    """Lengths without a side view: the template's (scaled) or the longer drawing of either
+    side of the body; the rest of the length is depth."""
+    flen, mirror = drawn.lengths, drawn.mirror
+    template = np.linalg.norm(skeleton.offsets, axis=1)
+    guess = np.maximum.reduce([_FORESHORTENED * drawn.k2d * template, flen, flen[mirror]])
+    # Hips and clavicles hang off rigid girdles whose turn the front cannot show: no depth.
+    girdle = [j for pair in RIGID_PAIRS for j in pair]
+    guess[girdle] = np.maximum(flen, flen[mirror])[girdle]
+    n = len(skeleton)
+    return _DepthCues(guess, np.zeros(n), _free_offsets(drawn), np.zeros(n), False, 0, None,
+                      ("front view only: depths from the template's bone lengths and the "
+                       "joint limits",))
+
+
+def _side_cues(skeleton: Skeleton, drawn: _FrontDrawing, spx: np.ndarray,
+               side_azimuth_deg: float | None, threshold: float) -> _DepthCues:
+    """Depths and lengths from the side view where its segments agree with the front's."""
+    n, present, planar, flen = len(skeleton), drawn.present, drawn.planar, drawn.lengths
+    notes = []
+    ratio = _scale_ratio(drawn.pixels, spx)
+    zsign, how = _side_sign(drawn.pixels, spx, side_azimuth_deg)
+    sseg = _segments(skeleton, spx) / ratio
+    both = present & ~np.isnan(spx[:, 0])
+    both[1:] &= both[skeleton.parents[1:]]
+    seg_dis = np.where(both, np.abs(np.nan_to_num(sseg[:, 1]) - planar[:, 1]) / drawn.height_px,
+                       np.nan)
+    seg_dis[0] = np.nan
+    agree = both & (np.nan_to_num(seg_dis, nan=np.inf) <= threshold)
+    disagreement = _bone_disagreement(skeleton, seg_dis)
+    separate = bool(np.any(both[1:] & ~agree[1:]))
+    if zsign == 0:
+        zsign = _facing_by_limits(skeleton, drawn, sseg, both)
+    notes.append(f"side view azimuth {90 if zsign < 0 else -90} ({how})")
+    side_dz = zsign * np.nan_to_num(sseg[:, 0])
+    side_planar = np.column_stack([np.nan_to_num(sseg[:, 1]), side_dz])  # (y, z)
+    depth = np.where(agree, side_dz, 0.0)
+    side2d = np.linalg.norm(side_planar, axis=1)
+    measured = np.sqrt(flen ** 2 + depth ** 2)
+    partner = np.where(agree[drawn.mirror], measured[drawn.mirror], 0.0)
+    guess = np.where(agree, measured, np.maximum.reduce([flen, np.where(both, side2d, 0),
+                                                         partner]))
+    if separate:
+        bad = [skeleton.names[j] for j in range(1, n) if both[j] and not agree[j]]
+        notes.append("the side view is drawn in another pose (segments into "
+                     f"{', '.join(bad)} disagree); each view is posed on its own")
+    return _DepthCues(guess, depth, _free_offsets(drawn) & ~agree, disagreement, separate,
+                      zsign, side_planar, tuple(notes))
+
+
+def _facing_by_limits(skeleton: Skeleton, drawn: _FrontDrawing, sseg: np.ndarray,
+                      both: np.ndarray) -> int:
+    """Facing unknown: the depth sign whose pose breaks fewer joint limits."""
+    costs = []
+    for sign in (-1, 1):
+        dz = np.where(both, sign * np.nan_to_num(sseg[:, 0]), 0.0)
+        dirs = np.concatenate([drawn.planar, dz[:, None]], 1)[None]
+        dirs /= np.maximum(np.linalg.norm(dirs, axis=-1, keepdims=True), 1e-12)
+        _, local, _ = solve_segments(skeleton, dirs, np.maximum(drawn.lengths, 1.0), drawn.present)
+        costs.append(violation(skeleton, local, list(range(len(skeleton))))[0])
+    return -1 if costs[0] <= costs[1] else 1
+
+
+def _bone_scale(lengths_m: np.ndarray, template: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """``base`` with each non-zero offset's scale set to its length over the template's."""
+    out = base.copy()
+    nonzero = template > 1e-9
+    out[nonzero] = np.maximum(lengths_m[nonzero], 1e-6) / template[nonzero]
+    out[0] = 1.0
+    return out
+
+
+def _segments_3d(skeleton: Skeleton, drawn: _FrontDrawing, cues: _DepthCues,
+                 lengths_px: np.ndarray, k: float, bone_scale: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(J, 3) offsets in metres with their depths' signs chosen and the girdles fitted, and
+    (J,) their lengths (the suggested ones for joints not drawn)."""
+    present, planar = drawn.present, drawn.planar
+    template = np.linalg.norm(skeleton.offsets, axis=1)
+    shaped = skeleton.with_bone_scale(bone_scale)
+    magnitude = np.sqrt(np.maximum(lengths_px ** 2 - drawn.lengths ** 2, 0.0))
+    depth = np.where(cues.free, magnitude, cues.depth)
+    depth = choose_signs(shaped, planar, depth, cues.free, lengths_px, present)
     walk_px = lengths_px.copy()
-    for a, b in _RIGID_PAIRS[:1]:
+    lengths_px = lengths_px.copy()
+    for a, b in RIGID_PAIRS[:1]:
         # The rig's pelvis is as wide as the drawn one (its hip offsets also drop or rise;
         # not so the clavicles, whose offsets mostly rise).
         if present[a] and present[b]:
@@ -490,48 +481,52 @@ def match_pose(front: ViewJoints, side: ViewJoints | None = None, *,
             for j in (a, b):
                 lengths_px[j] = 0.5 * across * template[j] / max(abs(skeleton.offsets[j, 0]),
                                                                  1e-9)
-    girdle_scale = bone_scale.copy()
-    girdle_scale[nonzero] = np.maximum(lengths_px[nonzero] / k, 1e-6) / template[nonzero]
-    girdle_scale[0] = 1.0
-    shaped = skeleton.with_bone_scale(girdle_scale)
-    segments = _fit_girdles(shaped, planar, depth, walk_px / k, present)
+    shaped = skeleton.with_bone_scale(_bone_scale(lengths_px / k, template, bone_scale))
+    segments = fit_girdles(shaped, planar, depth, walk_px / k, present)
     lengths_m = np.linalg.norm(segments, axis=1)
     lengths_m[~present] = (lengths_px / k)[~present]
+    return segments, lengths_m
+
+
+def _view_poses(shaped: Skeleton, drawn: _FrontDrawing, cues: _DepthCues,
+                spx: np.ndarray | None, segments: np.ndarray,
+                lengths: tuple[np.ndarray, float],
+                sizes: dict[str, tuple[int, int]]) -> dict[str, ViewPose]:
+    """The analytic front pose and, with a side view, the side's (its own when drawn in
+    another pose), each with its fitted camera; ``lengths`` are the (J,) offsets' lengths
+    in metres and the front pixels per metre."""
+    rot, root = pose_segments(shaped, segments, drawn.present)
+    views = {"front": ViewPose("front", shaped, rot, root,
+                               _camera(shaped, rot, root, drawn.pixels, 0.0, sizes["front"]))}
+    if spx is None:
+        return views
+    if cues.separate:
+        s_rot, s_root = _side_pose(shaped, drawn, cues, spx, *lengths)
+    else:
+        s_rot, s_root = rot, root
+    azimuth = 90.0 if cues.zsign < 0 else -90.0
+    views["side"] = ViewPose("side", shaped, s_rot, s_root,
+                             _camera(shaped, s_rot, s_root, spx, azimuth, sizes["side"]))
+    return views
+
+
+def _side_pose(shaped: Skeleton, drawn: _FrontDrawing, cues: _DepthCues, spx: np.ndarray,
+               lengths_m: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rotations and root of a side view drawn in another pose."""
+    planar, side_planar = drawn.planar, cues.side_planar
     lengths_px = lengths_m * k
-    bone_scale[nonzero] = np.maximum(lengths_m[nonzero], 1e-6) / template[nonzero]
-    bone_scale[0] = 1.0
-    shaped = skeleton.with_bone_scale(bone_scale)
-    rot, root = _pose_segments(shaped, segments, present)
-    views = {}
-    front_pose = ViewPose("front", shaped, rot, root, _camera(shaped, rot, root, fpx, 0.0,
-                                                              sizes["front"]))
-    views["front"] = front_pose
-    if spx is not None:
-        azimuth = 90.0 if zsign < 0 else -90.0
-        if separate:
-            side_present = present & ~np.isnan(spx[:, 0])
-            lateral_mag = np.sqrt(np.maximum(lengths_px ** 2 - side_planar[:, 0] ** 2
-                                             - side_planar[:, 1] ** 2, 0.0))
-            sign_x = np.where(np.abs(planar[:, 0]) > _DEPTH_EPS, np.sign(planar[:, 0]),
-                              np.sign(shaped.offsets[:, 0]))
-            # The side's own heights and depths, the length the drawing gives, and the rest
-            # across (so agreeing segments keep the front's x).
-            lateral_x = sign_x * lateral_mag
-            s_planar = np.column_stack([lateral_x, side_planar[:, 0]])
-            s_dirs = np.column_stack([s_planar, side_planar[:, 1]])
-            s_dirs /= np.maximum(np.linalg.norm(s_dirs, axis=1, keepdims=True), 1e-12)
-            s_rot, s_root = _pose_segments(shaped, s_dirs * lengths_m[:, None], side_present)
-        else:
-            s_rot, s_root = rot, root
-        views["side"] = ViewPose("side", shaped, s_rot, s_root,
-                                 _camera(shaped, s_rot, s_root, spx, azimuth, sizes["side"]))
-    if refine:
-        views, bone_scale = _refined(skeleton, bone_scale, views,
-                                     {"front": fpx, "side": spx}, separate)
-    return PoseMatch(views=views, separate_poses=separate,
-                     bone_disagreement=frozen_array(disagreement),
-                     bone_scale=frozen_array(bone_scale),
-                     warnings=tuple(notes))
+    side_present = drawn.present & ~np.isnan(spx[:, 0])
+    lateral_mag = np.sqrt(np.maximum(lengths_px ** 2 - side_planar[:, 0] ** 2
+                                     - side_planar[:, 1] ** 2, 0.0))
+    sign_x = np.where(np.abs(planar[:, 0]) > DEPTH_EPS, np.sign(planar[:, 0]),
+                      np.sign(shaped.offsets[:, 0]))
+    # The side's own heights and depths, the length the drawing gives, and the rest
+    # across (so agreeing segments keep the front's x).
+    lateral_x = sign_x * lateral_mag
+    s_planar = np.column_stack([lateral_x, side_planar[:, 0]])
+    s_dirs = np.column_stack([s_planar, side_planar[:, 1]])
+    s_dirs /= np.maximum(np.linalg.norm(s_dirs, axis=1, keepdims=True), 1e-12)
+    return pose_segments(shaped, s_dirs * lengths_m[:, None], side_present)
 
 
 def _refined(template: Skeleton, bone_scale: np.ndarray, views: dict[str, ViewPose],

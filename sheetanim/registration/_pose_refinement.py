@@ -140,124 +140,179 @@ def refine_poses(template: Skeleton, bone_scale: np.ndarray, views: Mapping[str,
         raise InputError(f"expected ({n},) positive bone scales", argument="bone_scale")
     px = {v: array_of_shape(pixels[v], (n, 2), f"pixels[{v!r}]", what="joint pixels")
           for v in names}
-    parents = template.parents
-    rotated = np.array([j for j in range(n) if template.children[j]])  # leaves move nothing
-    girdle = np.array([template.index(nm) for nm in GIRDLE_JOINTS])
-    scaled = np.array([j for j in range(1, n) if np.linalg.norm(template.offsets[j]) > 1e-9
-                       and j not in girdle])
-    poses = [names[0]] if shared_pose else names
-    pose_of = {v: (0 if shared_pose else names.index(v)) for v in names}
-    base_rot = [Rotation.from_quat(views[p].rotations).as_matrix() for p in poses]
-    base_root = [np.asarray(views[p].root_position, dtype=np.float64) for p in poses]
-    lo, hi = SCALE_BOUNDS
-    start_scale = np.clip(scale0[scaled], lo * 1.0001, hi * 0.9999)
-    start_girdle = (template.offsets[girdle] * scale0[girdle, None]).ravel()
-    nr, ns, ng = len(rotated), len(scaled), 3 * len(girdle)
-    per_pose = 3 * nr + 3
-    x0 = np.concatenate([np.log(start_scale), start_girdle] + [np.zeros(per_pose)] * len(poses))
-    mirror = _mirror(template)[scaled]
-    pair = np.array([k for k in range(ns) if mirror[k] > scaled[k]], dtype=np.int64)
-    pair_other = np.searchsorted(scaled, mirror[pair])
-    flip = np.array([-1.0, 1.0, 1.0])
-    height = {v: max(float(np.nanmax(px[v][:, 1]) - np.nanmin(px[v][:, 1])), 1.0)
-              for v in names}
-    placed = {v: ~np.isnan(px[v][:, 0]) for v in names}
-    affine = {}
+    problem = _Problem(template, scale0, views, px, shared_pose)
+    result = _solve(problem, max_evaluations)
+    cost_before = 0.5 * float(np.sum(problem.residuals(problem.x0[None])[0] ** 2))
+    skeleton, refined_scale = _refined_skeleton(template, problem.offsets(result.x[None])[0])
+    rotations, roots = {}, {}
     for v in names:
-        cam = views[v].camera
-        origin = cam.project(np.zeros((1, 3)))[0]
-        affine[v] = ((cam.project(np.eye(3)) - origin).T, origin)
-    limit_lo, limit_hi = template.lower_limits[rotated], template.upper_limits[rotated]
-    template_offsets = template.offsets
-    # World directions each pose's views do not see (a front view sees x and y).
-    unseen = []
-    for k in range(len(poses)):
-        seen = [views[v].camera.pose[:3, :2].T for v in names if pose_of[v] == k]
-        basis = np.linalg.svd(np.vstack(seen))[2]
-        rank = int(np.sum(np.linalg.svd(np.vstack(seen), compute_uv=False) > 1e-6))
-        unseen.append(basis[rank:])
-    start_positions = [views[p].joint_positions for p in poses]
-    depth_prior = _DEPTH_PRIOR[0] if len(names) == 1 else _DEPTH_PRIOR[1]
+        rotations[v], roots[v] = problem.pose(result.x, problem.pose_of[v])
+    return RefinedPoses(skeleton, refined_scale, rotations, roots, cost_before,
+                        float(result.cost))
 
-    def offsets_of(x: np.ndarray) -> np.ndarray:
+
+class _Problem:
+    """The least squares of :func:`refine_poses`: parameters, their start and residuals.
+
+    A parameter vector holds the log scales of the scaled offsets (``ns``), the girdle
+    offsets (``ng``, 3 per girdle joint), then per pose the rotation vectors composed after
+    the analytic rotations of the joints that move a child (``3 nr``) and the root's shift
+    (3).
+    """
+
+    def __init__(self, template: Skeleton, scale0: np.ndarray, views: Mapping[str, ViewPose],
+                 px: dict[str, np.ndarray], shared_pose: bool) -> None:
+        names = list(views)
+        n = len(template)
+        self.n, self.names, self.px, self.parents = n, names, px, template.parents
+        self.template_offsets = template.offsets
+        # Leaves move nothing: no rotation parameters.
+        self.rotated = np.array([j for j in range(n) if template.children[j]])
+        self.girdle = np.array([template.index(nm) for nm in GIRDLE_JOINTS])
+        self.scaled = np.array([j for j in range(1, n)
+                                if np.linalg.norm(template.offsets[j]) > 1e-9
+                                and j not in self.girdle])
+        self.poses = [names[0]] if shared_pose else names
+        self.pose_of = {v: (0 if shared_pose else names.index(v)) for v in names}
+        self.base_rot = [Rotation.from_quat(views[p].rotations).as_matrix() for p in self.poses]
+        self.base_root = [np.asarray(views[p].root_position, dtype=np.float64)
+                          for p in self.poses]
+        lo, hi = SCALE_BOUNDS
+        self.start_scale = np.clip(scale0[self.scaled], lo * 1.0001, hi * 0.9999)
+        self.start_girdle = (template.offsets[self.girdle] * scale0[self.girdle, None]).ravel()
+        self.nr, self.ns, self.ng = len(self.rotated), len(self.scaled), 3 * len(self.girdle)
+        self.per_pose = 3 * self.nr + 3
+        self.x0 = np.concatenate([np.log(self.start_scale), self.start_girdle]
+                                 + [np.zeros(self.per_pose)] * len(self.poses))
+        mirror = _mirror(template)[self.scaled]
+        self.pair = np.array([k for k in range(self.ns) if mirror[k] > self.scaled[k]],
+                             dtype=np.int64)
+        self.pair_other = np.searchsorted(self.scaled, mirror[self.pair])
+        self.height = {v: max(float(np.nanmax(px[v][:, 1]) - np.nanmin(px[v][:, 1])), 1.0)
+                       for v in names}
+        self.placed = {v: ~np.isnan(px[v][:, 0]) for v in names}
+        self.affine = {v: _affine(views[v].camera) for v in names}
+        self.limit_lo = template.lower_limits[self.rotated]
+        self.limit_hi = template.upper_limits[self.rotated]
+        self.unseen = [_unseen_directions([views[v].camera for v in names
+                                           if self.pose_of[v] == k])
+                       for k in range(len(self.poses))]
+        self.start_positions = [views[p].joint_positions for p in self.poses]
+        self.depth_prior = _DEPTH_PRIOR[0] if len(names) == 1 else _DEPTH_PRIOR[1]
+
+    def offsets(self, x: np.ndarray) -> np.ndarray:
         """(P, J, 3) offsets (root zero) of parameter vectors (P, N)."""
-        scale = np.ones((len(x), n))
-        scale[:, scaled] = np.exp(x[:, :ns])
-        offsets = template_offsets[None] * scale[..., None]
+        ns, ng = self.ns, self.ng
+        scale = np.ones((len(x), self.n))
+        scale[:, self.scaled] = np.exp(x[:, :ns])
+        offsets = self.template_offsets[None] * scale[..., None]
         offsets[:, 0] = 0.0
-        offsets[:, girdle] = x[:, ns:ns + ng].reshape(len(x), -1, 3)
+        offsets[:, self.girdle] = x[:, ns:ns + ng].reshape(len(x), -1, 3)
         return offsets
 
-    def residuals(x: np.ndarray) -> np.ndarray:
+    def _chunk(self, x: np.ndarray, k: int) -> np.ndarray:
+        """Pose ``k``'s parameters of parameter vectors ``x`` (..., N)."""
+        start = self.ns + self.ng + k * self.per_pose
+        return x[..., start:start + self.per_pose]
+
+    def _pose_residuals(self, x: np.ndarray, k: int, offsets: np.ndarray, out: list
+                        ) -> np.ndarray:
+        """Append pose ``k``'s limit and prior residuals to ``out``; its (P, J, 3) joints."""
+        count, n, nr, rotated = len(x), self.n, self.nr, self.rotated
+        chunk = self._chunk(x, k)
+        delta = chunk[:, :3 * nr].reshape(-1, 3)
+        local = np.broadcast_to(self.base_rot[k], (count, n, 3, 3)).copy()
+        local[:, rotated] = local[:, rotated] @ Rotation.from_rotvec(delta).as_matrix(
+            ).reshape(count, nr, 3, 3)
+        positions = _batched_positions(self.parents, offsets, local,
+                                       self.base_root[k][None] + chunk[:, 3 * nr:])
+        euler = Rotation.from_matrix(local[:, rotated].reshape(-1, 3, 3)).as_euler(
+            "XYZ").reshape(count, nr, 3)
+        out.append(_LIMIT_WEIGHT * (np.maximum(self.limit_lo - euler, 0.0)
+                                    + np.maximum(euler - self.limit_hi, 0.0)).reshape(count, -1))
+        out.append(_ROTATION_PRIOR * chunk[:, :3 * nr])
+        moved = (positions - self.start_positions[k][None]) @ self.unseen[k].T
+        out.append(self.depth_prior * moved.reshape(count, -1))
+        return positions
+
+    def residuals(self, x: np.ndarray) -> np.ndarray:
         """(P, R) residuals of P parameter vectors (P, N)."""
-        count = len(x)
+        count, ns, ng = len(x), self.ns, self.ng
         log_scale = x[:, :ns]
-        offsets = offsets_of(x)
-        out = []
-        positions = []
-        for k in range(len(poses)):
-            chunk = x[:, ns + ng + k * per_pose: ns + ng + (k + 1) * per_pose]
-            delta = chunk[:, :3 * nr].reshape(-1, 3)
-            local = np.broadcast_to(base_rot[k], (count, n, 3, 3)).copy()
-            local[:, rotated] = local[:, rotated] @ Rotation.from_rotvec(delta).as_matrix(
-                ).reshape(count, nr, 3, 3)
-            positions.append(_batched_positions(parents, offsets, local,
-                                                base_root[k][None] + chunk[:, 3 * nr:]))
-            euler = Rotation.from_matrix(local[:, rotated].reshape(-1, 3, 3)).as_euler(
-                "XYZ").reshape(count, nr, 3)
-            out.append(_LIMIT_WEIGHT * (np.maximum(limit_lo - euler, 0.0)
-                                        + np.maximum(euler - limit_hi, 0.0)).reshape(count, -1))
-            out.append(_ROTATION_PRIOR * chunk[:, :3 * nr])
-            moved = (positions[-1] - start_positions[k][None]) @ unseen[k].T
-            out.append(depth_prior * moved.reshape(count, -1))
-        for v in names:
-            jac, origin = affine[v]
-            image = positions[pose_of[v]] @ jac.T + origin
-            err = (image - px[v][None]) * (100.0 / height[v])
-            out.append(err[:, placed[v]].reshape(count, -1))
-        out.append(_SCALE_PRIOR * (log_scale - np.log(start_scale)[None]))
-        out.append(_SYMMETRY_PRIOR * (log_scale[:, pair] - log_scale[:, pair_other]))
-        g = offsets[:, girdle]
-        out.append(_GIRDLE_PRIOR * (x[:, ns:ns + ng] - start_girdle[None]))
+        offsets = self.offsets(x)
+        out: list[np.ndarray] = []
+        positions = [self._pose_residuals(x, k, offsets, out) for k in range(len(self.poses))]
+        for v in self.names:
+            jac, origin = self.affine[v]
+            image = positions[self.pose_of[v]] @ jac.T + origin
+            err = (image - self.px[v][None]) * (100.0 / self.height[v])
+            out.append(err[:, self.placed[v]].reshape(count, -1))
+        out.append(_SCALE_PRIOR * (log_scale - np.log(self.start_scale)[None]))
+        out.append(_SYMMETRY_PRIOR * (log_scale[:, self.pair] - log_scale[:, self.pair_other]))
+        g = offsets[:, self.girdle]
+        out.append(_GIRDLE_PRIOR * (x[:, ns:ns + ng] - self.start_girdle[None]))
         # Girdle joints come in left/right pairs (GIRDLE_JOINTS order): mirror images.
-        out.append(_GIRDLE_PRIOR * 0.5 * (g[:, 0::2] - g[:, 1::2] * flip).reshape(count, -1))
+        out.append(_GIRDLE_PRIOR * 0.5 * (g[:, 0::2] - g[:, 1::2] * _FLIP_X).reshape(count, -1))
         return np.concatenate(out, axis=1)
 
+    def pose(self, x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Pose ``k`` of parameter vector ``x`` (N,): (J, 4) quaternions and (3,) root."""
+        chunk = self._chunk(x, k)
+        local = self.base_rot[k].copy()
+        local[self.rotated] = local[self.rotated] @ Rotation.from_rotvec(
+            chunk[:3 * self.nr].reshape(-1, 3)).as_matrix()
+        return Rotation.from_matrix(local).as_quat(), self.base_root[k] + chunk[3 * self.nr:]
+
+
+# Mirrors a girdle offset across the character's median plane.
+_FLIP_X = np.array([-1.0, 1.0, 1.0])
+
+
+def _affine(camera) -> tuple[np.ndarray, np.ndarray]:
+    """(2, 3) and (2,): the camera's projection as ``pixel = jac @ point + origin``."""
+    origin = camera.project(np.zeros((1, 3)))[0]
+    return (camera.project(np.eye(3)) - origin).T, origin
+
+
+def _unseen_directions(cameras) -> np.ndarray:
+    """(k, 3) world directions none of ``cameras`` sees (a front view sees x and y)."""
+    seen = [cam.pose[:3, :2].T for cam in cameras]
+    basis = np.linalg.svd(np.vstack(seen))[2]
+    rank = int(np.sum(np.linalg.svd(np.vstack(seen), compute_uv=False) > 1e-6))
+    return basis[rank:]
+
+
+def _solve(problem: _Problem, max_evaluations: int):
+    """The bounded least-squares solution (:class:`scipy.optimize.OptimizeResult`)."""
+    x0, ns = problem.x0, problem.ns
+
     def fun(x: np.ndarray) -> np.ndarray:
-        return residuals(x[None])[0]
+        return problem.residuals(x[None])[0]
 
     def jac(x: np.ndarray) -> np.ndarray:
         batch = np.vstack([x[None], x[None] + _STEP * np.eye(len(x))])
-        r = residuals(batch)
+        r = problem.residuals(batch)
         return ((r[1:] - r[:1]) / _STEP).T
 
+    lo, hi = SCALE_BOUNDS
     lower = np.concatenate([np.full(ns, np.log(lo)), np.full(len(x0) - ns, -np.inf)])
     upper = np.concatenate([np.full(ns, np.log(hi)), np.full(len(x0) - ns, np.inf)])
     # lsmr, not the dense SVD: LAPACK's threads make small SVDs erratic on a busy machine.
-    result = least_squares(fun, x0, jac=jac, bounds=(lower, upper), method="trf",
-                           tr_solver="lsmr", max_nfev=max_evaluations, x_scale="jac",
-                           ftol=_TOLERANCE, xtol=_TOLERANCE, gtol=_TOLERANCE)
-    x = result.x
-    cost_before = 0.5 * float(np.sum(fun(x0) ** 2))
-    offsets = offsets_of(x[None])[0]
+    return least_squares(fun, x0, jac=jac, bounds=(lower, upper), method="trf",
+                         tr_solver="lsmr", max_nfev=max_evaluations, x_scale="jac",
+                         ftol=_TOLERANCE, xtol=_TOLERANCE, gtol=_TOLERANCE)
+
+
+def _refined_skeleton(template: Skeleton, offsets: np.ndarray) -> tuple[Skeleton, np.ndarray]:
+    """The template with refined (J, 3) offsets, and its (J,) bone scales."""
+    n, parents = len(template), template.parents
     rest = np.empty_like(offsets)
     rest[0] = template.rest_positions[0]
     for j in range(1, n):
         rest[j] = rest[parents[j]] + offsets[j]
-    skeleton = template.with_rest_positions(rest)
-    template_lengths = np.linalg.norm(template_offsets, axis=1)
+    template_lengths = np.linalg.norm(template.offsets, axis=1)
     refined_scale = np.ones(n)
     refined_scale[1:] = np.linalg.norm(offsets[1:], axis=1) / np.maximum(template_lengths[1:],
                                                                          1e-12)
     refined_scale[template_lengths < 1e-9] = 1.0
-    rotations, roots = {}, {}
-    for v in names:
-        k = pose_of[v]
-        chunk = x[ns + ng + k * per_pose: ns + ng + (k + 1) * per_pose]
-        local = base_rot[k].copy()
-        local[rotated] = local[rotated] @ Rotation.from_rotvec(
-            chunk[:3 * nr].reshape(-1, 3)).as_matrix()
-        rotations[v] = Rotation.from_matrix(local).as_quat()
-        roots[v] = base_root[k] + chunk[3 * nr:]
-    return RefinedPoses(skeleton, refined_scale, rotations, roots, cost_before,
-                        float(result.cost))
+    return template.with_rest_positions(rest), refined_scale
