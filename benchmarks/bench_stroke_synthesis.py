@@ -45,6 +45,7 @@ from sheetanim.strokes import (  # noqa: E402  # noqa: E402  # noqa: E402  # noq
     sampled_boundaries,
     sheet_scale_camera,
     style_distance,
+    synthesis_tables,
     synthesize_curve,
     synthesize_curve_reference,  # noqa: E402
 )
@@ -91,7 +92,7 @@ def main() -> None:
           f"{'1 thread ms':>11s} {'strokes/frame':>13s}")
     for name in STYLE_NAMES:
         style = bundled_style(name, contour, image=image)
-        tables = style.synthesis_tables
+        tables = synthesis_tables(style)
         for g in frames[:2]:
             frame_strokes(g, style)
         # Default threads and one thread alternate, frame by frame, three rounds: a load

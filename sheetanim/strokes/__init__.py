@@ -15,6 +15,7 @@ from sheetanim.strokes._stroke import Stroke, StrokeStyle
 from sheetanim.strokes._styles import DEFAULT_SPACING_PX, STYLE_NAMES, bundled_style, style_strokes
 from sheetanim.strokes._synthesis import (
     sampled_boundaries,
+    synthesis_tables,
     synthesize_curve,
     synthesize_curves,
     synthesize_frame,
@@ -27,6 +28,6 @@ __all__ = [
     "frame_strokes", "FramePose", "joined_curves", "MAX_PART_PX", "render_strokes",
     "resample_stroke", "sampled_boundaries", "sheet_scale_camera", "smooth_frame",
     "SmoothingOptions", "Stroke", "stroke_outline", "StrokeStyle", "style_distance",
-    "STYLE_NAMES", "style_strokes", "summarize_flicker", "synthesize_curve",
+    "STYLE_NAMES", "style_strokes", "summarize_flicker", "synthesis_tables", "synthesize_curve",
     "synthesize_curve_reference", "synthesize_curves", "synthesize_frame",
 ]

@@ -23,7 +23,11 @@ from sheetanim.errors import InputError
 from sheetanim.render import FrameCurves, FrameGeometry
 from sheetanim.strokes._raster import render_strokes
 from sheetanim.strokes._stroke import Stroke, StrokeStyle
-from sheetanim.strokes._synthesis import sampled_boundaries, synthesize_curves
+from sheetanim.strokes._synthesis import (
+    sampled_boundaries,
+    synthesis_tables,
+    synthesize_curves,
+)
 
 JOIN_GAP_PX = 3.0
 """Curve ends closer than this (pixels) may be joined."""
@@ -180,7 +184,7 @@ def frame_strokes(geometry: FrameGeometry | FrameCurves, style: StrokeStyle, *,
         if not (np.isfinite(max_part_px) and max_part_px > 0):
             raise InputError(f"expected a positive length, got {max_part_px!r}",
                              argument="max_part_px")
-        lmin = style.synthesis_tables.overlap + 1
+        lmin = synthesis_tables(style).overlap + 1
         options["max_window"] = max(int(round(max_part_px / style.spacing)), lmin, 3)
     pieces = joined_curves(curves) if join else [(c.points, c.closed) for c in curves]
     return synthesize_curves(sampled_boundaries(pieces, style), style, **options)

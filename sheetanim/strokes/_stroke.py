@@ -205,13 +205,6 @@ class StrokeStyle:
                            self.average_overlap, tuple(scale(s) for s in self.details),
                            penalty)
 
-    @cached_property
-    def synthesis_tables(self):
-        """:class:`sheetanim.strokes._synthesis.SynthesisTables` of this style, built once."""
-        from sheetanim.strokes._synthesis import SynthesisTables  # synthesis depends on strokes
-
-        return SynthesisTables.from_style(self)
-
     def segment(self, stroke: CapturedStroke) -> np.ndarray:
         """(segment_length, 2) float64: the contour samples C_i of a captured stroke."""
         idx = (stroke.segment_start + np.arange(stroke.segment_length)) % len(self.contour)

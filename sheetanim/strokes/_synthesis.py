@@ -57,6 +57,7 @@ on one thread.
 from __future__ import annotations
 
 import os
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
@@ -173,17 +174,22 @@ class SynthesisTables:
         if not (np.isfinite(style.average_overlap) and overlap >= 0):
             raise InputError(f"expected a non-negative average overlap, got "
                              f"{style.average_overlap}", argument="style")
-        return cls(np.ascontiguousarray(np.concatenate(segments)),
-                   np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
-                   np.concatenate(counts).astype(np.int64), overlap, int(lengths.max()),
-                   np.ascontiguousarray(style.contour, dtype=np.float64),
-                   np.array([s.segment_start for s in style.strokes], dtype=np.int64),
-                   np.concatenate([s.stroke.points for s in style.strokes]),
-                   np.concatenate([s.stroke.pressure for s in style.strokes]),
-                   np.concatenate([s.sample_positions for s in style.strokes]),
-                   np.concatenate([s.sample_indices for s in style.strokes]).astype(np.int64),
-                   np.concatenate([[0], np.cumsum([len(s.sample_indices)
-                                                   for s in style.strokes])]).astype(np.int64))
+        strokes = style.strokes
+        return cls(
+            segment_points=np.ascontiguousarray(np.concatenate(segments)),
+            segment_offsets=np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
+            sample_counts=np.concatenate(counts).astype(np.int64),
+            overlap=overlap,
+            longest=int(lengths.max()),
+            contour_points=np.ascontiguousarray(style.contour, dtype=np.float64),
+            segment_starts=np.array([s.segment_start for s in strokes], dtype=np.int64),
+            stroke_points=np.concatenate([s.stroke.points for s in strokes]),
+            stroke_pressure=np.concatenate([s.stroke.pressure for s in strokes]),
+            stroke_positions=np.concatenate([s.sample_positions for s in strokes]),
+            stroke_indices=np.concatenate([s.sample_indices for s in strokes]).astype(np.int64),
+            stroke_offsets=np.concatenate(
+                [[0], np.cumsum([len(s.sample_indices) for s in strokes])]).astype(np.int64),
+        )
 
     @cached_property
     def stroke_of(self) -> np.ndarray:
@@ -195,6 +201,29 @@ class SynthesisTables:
     def contour_windows(self) -> ContourWindows:
         """The windows of every segment, listed once per contour start (built once)."""
         return ContourWindows.from_tables(self)
+
+
+# Each style's tables, built on first use and dropped with the style.
+_TABLES: weakref.WeakKeyDictionary[StrokeStyle, SynthesisTables] = weakref.WeakKeyDictionary()
+
+
+def synthesis_tables(style: StrokeStyle) -> SynthesisTables:
+    """The :class:`SynthesisTables` of ``style``, built once per style.
+
+    Parameters
+    ----------
+    style : StrokeStyle
+        A style with captured strokes.
+
+    Returns
+    -------
+    SynthesisTables
+        The same object on every call while ``style`` lives.
+    """
+    tables = _TABLES.get(style)
+    if tables is None:
+        tables = _TABLES[style] = SynthesisTables.from_style(style)
+    return tables
 
 
 @dataclass(frozen=True, eq=False)
@@ -310,7 +339,7 @@ def check_options(boundary, style: StrokeStyle, break_penalty: float,
         if not isinstance(style, StrokeStyle):
             raise InputError(f"expected a StrokeStyle, got {type(style).__name__}",
                              argument="style")
-        tables = style.synthesis_tables
+        tables = synthesis_tables(style)
     if not (np.isfinite(break_penalty) and break_penalty >= 0):
         raise InputError(f"expected a non-negative break penalty, got {break_penalty}",
                          argument="break_penalty")
@@ -352,7 +381,7 @@ def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
     (the rigid fit is :func:`sheetanim.strokes._rigid_fit.fit_rigid`'s closed form, inlined: it runs
     once per output stroke and its validation would cost more than the fit).
     """
-    tables = style.synthesis_tables
+    tables = synthesis_tables(style)
     chosen = np.array(pieces, dtype=np.int64).reshape(-1, 4)
     points, kept, ends = place_strokes(
         boundary, chosen, tables.segment_points, tables.segment_offsets, tables.stroke_points,
@@ -442,7 +471,7 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
     max_window : int, optional
         Longest part, samples; default and upper bound the longest captured segment.
     tables : SynthesisTables, optional
-        Default ``style.synthesis_tables`` (built once per style).
+        Default ``synthesis_tables(style)`` (built once per style).
 
     Returns
     -------
@@ -494,7 +523,7 @@ def sampled_boundaries(curves, style: StrokeStyle) -> list[tuple[np.ndarray, boo
         raise InputError(f"expected a StrokeStyle, got {type(style).__name__}",
                          argument="style")
     reverse = not _counter_clockwise_on_screen(style.contour)
-    lmin = min_part_samples(style.synthesis_tables.overlap)
+    lmin = min_part_samples(synthesis_tables(style).overlap)
     out = []
     for n, curve in enumerate(curves):
         points, closed = (curve.points, curve.closed) if hasattr(curve, "points") else curve
@@ -530,7 +559,7 @@ def synthesize_curves(boundaries, style: StrokeStyle, *, workers: int | None = N
     if workers < 1:
         raise InputError(f"expected at least one worker, got {workers}", argument="workers")
     if isinstance(style, StrokeStyle) and style.strokes:
-        options.setdefault("tables", style.synthesis_tables)
+        options.setdefault("tables", synthesis_tables(style))
 
     def one(item: tuple[np.ndarray, bool]) -> SynthesisResult:
         return synthesize_curve(item[0], style, closed=item[1], **options)

@@ -13,6 +13,7 @@ from sheetanim.strokes._synthesis import (
     SynthesisTables,
     frame_boundaries,
     min_part_samples,
+    synthesis_tables,
     synthesize_curve,
     synthesize_frame,
 )
@@ -243,7 +244,7 @@ def test_kernel_phases_choose_the_same_chain(blob_style, share, every):
     survivors, changes only which dominated parts are pruned: same chain, same cost."""
     from sheetanim.strokes._synthesis_kernels import chain_costs, window_costs
 
-    tables = blob_style.synthesis_tables
+    tables = synthesis_tables(blob_style)
     w = tables.contour_windows
     lmin = min_part_samples(tables.overlap)
     boundary = random_curve(np.random.default_rng(5), 60)
