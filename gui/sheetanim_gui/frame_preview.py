@@ -19,7 +19,6 @@ from functools import cached_property
 import numpy as np
 
 from sheetanim.animation import AnimationJob, FrameLayers, iter_animation_frames
-from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.motion import Motion
 from sheetanim.render import (
@@ -29,7 +28,7 @@ from sheetanim.render import (
     camera_for_frame,
     draw_bone_curves,
     drawn_box,
-    extract_bone_curves,
+    frame_geometry,
     skin,
 )
 from sheetanim.rigged_mesh import RiggedMesh
@@ -96,26 +95,22 @@ def frame_vertices(scene: PreviewScene, frame: int) -> np.ndarray:
     return skin(scene.mesh, scene.motion.rotations[frame], scene.motion.root_positions[frame])
 
 
-def frame_camera(scene: PreviewScene, frame: int, view: FrameView, size: int | None = None
-                 ) -> Camera:
-    """The camera of ``frame`` on :func:`preview_path` (following the figure)."""
+def frame_camera(scene: PreviewScene, frame: int, view: FrameView, size: int | None = None,
+                 vertices: np.ndarray | None = None):
+    """The :class:`~sheetanim.camera.Camera` of ``frame`` on :func:`preview_path` (following
+    the figure), given the frame's (V, 3) posed ``vertices`` when they are at hand."""
     size = view.size if size is None else size
-    return camera_for_frame(preview_path(scene, view, frame, size), 0, 1,
-                            frame_vertices(scene, frame), size, size)
+    vertices = frame_vertices(scene, frame) if vertices is None else vertices
+    return camera_for_frame(preview_path(scene, view, frame, size), 0, 1, vertices, size, size)
 
 
 def frame_curves(scene: PreviewScene, frame: int, view: FrameView, renderer: FrameRenderer,
                  size: int | None = None) -> FrameCurves:
-    """Skin, render and trace one frame."""
-    if not 0 <= frame < scene.motion.frames:
-        raise InputError(f"frame {frame} is outside 0..{scene.motion.frames - 1}",
-                         argument="frame")
-    size = view.size if size is None else size
-    vertices = frame_vertices(scene, frame)
-    camera = camera_for_frame(preview_path(scene, view, frame, size), 0, 1, vertices, size,
-                              size)
-    buffers = renderer.render(vertices, scene.mesh.faces, scene.mesh.face_bones, camera)
-    return extract_bone_curves(buffers)
+    """One frame's bone curves seen through the preview camera
+    (:func:`sheetanim.render.frame_geometry`)."""
+    return frame_geometry(scene.mesh, scene.motion, frame,
+                          lambda f, vertices: frame_camera(scene, f, view, size, vertices),
+                          renderer=renderer).curves
 
 
 def draw_curves(curves: FrameCurves, size: int) -> np.ndarray:

@@ -8,6 +8,7 @@ from sheetanim.render._curve_drawing import draw_bone_curves
 from sheetanim.render._frame_geometry import (
     FrameCancelled,
     FrameGeometry,
+    frame_geometry,
     iter_frame_geometry,
     stop_if_cancelled,
 )
@@ -17,7 +18,7 @@ from sheetanim.render._skinning import bone_transforms, skin
 __all__ = [
     "bone_transforms", "BoneCurve", "camera_for_frame", "CameraPath", "composite_layers",
     "contact_sheet_frames", "draw_bone_curves", "drawn_box", "extract_bone_curves",
-    "FrameBuffers", "FrameCancelled", "FrameCurves", "FrameGeometry", "FrameRenderer",
-    "iter_frame_geometry", "motion_contact_sheet", "OCCLUDING", "parse_camera_spec",
-    "premultiplied_to_straight", "skin", "stop_if_cancelled",
+    "FrameBuffers", "FrameCancelled", "FrameCurves", "frame_geometry", "FrameGeometry",
+    "FrameRenderer", "iter_frame_geometry", "motion_contact_sheet", "OCCLUDING",
+    "parse_camera_spec", "premultiplied_to_straight", "skin", "stop_if_cancelled",
 ]

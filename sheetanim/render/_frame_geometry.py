@@ -139,6 +139,41 @@ def iter_frame_geometry(
             renderer.close()
 
 
+def frame_geometry(
+    mesh: RiggedMesh,
+    motion: Motion,
+    frame: int,
+    camera: Camera | Callable[[int, np.ndarray], Camera],
+    *,
+    renderer: FrameRenderer | None = None,
+    **curve_options,
+) -> FrameGeometry:
+    """Skin, render and trace one frame of ``motion`` (:func:`iter_frame_geometry`'s step).
+
+    Parameters
+    ----------
+    mesh : RiggedMesh
+        Mesh on the motion's skeleton.
+    motion : Motion
+    frame : int
+        Frame index, ``0 <= frame < motion.frames``.
+    camera : Camera or callable
+        The camera, or ``camera(frame, vertices) -> Camera`` given the posed vertices.
+    renderer : FrameRenderer, optional
+        Reused when given (and left open); otherwise one is made and closed.
+    **curve_options
+        Passed to :func:`~sheetanim.render.extract_bone_curves`.
+
+    Returns
+    -------
+    FrameGeometry
+    """
+    if not 0 <= frame < motion.frames:
+        raise InputError(f"frame {frame} is outside 0..{motion.frames - 1}", argument="frame")
+    return next(iter_frame_geometry(mesh, motion, camera, frames=(frame,), renderer=renderer,
+                                    pipelined=False, **curve_options))
+
+
 def _finish(pending) -> FrameGeometry:
     frame, cam, v, buffers, traced = pending
     curves = traced.result() if isinstance(traced, Future) else traced

@@ -4,7 +4,7 @@ import pytest
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.motion._default_motions import default_motion
-from sheetanim.render._frame_geometry import FrameCancelled, iter_frame_geometry
+from sheetanim.render._frame_geometry import FrameCancelled, frame_geometry, iter_frame_geometry
 from sheetanim.template import load_template
 
 
@@ -37,6 +37,26 @@ def test_a_moving_camera_follows_the_character(renderer):
     for g in geo:
         ys, xs = np.nonzero(g.buffers.mask)
         assert abs(xs.mean() - 64) < 12  # centred although the walk travels 1.3 m
+
+
+def test_one_frame_is_the_stream_s_frame(renderer):
+    mesh = load_template()
+    walk = default_motion("walk", mesh.skeleton)
+
+    def follow(frame, vertices):
+        return Camera.orthographic_view(vertices.mean(axis=0), 1.0, 30.0, 5.0, 128, 128)
+
+    streamed = list(iter_frame_geometry(mesh, walk, follow, frames=[3, 17], renderer=renderer))
+    for expected in streamed:
+        one = frame_geometry(mesh, walk, expected.frame, follow, renderer=renderer)
+        assert one.frame == expected.frame
+        np.testing.assert_array_equal(one.camera.project(one.vertices),
+                                      expected.camera.project(expected.vertices))
+        np.testing.assert_array_equal(one.vertices, expected.vertices)
+        np.testing.assert_array_equal(one.buffers.bone_ids, expected.buffers.bone_ids)
+        np.testing.assert_array_equal(one.curves.all_points(), expected.curves.all_points())
+    with pytest.raises(InputError, match=f"frame {walk.frames} is outside 0..{walk.frames - 1}"):
+        frame_geometry(mesh, walk, walk.frames, follow, renderer=renderer)
 
 
 def test_frames_out_of_range_are_refused():
