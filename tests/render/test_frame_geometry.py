@@ -26,13 +26,18 @@ def test_pipelined_frames_equal_serial_frames(renderer):
     assert not np.array_equal(serial[0].buffers.bone_ids, serial[1].buffers.bone_ids)
 
 
+def _following(azimuth_deg: float, elevation_deg: float, size: int = 128):
+    """A camera ``(frame, vertices) -> Camera`` centred on the posed mesh."""
+    def follow(frame, vertices):
+        return Camera.orthographic_view(vertices.mean(axis=0), 1.0, azimuth_deg, elevation_deg,
+                                        size, size)
+    return follow
+
+
 def test_a_moving_camera_follows_the_character(renderer):
     mesh = load_template()
     walk = default_motion("walk", mesh.skeleton)
-
-    def follow(frame, vertices):
-        return Camera.orthographic_view(vertices.mean(axis=0), 1.0, 90.0, 0.0, 128, 128)
-
+    follow = _following(90.0, 0.0)
     geo = list(iter_frame_geometry(mesh, walk, follow, frames=[0, 30], renderer=renderer))
     for g in geo:
         ys, xs = np.nonzero(g.buffers.mask)
@@ -42,10 +47,7 @@ def test_a_moving_camera_follows_the_character(renderer):
 def test_one_frame_is_the_stream_s_frame(renderer):
     mesh = load_template()
     walk = default_motion("walk", mesh.skeleton)
-
-    def follow(frame, vertices):
-        return Camera.orthographic_view(vertices.mean(axis=0), 1.0, 30.0, 5.0, 128, 128)
-
+    follow = _following(30.0, 5.0)
     streamed = list(iter_frame_geometry(mesh, walk, follow, frames=[3, 17], renderer=renderer))
     for expected in streamed:
         one = frame_geometry(mesh, walk, expected.frame, follow, renderer=renderer)
