@@ -16,7 +16,8 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from sheetanim.io.atomic import write_atomically
+from PySide6.QtCore import QIODevice, QSaveFile
+
 from sheetanim.io.project_file import load_project, save_project
 from sheetanim.project import Project
 
@@ -68,7 +69,7 @@ class Recovery:
         save_project(project, autosave)
         record = {"autosave": str(autosave), "project": None if original is None
                   else str(original), "name": project.name, "saved_at": time.time()}
-        write_atomically(marker, lambda f: f.write(json.dumps(record).encode()))
+        _write_atomically(marker, json.dumps(record).encode())
         return autosave
 
     def discard(self) -> None:
@@ -103,3 +104,12 @@ class Recovery:
         """Delete a left-behind autosave (recovered or declined)."""
         entry.marker.unlink(missing_ok=True)
         shutil.rmtree(entry.autosave, ignore_errors=True)
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    """Write ``path`` through a temporary file renamed over it (a reader never sees half)."""
+    file = QSaveFile(str(path))
+    if not (file.open(QIODevice.OpenModeFlag.WriteOnly) and file.write(data) == len(data)
+            and file.commit()):
+        file.cancelWriting()
+        raise OSError(f"cannot write {path}: {file.errorString()}")
