@@ -1,10 +1,9 @@
 """Per-frame cost of the boundary-curve geometry: skinning, rendering, curve extraction.
 
 Run from the repository root: ``.venv/bin/python benchmarks/bench_frame_geometry.py``.
-Poses the template mesh (``sheetanim.template.load_template``; a procedural capsule figure if
-that is unavailable, as the output says) through the bundled dance loop, renders depth +
-bone ids at 512 and 1024 px from a three-quarter view and extracts per-bone curves. The
-Bezier fit is lazy (only computed when a curve's ``beziers`` is read), so it is timed
+Poses the template mesh (``sheetanim.template.load_template``) through the bundled dance
+loop, renders depth + bone ids at 512 and 1024 px from a three-quarter view and extracts
+per-bone curves. The Bezier fit is lazy (only computed when a curve's ``beziers`` is read), so it is timed
 separately. Prints a table of median / mean milliseconds per frame and writes
 ``benchmarks/results/frame_geometry.json``.
 """
@@ -14,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import sys
 import time
 from pathlib import Path
 
@@ -23,6 +21,7 @@ import numpy as np
 from sheetanim.camera import Camera
 from sheetanim.motion import dance
 from sheetanim.render import FrameRenderer, extract_bone_curves, iter_frame_geometry, skin
+from sheetanim.template import load_template
 
 ROOT = Path(__file__).resolve().parents[1]
 SIZES = (512, 1024)
@@ -31,16 +30,8 @@ WARMUP = 10
 
 
 def figure():
-    """The template mesh and its name, or the test suite's capsule figure."""
-    try:
-        from sheetanim.template import load_template
-
-        return load_template(), "template (sheetanim.template.load_template)"
-    except ImportError:
-        sys.path.insert(0, str(ROOT / "tests"))
-        from capsule_figure import capsule_figure
-
-        return capsule_figure(), "procedural capsule figure (tests/capsule_figure.py)"
+    """The template mesh and its name."""
+    return load_template(), "template (sheetanim.template.load_template)"
 
 
 def main() -> None:

@@ -5,7 +5,7 @@ A registered document's frames come out of the animation pipeline itself
 :func:`sheetanim.animation.iter_animation_frames`, as ``sheetanim render`` and the export
 draw them): lines, colours, details and the strokes redrawn over frames, composited. Before
 registration the template mesh's bone curves are drawn as lines; with a stroke style, they
-are redrawn with that style's strokes (~1 s a frame, so the preview shows the curves first).
+are redrawn with that style's strokes (slow, so the preview shows the curves first).
 
 The preview camera (:func:`preview_path`) is a fixed-azimuth path following the figure, its
 pixel scale set so the figure fills about 80% of the height.
@@ -32,7 +32,7 @@ from sheetanim.render import (
     skin,
 )
 from sheetanim.rigged_mesh import RiggedMesh
-from sheetanim.strokes import Stroke, StrokeStyle, render_strokes
+from sheetanim.strokes import Stroke, StrokeStyle, frame_strokes, render_strokes
 
 #: Ink of bone curves drawn as lines (RGB).
 LINE_INK = (40, 40, 48)
@@ -129,16 +129,11 @@ def styled_strokes(scene: PreviewScene, frame: int, view: FrameView,
     """
     if scene.style is None:
         raise InputError("the scene has no stroke style", argument="scene")
-    try:  # the animation pipeline's per-frame step, once it is there
-        from sheetanim.strokes import frame_strokes as redraw
-    except ImportError:
-        from sheetanim.strokes import synthesize_frame as redraw
-
     work = max(64, int(round(scene.style_height_px / 0.8)))
     curves = frame_curves(scene, frame, view, renderer, size=work)
     scale = view.size / work
     return tuple(Stroke(s.points * scale, s.pressure, max(s.width * scale, 0.5), s.colour)
-                 for s in redraw(curves, scene.style))
+                 for s in frame_strokes(curves, scene.style))
 
 
 def draw_strokes(strokes: tuple[Stroke, ...], size: int) -> np.ndarray:

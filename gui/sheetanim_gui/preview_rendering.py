@@ -4,11 +4,12 @@ frame after, both cached.
 Progressive display, as 3D viewports do. :class:`PreviewRenderer` (a QThread with its own
 FrameRenderer) draws the requested frame's *draft*: the same animation job without its stroke
 style (the bone curves drawn as plain lines, no stroke synthesis), with the colours, details
-and redraws, ~40 ms at 512 px. Unless a newer request is already waiting, it hands the request
+and redraws, quick to draw. Unless a newer request is already waiting, it hands the request
 on to :class:`StrokeRenderer` (a second QThread with its own renderer), which draws the styled
-frame (the synthesis makes it ~3x slower) and replaces the draft. Cached frames are shown at
-once, from the GUI thread (:meth:`PreviewRenderer.cached`). Stroke synthesis never holds up
-the draft thread: a new request is drafted while an older one's strokes are still drawn.
+frame (the stroke synthesis takes most of a frame's time) and replaces the draft. Cached
+frames are shown at once, from the GUI thread (:meth:`PreviewRenderer.cached`). Stroke
+synthesis never holds up the draft thread: a new request is drafted while an older one's
+strokes are still drawn.
 
 Both threads are latest-request-wins: a request replaces any not started yet, and a styled
 frame finished for a request replaced since is cached, not shown. While no request is being

@@ -13,8 +13,8 @@
    barely count, so the shirt's border against the arm stays sharp), once per job. Speckle in
    an interpolated fill can only come from vertex-to-vertex noise, so it is removed at its
    source, for every frame, size and view at once, and it moves with the surface instead of
-   shimmering in screen space. (The screen-space bilateral it replaces cost 10 ms a frame at
-   1024 px and changed the fill by 0.1 levels on average.)
+   shimmering in screen space. (It replaces a screen-space bilateral filter run on every
+   frame, which changed the fill by 0.1 levels on average.)
 4. **Per frame.** :func:`render_colour_layer` fills the posed figure from the vertex colours
    by GL interpolation (or the bone pass renders the fill itself).
 """

@@ -1,8 +1,9 @@
 """Straight-alpha RGBA layers composited "over" each other (colour, details, lines).
 
 Hand-written as a numba kernel: OpenCV and numpy have no alpha-compositing operator, and
-numpy's temporaries cost ~20 ms for a 1024 px frame where one fused pass over the figure's
-box takes ~1 ms. Only the box the layers draw in is visited; pixels outside stay transparent.
+numpy's temporaries of whole frames cost far more than one fused pass over the figure's box
+(``benchmarks/`` measures it). Only the box the layers draw in is visited; pixels outside
+stay transparent.
 """
 
 from __future__ import annotations

@@ -9,8 +9,7 @@ over each other in order with their colour and alpha; the layer stays transparen
 
 Hand-written (numba): OpenCV fills polygons and discs only with 8-connected edges or its own
 1-pixel anti-aliasing without sub-pixel widths, so matching widths needed a 4x supersampled
-mask and a Python call per segment and disc (~15 ms a 1024 px frame); the distance kernel
-draws the same frame in ~1 ms.
+mask and a Python call per segment and disc; the distance kernel draws a frame in one pass.
 """
 
 from __future__ import annotations

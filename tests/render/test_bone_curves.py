@@ -134,10 +134,8 @@ def test_huge_depth_jump_finds_no_occlusion(renderer):
 # --------------------------------------------------------------------- a posed figure
 
 def _template():
-    try:
-        from sheetanim.template import load_template
-    except ImportError:
-        pytest.skip("sheetanim.template is not available yet")
+    from sheetanim.template import load_template
+
     return load_template()
 
 
