@@ -143,7 +143,6 @@ def export_frames(source: ExportSource, settings: ExportSettings,
     being written; a later export of the same settings resumes from the manifest).
     """
     from sheetanim.animation import ExportOptions, export_animation, job_from_project
-    from sheetanim.io.frame_writers import frame_path
     from sheetanim.render import CameraPath, FrameRenderer
 
     check_settings(settings, source.motion.frames)
@@ -168,8 +167,4 @@ def export_frames(source: ExportSource, settings: ExportSettings,
         check_cancel()
         result = export_animation(job, folder, options, workers=1, progress=report,
                                   renderer=renderer)
-    frames = range(settings.first, settings.last + 1)
-    written = [frame_path(folder, "composite", f) for f in frames]
-    if "svg" in settings.formats:
-        written += [frame_path(folder, "svg", f) for f in frames]
-    return written + [folder / name for name in result.outputs]
+    return [folder / name for name in result.files]

@@ -92,6 +92,9 @@ class ExportReport:
         Whole-animation files written, relative to the folder.
     reused_share : float
         Share of drawn bones whose strokes the smoothing reused.
+    files : tuple of str
+        The export's files, relative to the folder: every frame's composited PNG, then every
+        frame's SVG when ``svg`` was asked, then ``outputs`` (the ``layers`` PNGs left out).
     """
 
     frames: int
@@ -100,6 +103,7 @@ class ExportReport:
     stages: dict[str, float] = field(default_factory=dict)
     outputs: tuple[str, ...] = ()
     reused_share: float = 0.0
+    files: tuple[str, ...] = ()
 
     @property
     def fps(self) -> float:
@@ -230,9 +234,12 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
     outputs = _assemble(job, folder, options, timings)
     write_manifest(folder, fingerprint, job.frame_range, done, outputs)
     reused_share = counts[0] / counts[1] if counts[1] else 0.0
+    kinds = ("composite", "svg") if "svg" in options.formats else ("composite",)
+    files = [frame_path(folder, kind, f).relative_to(folder).as_posix() for kind in kinds
+             for f in range(*job.frame_range)]
     return ExportReport(total, rendered, time.perf_counter() - start_time,
                         {k: round(v, 4) for k, v in timings.items()}, tuple(outputs),
-                        reused_share)
+                        reused_share, tuple(files + outputs))
 
 
 def _assemble(job: AnimationJob, folder: Path, options: ExportOptions,
