@@ -77,7 +77,8 @@ def setup(renderer, size: int, frames: int, start: int = 0):
 
 def export_speed(size: int, frames: int, workers: int, warm: bool = False) -> dict:
     """``warm``: the worker processes start before the set-up (registration), as
-    ``sheetanim render --workers N`` starts them; else export_animation starts them."""
+    ``sheetanim render --workers N`` starts them; else export_animation starts them.
+    """
     from contextlib import nullcontext
 
     from sheetanim.animation import ExportOptions, RenderWorkers, export_animation

@@ -42,11 +42,11 @@ from pathlib import Path
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-import numpy as np  # noqa: E402
-from PySide6.QtCore import QEventLoop, QSettings, Qt, QTimer  # noqa: E402
-from sheetanim_gui.app import _wait, make_application  # noqa: E402
-from sheetanim_gui.main_window import MainWindow  # noqa: E402
-from sheetanim_gui.recovery import Recovery  # noqa: E402
+import numpy as np
+from PySide6.QtCore import QEventLoop, QSettings, Qt, QTimer
+from sheetanim_gui.app import _wait, make_application
+from sheetanim_gui.main_window import MainWindow
+from sheetanim_gui.recovery import Recovery
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_MS = 50.0
@@ -70,7 +70,8 @@ def _wait_shown(preview, condition, seconds: float) -> bool:
     posted from a render thread is shown at once), until ``condition()`` holds after a frame
     was shown, or ``seconds`` pass. No polling timer: one waking the GUI thread every
     millisecond would take the interpreter from the render threads and slow what it
-    measures."""
+    measures.
+    """
     if condition():
         return True
     loop = QEventLoop()
@@ -87,10 +88,11 @@ def _wait_shown(preview, condition, seconds: float) -> bool:
 
 
 def _lone_drafts(preview, frames: int) -> list[float]:
-    """ms per draft drawn alone: the draft thread's own work for an uncached request
+    """Milliseconds per draft drawn alone: the draft thread's own work for an uncached request
     (:func:`~sheetanim_gui.preview_rendering.pipeline_frame`, the same job) on this thread
     with the preview's threads stopped and no event loop running: what the machine takes
-    for a draft, to hold the GUI's latencies against."""
+    for a draft, to hold the GUI's latencies against.
+    """
     from sheetanim_gui.frame_preview import FrameView
     from sheetanim_gui.preview_rendering import (
         FrameCache,
@@ -121,7 +123,8 @@ def _stalls(seconds: float) -> dict[str, float]:
     """How often this machine stops a running thread: a busy loop on one thread, alone in
     the process, reading the clock; every gap over 5 ms between two readings is time it was
     not running (on a virtual machine, its CPU taken by the host). Drafts hit by such gaps
-    are late however fast the code is."""
+    are late however fast the code is.
+    """
     gaps = []
     end = time.perf_counter() + seconds
     last = time.perf_counter()
@@ -140,7 +143,8 @@ def _stalls(seconds: float) -> dict[str, float]:
 def _latencies(shown: list[tuple]) -> dict[str, list]:
     """Per request (serial): ms to its first frame shown, to its styled frame, and to its
     first frame where that was not in the cache at the request (drawn for it, or finished
-    by a draw ahead under way; a frame shown from the cache at once has ``seconds`` 0)."""
+    by a draw ahead under way; a frame shown from the cache at once has ``seconds`` 0).
+    """
     first: dict[int, float] = {}
     styled: dict[int, float] = {}
     drawn = []

@@ -19,12 +19,12 @@ from pathlib import Path
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-from sheetanim.examples import generate_model_sheet  # noqa: E402
-from sheetanim.examples.character_design import CharacterDesign  # noqa: E402
-from sheetanim.registration import register_sheet  # noqa: E402
-from sheetanim.render import FrameRenderer  # noqa: E402
-from sheetanim.sheet import trace_views  # noqa: E402
-from sheetanim.template import load_template  # noqa: E402
+from sheetanim.examples import generate_model_sheet
+from sheetanim.examples.character_design import CharacterDesign
+from sheetanim.registration import register_sheet
+from sheetanim.render import FrameRenderer
+from sheetanim.sheet import trace_views
+from sheetanim.template import load_template
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = (("hero", "stride"), ("heavy", "front"))

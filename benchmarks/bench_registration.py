@@ -19,12 +19,12 @@ from pathlib import Path
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-from sheetanim.examples.character_design import CharacterDesign  # noqa: E402
-from sheetanim.examples.sheet_generator import generate_model_sheet  # noqa: E402
-from sheetanim.io.atomic import atomic_path  # noqa: E402
-from sheetanim.registration import fit_shape  # noqa: E402
-from sheetanim.render import FrameRenderer  # noqa: E402
-from sheetanim.template import load_template  # noqa: E402
+from sheetanim.examples.character_design import CharacterDesign
+from sheetanim.examples.sheet_generator import generate_model_sheet
+from sheetanim.io.atomic import atomic_path
+from sheetanim.registration import fit_shape
+from sheetanim.render import FrameRenderer
+from sheetanim.template import load_template
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -26,14 +26,14 @@ import numpy as np
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-from sheetanim.io.atomic import atomic_path  # noqa: E402
-from sheetanim.io.joints_file import read_joints_file  # noqa: E402
-from sheetanim.io.sheet_image import read_sheet_image  # noqa: E402
-from sheetanim.motion import default_motion  # noqa: E402
-from sheetanim.registration import register_sheet  # noqa: E402
-from sheetanim.render import iter_frame_geometry  # noqa: E402
-from sheetanim.sheet import trace_views  # noqa: E402
-from sheetanim.strokes import (  # noqa: E402  # noqa: E402  # noqa: E402  # noqa: E402
+from sheetanim.io.atomic import atomic_path
+from sheetanim.io.joints_file import read_joints_file
+from sheetanim.io.sheet_image import read_sheet_image
+from sheetanim.motion import default_motion
+from sheetanim.registration import register_sheet
+from sheetanim.render import iter_frame_geometry
+from sheetanim.sheet import trace_views
+from sheetanim.strokes import (
     DEFAULT_SPACING_PX,
     MAX_PART_PX,
     STYLE_NAMES,
@@ -47,7 +47,7 @@ from sheetanim.strokes import (  # noqa: E402  # noqa: E402  # noqa: E402  # noq
     style_distance,
     synthesis_tables,
     synthesize_curve,
-    synthesize_curve_reference,  # noqa: E402
+    synthesize_curve_reference,
 )
 
 ROOT = Path(__file__).resolve().parents[1]

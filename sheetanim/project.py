@@ -1,18 +1,149 @@
 """A sheetanim project: the model sheet's views, their joints, and what later steps add.
 
 Plain data; :mod:`sheetanim.io.project_file` saves and loads it as a ``NAME.sheetanim/``
-folder.
+folder. A project sits above the stages: it holds what each of them produces (the sheet's
+views, the registration, and in :class:`ProjectLayers` what the animator drew and chose).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
+import numpy as np
+
+from sheetanim.appearance import FrameDrawings
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
+from sheetanim.motion import SkeletonEdit
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import VIEW_NAMES, SheetView, ViewJoints
+from sheetanim.strokes import Stroke
+
+#: The stroke layers of a view: style strokes and details.
+STROKE_LAYERS = ("strokes", "details")
+
+
+@dataclass(frozen=True, eq=False)
+class MotionReference:
+    """The motion a project animates with: a BVH file, fixes to its joint mapping, a frame.
+
+    Parameters
+    ----------
+    path : str
+        The BVH file (not copied into the project).
+    mapping : mapping of str to str or None
+        Canonical joint -> source joint (None: absent), overriding the automatic mapping.
+    frame : int
+        The frame the animator was looking at, >= 0.
+    """
+
+    path: str
+    mapping: Mapping[str, str | None] = field(default_factory=dict)
+    frame: int = 0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.path, str) or not self.path:
+            raise InputError(f"expected a BVH path, got {self.path!r}", argument="motion.path")
+        if not isinstance(self.mapping, Mapping) or not all(
+                isinstance(k, str) and (v is None or isinstance(v, str))
+                for k, v in self.mapping.items()):
+            raise InputError(f"expected a joint mapping {{canonical: source or None}}, got "
+                             f"{self.mapping!r:.80}", argument="motion.mapping")
+        if isinstance(self.frame, bool) or not isinstance(self.frame, (int, np.integer)) \
+                or self.frame < 0:
+            raise InputError(f"expected a frame >= 0, got {self.frame!r}",
+                             argument="motion.frame")
+        object.__setattr__(self, "mapping", MappingProxyType(dict(self.mapping)))
+        object.__setattr__(self, "frame", int(self.frame))
+
+
+@dataclass(frozen=True, eq=False)
+class ProjectLayers:
+    """What the animator added to a project: drawings, paint, corrections and choices.
+
+    Parameters
+    ----------
+    strokes : mapping of str to tuple of Stroke
+        Style strokes drawn over each view, keyed by view, source-image pixels.
+    details : mapping of str to tuple of Stroke
+        Detail strokes (glasses, pockets) drawn over each view, keyed by view.
+    paint : mapping of str to (H, W, 4) uint8
+        RGBA paint over each source image, keyed by the first view drawn on that image, the
+        image's size; read-only.
+    frame_drawings : FrameDrawings
+        Strokes redrawn and details drawn over generated frames, bound to the mesh.
+    edits : tuple of SkeletonEdit
+        Pose corrections, in the order they were made.
+    style : str or None
+        The stroke style chosen to draw frames with (``'drawn'`` or a bundled style's name);
+        None when none was chosen.
+    motion : MotionReference or None
+        The motion loaded to animate with.
+
+    Views without strokes are left out of ``strokes`` and ``details``.
+    """
+
+    strokes: Mapping[str, tuple[Stroke, ...]] = field(default_factory=dict)
+    details: Mapping[str, tuple[Stroke, ...]] = field(default_factory=dict)
+    paint: Mapping[str, np.ndarray] = field(default_factory=dict)
+    frame_drawings: FrameDrawings = field(default_factory=FrameDrawings)
+    edits: tuple[SkeletonEdit, ...] = ()
+    style: str | None = None
+    motion: MotionReference | None = None
+
+    def __post_init__(self) -> None:
+        for layer in STROKE_LAYERS:
+            object.__setattr__(self, layer, MappingProxyType(
+                _strokes_by_view(getattr(self, layer), layer)))
+        object.__setattr__(self, "paint", MappingProxyType(_paint_layers(self.paint)))
+        if not isinstance(self.frame_drawings, FrameDrawings):
+            raise InputError(f"expected FrameDrawings, got {type(self.frame_drawings).__name__}",
+                             argument="frame_drawings")
+        edits = tuple(self.edits)
+        if not all(isinstance(e, SkeletonEdit) for e in edits):
+            raise InputError("expected edits as SkeletonEdit objects", argument="edits")
+        object.__setattr__(self, "edits", edits)
+        if self.style is not None and not isinstance(self.style, str):
+            raise InputError(f"expected a style name or None, got {self.style!r}",
+                             argument="style")
+        if self.motion is not None and not isinstance(self.motion, MotionReference):
+            raise InputError(f"expected a MotionReference or None, got "
+                             f"{type(self.motion).__name__}", argument="motion")
+
+    def views(self) -> set[str]:
+        """The views any layer is drawn or painted on."""
+        return {*self.strokes, *self.details, *self.paint}
+
+
+def _strokes_by_view(layer: Any, name: str) -> dict[str, tuple[Stroke, ...]]:
+    if not isinstance(layer, Mapping):
+        raise InputError(f"expected {name} as {{view: [Stroke, ...]}}", argument=name)
+    out = {}
+    for view, strokes in layer.items():
+        strokes = tuple(strokes)
+        if view not in VIEW_NAMES or not all(isinstance(s, Stroke) for s in strokes):
+            raise InputError(f"expected {name} as Stroke objects keyed by a view in "
+                             f"{VIEW_NAMES}, got {view!r}", argument=name)
+        if strokes:
+            out[view] = strokes
+    return out
+
+
+def _paint_layers(paint: Any) -> dict[str, np.ndarray]:
+    if not isinstance(paint, Mapping):
+        raise InputError("expected paint as {view: (H, W, 4) uint8}", argument="paint")
+    out = {}
+    for key, layer in paint.items():
+        if key not in VIEW_NAMES or not isinstance(layer, np.ndarray) or \
+                layer.dtype != np.uint8 or layer.ndim != 3 or layer.shape[2] != 4:
+            raise InputError(f"expected paint as (H, W, 4) uint8 keyed by a view in "
+                             f"{VIEW_NAMES}, got {key!r}: {getattr(layer, 'dtype', None)} "
+                             f"{getattr(layer, 'shape', None)}", argument="paint")
+        out[key] = frozen_array(layer, np.uint8)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,8 +163,9 @@ class Project:
         the copies inside its folder (``sources/...``); saving copies them there.
     registration : dict or None
         Result of registering the template to the sheet (JSON-serialisable); None until then.
-    extras : dict
-        Later layers (strokes, colours, details, edits), JSON-serialisable, keyed by layer.
+    layers : ProjectLayers
+        What the animator drew, painted, corrected and chose; every view they name is one of
+        ``views``.
     registered_mesh : RiggedMesh, optional
         The template registered to the sheet, in its rest pose; set together with
         ``registration``.
@@ -44,7 +176,7 @@ class Project:
     joints: dict[str, ViewJoints] = field(default_factory=dict)
     source_images: dict[str, str] = field(default_factory=dict)
     registration: dict[str, Any] | None = None
-    extras: dict[str, Any] = field(default_factory=dict)
+    layers: ProjectLayers = field(default_factory=ProjectLayers)
     registered_mesh: RiggedMesh | None = None
 
     def __post_init__(self) -> None:
@@ -73,8 +205,12 @@ class Project:
             raise InputError("expected a dict or None", argument="registration")
         if self.registered_mesh is not None and not isinstance(self.registered_mesh, RiggedMesh):
             raise InputError("expected a RiggedMesh or None", argument="registered_mesh")
-        if not isinstance(self.extras, dict):
-            raise InputError("expected a dict", argument="extras")
+        if not isinstance(self.layers, ProjectLayers):
+            raise InputError(f"expected ProjectLayers, got {type(self.layers).__name__}",
+                             argument="layers")
+        if not self.layers.views() <= set(self.views):
+            raise InputError(f"expected layers drawn on the views {sorted(self.views)}, got "
+                             f"{sorted(self.layers.views())}", argument="layers")
         # Frozen in spirit: the mappings are read-only views of copies.
         for attr in ("views", "joints", "source_images"):
             object.__setattr__(self, attr, MappingProxyType(dict(getattr(self, attr))))
@@ -88,6 +224,6 @@ class Project:
         """A copy with ``registration`` (and the registered mesh) replaced."""
         return replace(self, registration=registration, registered_mesh=mesh)
 
-    def with_extras(self, **layers: Any) -> Project:
-        """A copy with the given extras layers added or replaced."""
-        return replace(self, extras={**self.extras, **layers})
+    def with_layers(self, **changes: Any) -> Project:
+        """A copy with the given fields of :class:`ProjectLayers` replaced."""
+        return replace(self, layers=replace(self.layers, **changes))

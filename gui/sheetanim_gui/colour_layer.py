@@ -109,7 +109,8 @@ def composite(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
 
 def painted_sheet(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
     """(H, W, 3) uint8: the sheet over white with the colour layer laid over it, exactly as the
-    canvas shows it (what an export takes its colours from)."""
+    canvas shows it (what an export takes its colours from).
+    """
     if sheet.shape[-1] == 4:
         alpha = sheet[..., 3:4].astype(np.float32) / 255.0
         rgb = sheet[..., :3].astype(np.float32) * alpha + 255.0 * (1.0 - alpha)

@@ -20,7 +20,7 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoStack
 
-from sheetanim.animation import FrameDetail, FrameDrawings, FrameRedraw
+from sheetanim.appearance import FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.errors import InputError
 from sheetanim.io.bvh import BvhData
 from sheetanim.motion import Motion, SkeletonEdit, apply_skeleton_edits
@@ -266,7 +266,8 @@ class Document(QObject):
 
     def motion(self) -> Motion | None:
         """:meth:`base_motion` with the pose corrections applied (what preview and export
-        draw); cached until the motion or the corrections change."""
+        draw); cached until the motion or the corrections change.
+        """
         base = self.base_motion()
         if base is None or not self.edits:
             return base
@@ -356,7 +357,8 @@ class Document(QObject):
 
     def add_frame_drawing(self, item: FrameRedraw | FrameDetail) -> None:
         """Strokes redrawn (a :class:`FrameRedraw`) or a detail drawn (a :class:`FrameDetail`)
-        over a generated frame: one undoable action."""
+        over a generated frame: one undoable action.
+        """
         d = self.frame_drawings
         if isinstance(item, FrameRedraw):
             new, text = FrameDrawings(d.redraws + (item,), d.details), "Redraw strokes"

@@ -98,7 +98,8 @@ class ExportSource:
 def document_source(doc) -> ExportSource:
     """What a :class:`~sheetanim_gui.document.Document` renders from (taken on the GUI
     thread): a snapshot, the corrected motion and the front sheet with its painted colours.
-    The preview and the export both draw from it."""
+    The preview and the export both draw from it.
+    """
     from sheetanim_gui.colour_layer import painted_sheet
 
     project, motion = doc.snapshot(), doc.motion()
@@ -125,12 +126,15 @@ def check_settings(settings: ExportSettings, frames: int) -> None:
 
 
 def sheet_views_only(project: Project, views: tuple[str, ...]) -> Project:
-    """``project`` keeping only ``views`` (and their details): the colour transfer reads one
-    sheet image, so a project drawn on several images exports the front image's views."""
-    details = project.extras.get("details") or {}
-    extras = {**project.extras, "details": {v: d for v, d in details.items() if v in views}}
+    """``project`` keeping only ``views`` (and what is drawn on them): the colour transfer
+    reads one sheet image, so a project drawn on several images exports the front image's
+    views.
+    """
+    layers = project.layers
+    kept = {name: {v: d for v, d in getattr(layers, name).items() if v in views}
+            for name in ("strokes", "details", "paint")}
     return replace(project, views={k: v for k, v in project.views.items() if k in views},
-                   extras=extras)
+                   layers=replace(layers, **kept))
 
 
 def export_frames(source: ExportSource, settings: ExportSettings,

@@ -1,5 +1,6 @@
 """The export dialog: frame range, size, formats and folder; runs in the background with a
-progress bar and a cancel button."""
+progress bar and a cancel button.
+"""
 
 from __future__ import annotations
 
@@ -140,7 +141,7 @@ class ExportDialog(QDialog):
         settings = self.settings()
         try:
             source = self.source()
-        except Exception as error:  # noqa: BLE001 - every failure is a dialog
+        except Exception as error:
             from sheetanim_gui.jobs import error_message
 
             self.error.emit("Cannot export", error_message(error))

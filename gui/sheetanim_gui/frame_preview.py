@@ -82,7 +82,8 @@ class FrameView:
 def preview_path(scene: PreviewScene, view: FrameView, frame: int,
                  size: int | None = None) -> CameraPath:
     """The preview's camera path at ``frame``: ``view``'s angles, centred on the root (so a
-    pose correction does not move the camera), the figure ~80% of the image height."""
+    pose correction does not move the camera), the figure ~80% of the image height.
+    """
     size = view.size if size is None else size
     root = scene.motion.root_positions[frame]
     return CameraPath.fixed(view.azimuth_deg, view.elevation_deg,
@@ -98,7 +99,8 @@ def frame_vertices(scene: PreviewScene, frame: int) -> np.ndarray:
 def frame_camera(scene: PreviewScene, frame: int, view: FrameView, size: int | None = None,
                  vertices: np.ndarray | None = None):
     """The :class:`~sheetanim.camera.Camera` of ``frame`` on :func:`preview_path` (following
-    the figure), given the frame's (V, 3) posed ``vertices`` when they are at hand."""
+    the figure), given the frame's (V, 3) posed ``vertices`` when they are at hand.
+    """
     size = view.size if size is None else size
     vertices = frame_vertices(scene, frame) if vertices is None else vertices
     return camera_for_frame(preview_path(scene, view, frame, size), 0, 1, vertices, size, size)
@@ -107,7 +109,8 @@ def frame_camera(scene: PreviewScene, frame: int, view: FrameView, size: int | N
 def frame_curves(scene: PreviewScene, frame: int, view: FrameView, renderer: FrameRenderer,
                  size: int | None = None) -> FrameCurves:
     """One frame's bone curves seen through the preview camera
-    (:func:`sheetanim.render.frame_geometry`)."""
+    (:func:`sheetanim.render.frame_geometry`).
+    """
     return frame_geometry(scene.mesh, scene.motion, frame,
                           lambda f, vertices: frame_camera(scene, f, view, size, vertices),
                           renderer=renderer).curves
@@ -214,7 +217,8 @@ def job_frame(job: AnimationJob, scene: PreviewScene, frame: int, view: FrameVie
               renderer: FrameRenderer, cancelled=None) -> FrameLayers:
     """Frame ``frame`` of ``job`` seen from ``view`` (the job's colours, details and redraws
     do not depend on the camera, so one job serves every angle); ``cancelled()`` True stops
-    it with :class:`sheetanim.animation.FrameCancelled`."""
+    it with :class:`sheetanim.animation.FrameCancelled`.
+    """
     path = preview_path(scene, view, frame)
     if job.camera != path:
         job = replace(job, camera=path)
@@ -226,7 +230,8 @@ def over_white(layer: np.ndarray) -> np.ndarray:
     """(H, W, 3) uint8: a straight-alpha RGBA layer over white paper,
     ``255 - round((255 - rgb) * alpha / 255)`` (OpenCV's saturating uint8 multiply, 4x faster
     than in float32, same pixels), worked out only inside the box of drawn pixels (a figure
-    covers a fraction of the frame): ~0.7 ms at 512 px instead of ~1.7."""
+    covers a fraction of the frame): ~0.7 ms at 512 px instead of ~1.7.
+    """
     import cv2
 
     out = np.full(layer.shape[:2] + (3,), 255, np.uint8)

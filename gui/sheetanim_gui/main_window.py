@@ -1,5 +1,6 @@
 """The main window: menus, toolbars, the sheet canvas beside the preview, the Layers and
-Motion panels, the timeline and the status bar. Every error ends in a dialog."""
+Motion panels, the timeline and the status bar. Every error ends in a dialog.
+"""
 
 from __future__ import annotations
 
@@ -210,7 +211,8 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
 
     def export_source(self) -> ExportSource:
         """The document's state for an export: a snapshot, the corrected motion and the sheet
-        with its painted colours."""
+        with its painted colours.
+        """
         return document_source(self.doc)
 
     def open_export(self) -> ExportDialog | None:

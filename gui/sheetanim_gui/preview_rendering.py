@@ -80,7 +80,8 @@ class PreviewRequest:
 class PreviewResult:
     """A drawn frame: (size, size, 3) uint8 RGB ``image``; ``styled`` when drawn in strokes;
     ``draft`` when it stands in for a styled frame still being drawn; ``layers``
-    (FrameLayers) when it came out of the animation pipeline."""
+    (FrameLayers) when it came out of the animation pipeline.
+    """
 
     request: PreviewRequest
     image: np.ndarray
@@ -93,7 +94,8 @@ class PreviewResult:
 class FrameCache:
     """Pipeline frames of one document state, shared by both threads (locked): up to
     ``capacity`` drafts and as many styled frames, least recently used out. Keys are
-    ``(frame, view, styled job)``; the source object itself (not its id) names the state."""
+    ``(frame, view, styled job)``; the source object itself (not its id) names the state.
+    """
 
     def __init__(self, capacity: int = CACHED_FRAMES) -> None:
         self.capacity = capacity
@@ -127,7 +129,8 @@ class FrameCache:
 
     def put(self, source, key: tuple, styled: bool, result: PreviewResult) -> None:
         """Keep ``result`` (dropped when ``source`` is stale); a styled frame replaces its
-        draft."""
+        draft.
+        """
         with self._lock:
             if source is not self._source:
                 return
@@ -142,7 +145,8 @@ class FrameCache:
 class PreviewJobs:
     """The animation jobs of the current document state (styled or plain lines), built once
     by whichever thread asks first (~0.6 s: colour projection), plain data both threads draw
-    from."""
+    from.
+    """
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
@@ -168,7 +172,8 @@ class _RenderThread(QThread):
 
     Both preview threads share one condition (``wake``): each one's state (pending work,
     the draft thread's ``busy`` and ``active``) is read and changed under it, and every change
-    notifies both."""
+    notifies both.
+    """
 
     frameReady = Signal(object)
     failed = Signal(str)
@@ -211,7 +216,8 @@ def near_frames(request: PreviewRequest, stride: int = 0) -> list[int]:
     """The frames to render ahead around ``request``'s, in order, inside the motion: its
     own, then the frames ``stride`` and twice ``stride`` on (where the user steps next when
     stepping by ``stride``: the last step's size), then those within ±PREFETCH_FRAMES,
-    nearest first, the side ``stride`` points to first."""
+    nearest first, the side ``stride`` points to first.
+    """
     frames = request.scene.motion.frames
     frame = request.frame
     ahead = 1 if stride >= 0 else -1
@@ -232,7 +238,8 @@ class PreviewRenderer(_RenderThread):
     """Drafts the newest requested frame at once (or shows its cached styled frame) and hands
     it to :attr:`strokes` for the styled frame; emits ``frameReady(PreviewResult)`` for both
     (the stroke thread's is forwarded; its ``failed`` is its own). ``start``/``stop`` run
-    both threads."""
+    both threads.
+    """
 
     taskDone = Signal(object)  # (done callable, result, error message or None)
 
@@ -270,7 +277,8 @@ class PreviewRenderer(_RenderThread):
 
     def submit(self, function, done) -> None:
         """Run ``function(renderer)`` on this thread before the next frame; ``done(result)``
-        runs on the GUI thread through ``taskDone``."""
+        runs on the GUI thread through ``taskDone``.
+        """
         with self._wake:
             self._tasks.append((function, done))
             self._wake.notify_all()
@@ -294,7 +302,8 @@ class PreviewRenderer(_RenderThread):
 
     def cached(self, request: PreviewRequest) -> PreviewResult | None:
         """The frame ``request`` would show at once, from the cache (its styled frame, else
-        its draft, flagged ``draft``), or None; safe to call on the GUI thread."""
+        its draft, flagged ``draft``), or None; safe to call on the GUI thread.
+        """
         if request.source is None:
             return None
         key = FrameCache.key(request)
@@ -314,7 +323,8 @@ class PreviewRenderer(_RenderThread):
         """The first frame of :func:`near_frames` around the last request with no cached
         draft or styled frame, to draft ahead, or None. Here rather than on the stroke thread: a
         request then waits at most for the stage under way (the draft ahead stops at its
-        next stage), instead of sharing the interpreter with a whole draft ahead."""
+        next stage), instead of sharing the interpreter with a whole draft ahead.
+        """
         last = self.last
         if last is None or last.source is None or last.serial != self.latest:
             return None
@@ -353,7 +363,8 @@ class PreviewRenderer(_RenderThread):
 
     def _draw_job(self, request: PreviewRequest, renderer, start: float) -> None:
         """The frame through the animation pipeline: its cached styled frame, else its draft
-        and then, unless a newer request waits, the styled frame on the stroke thread."""
+        and then, unless a newer request waits, the styled frame on the stroke thread.
+        """
         last = self.last
         self.stride = (request.frame - last.frame if last is not None
                        and last.source is request.source and last.view == request.view else 0)
@@ -379,7 +390,8 @@ def pipeline_frame(request: PreviewRequest, jobs: PreviewJobs, cache: FrameCache
     job without its style: plain bone-curve lines, no synthesis); ``cancelled`` as in
     :func:`sheetanim.animation.iter_animation_frames`. A styled frame whose draft is cached
     starts from the draft's geometry (the same frame, camera and fill): no second render
-    and curve tracing, ~10 ms less of work that could not be stopped."""
+    and curve tracing, ~10 ms less of work that could not be stopped.
+    """
     key = FrameCache.key(request)
     result = cache.get(request.source, key, styled)
     if result is None:
@@ -400,7 +412,8 @@ def pipeline_frame(request: PreviewRequest, jobs: PreviewJobs, cache: FrameCache
 class StrokeRenderer(_RenderThread):
     """The styled frames: draws the newest draft handed over in strokes, and replaces it
     (emits ``frameReady``) if its request is still the newest. After a quiet moment without
-    requests, renders styled frames ahead."""
+    requests, renders styled frames ahead.
+    """
 
     def __init__(self, drafts: PreviewRenderer, wake: threading.Condition,
                  parent=None) -> None:
@@ -429,7 +442,8 @@ class StrokeRenderer(_RenderThread):
     def _ahead(self) -> tuple[PreviewRequest | None, float | None]:
         """A styled frame to render ahead near the draft thread's last request, ``(request,
         None)``, after a quiet moment and only while the draft thread serves no
-        request (it drafts ahead itself). Else ``(None, seconds to wait or None)``."""
+        request (it drafts ahead itself). Else ``(None, seconds to wait or None)``.
+        """
         drafts = self._drafts
         last, cache = drafts.last, drafts.cache
         if drafts.busy or last is None or last.source is None or not last.styled \
@@ -477,7 +491,8 @@ class StrokeRenderer(_RenderThread):
 
     def _draw_scene(self, draft: PreviewResult, renderer) -> PreviewResult:
         """Before registration: the template's curves redrawn with the style's strokes (the
-        draft shown as final when the style has nothing to draw with)."""
+        draft shown as final when the style has nothing to draw with).
+        """
         request = draft.request
         if self._styles is None or self._styles[0] is not request.style:
             self._styles = (request.style, request.style.build())

@@ -1,5 +1,6 @@
 """The main window's layout: its actions, menus, toolbars, docks and status bar, and the tool
-and paint controls (a mixin of :class:`~sheetanim_gui.main_window.MainWindow`)."""
+and paint controls (a mixin of :class:`~sheetanim_gui.main_window.MainWindow`).
+"""
 
 from __future__ import annotations
 
@@ -43,7 +44,8 @@ LAYER_LABELS = {"sheet": "Sheet", "colours": "Colours", "strokes": "Strokes",
 
 class WindowLayout:
     """Builds the window's controls; mixed into MainWindow (uses its canvas, preview, doc,
-    timeline and motion panel)."""
+    timeline and motion panel).
+    """
 
     # ------------------------------------------------------------------ building
 

@@ -13,21 +13,14 @@ from sheetanim.animation._frames import (
     iter_animation_frames,
     layers_from_geometry,
 )
-from sheetanim.animation._redraws import (
-    FrameDetail,
-    FrameDrawings,
-    FrameRedraw,
-    bind_frame_detail,
-    bind_frame_redraw,
-)
+from sheetanim.animation._redraws import bind_frame_detail, bind_frame_redraw
 from sheetanim.animation._setup import job_from_project, registered_poses
 from sheetanim.animation._sheet_pose import sheet_pose_job, sheet_pose_motion
 from sheetanim.animation._workers import RenderWorkers
 
 __all__ = [
     "AnimationJob", "bind_frame_detail", "bind_frame_redraw", "export_animation",
-    "ExportOptions", "formats_from_text", "FrameCancelled", "FrameDetail",
-    "FrameDrawings", "FrameLayers", "FrameRedraw", "iter_animation_frames", "job_from_project",
-    "layers_from_geometry", "parse_frame_range", "registered_poses", "RenderWorkers",
-    "sheet_pose_job", "sheet_pose_motion",
+    "ExportOptions", "formats_from_text", "FrameCancelled", "FrameLayers",
+    "iter_animation_frames", "job_from_project", "layers_from_geometry", "parse_frame_range",
+    "registered_poses", "RenderWorkers", "sheet_pose_job", "sheet_pose_motion",
 ]

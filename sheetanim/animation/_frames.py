@@ -33,8 +33,8 @@ from functools import cached_property
 import numpy as np
 
 from sheetanim._timing import timed
-from sheetanim.animation._redraws import FrameDrawings, redrawn_strokes
-from sheetanim.appearance import BoundDetails, VertexColours, place_details
+from sheetanim.animation._redraws import redrawn_strokes
+from sheetanim.appearance import BoundDetails, FrameDrawings, VertexColours, place_details
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.motion import Motion
@@ -84,7 +84,8 @@ CURVE_LINE_COLOUR = (0.1, 0.1, 0.12, 1.0)
 def scaled_style(style: StrokeStyle, factor: float) -> StrokeStyle:
     """A captured style moved to another pixel scale (:meth:`StrokeStyle.scaled`: capture is
     scale-covariant; the contour, spacing, stroke samples, widths and the style's b_p scale,
-    indices into the contour stay)."""
+    indices into the contour stay).
+    """
     return style.scaled(factor)
 
 
@@ -341,7 +342,8 @@ def layers_from_geometry(job: AnimationJob, geometry: FrameGeometry, *,
 
 def _stages(job: AnimationJob, timings: dict[str, float] | None, cancelled):
     """The timings dict with every stage's key, and the job's per-bone synthesis (None
-    without a style)."""
+    without a style).
+    """
     timings = {} if timings is None else timings
     for key in ("geometry", "strokes", "colour", "details", "raster"):
         timings.setdefault(key, 0.0)

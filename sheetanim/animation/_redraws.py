@@ -15,174 +15,30 @@ frame places them with :func:`~sheetanim.appearance.place_details`.
 * A :class:`FrameDetail` is a detail drawn on a frame; from then on it is a detail like any
   drawn on the sheet, shown in every frame where its surface is visible.
 
-Records (:meth:`FrameDrawings.to_record`) are plain JSON for ``Project.extras``.
+The data types are :mod:`sheetanim.appearance`'s, their JSON records
+:mod:`sheetanim.io.project_records`'s.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from sheetanim.appearance import BoundDetails, bind_details_to_surface, place_details
+from sheetanim.appearance import (
+    BoundDetails,
+    FrameDetail,
+    FrameRedraw,
+    bind_details_to_surface,
+    frame_number,
+    place_details,
+)
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
-from sheetanim.frozen_array import frozen_array
 from sheetanim.render import FrameCurves, FrameGeometry, FrameRenderer, extract_bone_curves
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.strokes import Stroke, resample_stroke
-
-#: Key of the frame drawings in ``Project.extras``.
-EXTRAS_KEY = "frame_drawings"
-
-
-def _frame_number(frame: Any) -> int:
-    if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) or frame < 0:
-        raise InputError(f"expected a frame number >= 0, got {frame!r}", argument="frame")
-    return int(frame)
-
-
-@dataclass(frozen=True, eq=False)
-class FrameRedraw:
-    """Strokes redrawn over one generated frame, bound to the mesh.
-
-    Parameters
-    ----------
-    frame : int
-        Motion frame they were drawn on and replace the lines of.
-    bones : (s,) int64
-        Bone each stroke is drawn for (the bone whose curve it runs along).
-    bound : BoundDetails
-        The ``s`` strokes' samples bound to the mesh surface.
-    """
-
-    frame: int
-    bones: np.ndarray
-    bound: BoundDetails
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "frame", _frame_number(self.frame))
-        if not isinstance(self.bound, BoundDetails):
-            raise InputError(f"expected BoundDetails, got {type(self.bound).__name__}",
-                             argument="bound")
-        bones = frozen_array(self.bones, np.int64).reshape(-1)
-        if len(bones) != len(self.bound.widths) or (len(bones) and bones.min() < 0):
-            raise InputError(f"expected one bone index >= 0 per stroke "
-                             f"({len(self.bound.widths)}), got {len(bones)}", argument="bones")
-        object.__setattr__(self, "bones", bones)
-
-    def to_record(self) -> dict[str, Any]:
-        return {"frame": self.frame, "bones": self.bones.tolist(),
-                "bound": self.bound.to_record()}
-
-    @classmethod
-    def from_record(cls, record: Any) -> FrameRedraw:
-        return _from_record(record, "frame redraw", "{frame, bones, bound}", lambda r: cls(
-            r["frame"], r["bones"], BoundDetails.from_record(r["bound"])))
-
-
-@dataclass(frozen=True, eq=False)
-class FrameDetail:
-    """A detail drawn on a generated frame, bound to the mesh (shown in every frame).
-
-    Parameters
-    ----------
-    frame : int
-        Motion frame it was drawn on.
-    bound : BoundDetails
-    """
-
-    frame: int
-    bound: BoundDetails
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "frame", _frame_number(self.frame))
-        if not isinstance(self.bound, BoundDetails):
-            raise InputError(f"expected BoundDetails, got {type(self.bound).__name__}",
-                             argument="bound")
-
-    def to_record(self) -> dict[str, Any]:
-        return {"frame": self.frame, "bound": self.bound.to_record()}
-
-    @classmethod
-    def from_record(cls, record: Any) -> FrameDetail:
-        return _from_record(record, "frame detail", "{frame, bound}", lambda r: cls(
-            r["frame"], BoundDetails.from_record(r["bound"])))
-
-
-def _from_record(record: Any, what: str, keys: str, build: Callable[[Mapping], Any]):
-    """``build(record)``, with a malformed record reported as InputError naming ``what``."""
-    if not isinstance(record, Mapping):
-        raise InputError(f"expected a {what} object {keys}", argument="frame_drawings")
-    try:
-        return build(record)
-    except InputError:
-        raise
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"expected a {what} record ({exc})",
-                         argument="frame_drawings") from exc
-
-
-@dataclass(frozen=True, eq=False)
-class FrameDrawings:
-    """Everything drawn over generated frames, in the order it was drawn.
-
-    Parameters
-    ----------
-    redraws : tuple of FrameRedraw
-    details : tuple of FrameDetail
-    """
-
-    redraws: tuple[FrameRedraw, ...] = ()
-    details: tuple[FrameDetail, ...] = ()
-
-    def __post_init__(self) -> None:
-        for name, kind in (("redraws", FrameRedraw), ("details", FrameDetail)):
-            items = tuple(getattr(self, name))
-            if not all(isinstance(item, kind) for item in items):
-                raise InputError(f"expected {name} as {kind.__name__} objects", argument=name)
-            object.__setattr__(self, name, items)
-
-    def __bool__(self) -> bool:
-        return bool(self.redraws or self.details)
-
-    def redraws_at(self, frame: int) -> tuple[FrameRedraw, ...]:
-        return tuple(r for r in self.redraws if r.frame == frame)
-
-    @property
-    def redrawn_frames(self) -> frozenset[int]:
-        return frozenset(r.frame for r in self.redraws)
-
-    def to_record(self) -> dict[str, Any]:
-        return {"redraws": [r.to_record() for r in self.redraws],
-                "details": [d.to_record() for d in self.details]}
-
-    @classmethod
-    def from_record(cls, record: Any) -> FrameDrawings:
-        """Rebuild from :meth:`to_record`; InputError naming the bad entry."""
-        if record is None:
-            return cls()
-        if not isinstance(record, Mapping):
-            raise InputError("expected frame drawings as {redraws: [...], details: [...]}",
-                             argument="frame_drawings")
-        out = {}
-        for name, kind in (("redraws", FrameRedraw), ("details", FrameDetail)):
-            items = record.get(name) or []
-            if not isinstance(items, list):
-                raise InputError(f"expected frame_drawings.{name} as a list",
-                                 argument="frame_drawings")
-            parsed = []
-            for n, item in enumerate(items):
-                try:
-                    parsed.append(kind.from_record(item))
-                except InputError as exc:
-                    raise InputError(f"frame_drawings.{name}[{n}]: {exc.message}",
-                                     argument="frame_drawings") from exc
-            out[name] = tuple(parsed)
-        return cls(**out)
 
 
 def assign_bones(strokes: Sequence[Stroke], curves: FrameCurves,
@@ -236,7 +92,7 @@ def bind_frame_redraw(strokes: Sequence[Stroke], frame: int, posed_vertices: np.
     curves : FrameCurves, optional
         The frame's curves in ``camera``'s pixels; traced from a render when omitted.
     """
-    frame = _frame_number(frame)
+    frame = frame_number(frame)
     strokes = tuple(strokes)
     if curves is None:
         verts = np.asarray(posed_vertices, np.float64)
@@ -254,7 +110,7 @@ def bind_frame_redraw(strokes: Sequence[Stroke], frame: int, posed_vertices: np.
 def bind_frame_detail(strokes: Sequence[Stroke], frame: int, posed_vertices: np.ndarray,
                       mesh: RiggedMesh, camera: Camera, renderer: FrameRenderer) -> FrameDetail:
     """Detail strokes drawn over frame ``frame`` (in ``camera``'s pixels), bound to the mesh."""
-    frame = _frame_number(frame)
+    frame = frame_number(frame)
     return FrameDetail(frame, bind_details_to_surface(strokes, f"frame {frame}",
                                                       posed_vertices, mesh, camera, renderer))
 

@@ -1,28 +1,27 @@
 """An :class:`~sheetanim.animation.AnimationJob` from a registered project and a motion.
 
-Strokes are the project's own (``extras['strokes']['front']``, drawn over the front view in
-the sheet's pixels, the GUI's record format) when there are any, else a bundled style
+Strokes are the project's own (``project.layers.strokes['front']``, drawn over the front view
+in the sheet's pixels) when there are any, else a bundled style
 (:mod:`sheetanim.strokes._styles`) laid on the front view's contour. Either is captured at the
 sheet's scale and then moved to the frames' pixel scale (:func:`~sheetanim.animation._frames.
 scaled_style`): the camera path fixes metres per pixel, so a stroke keeps its size relative to
-the body. Colours come from the sheet's own fills; details from ``extras['details']``
-(``{view: [stroke record, ...]}``), the style's detail strokes and any given here, plus the
-details drawn over generated frames (``extras['frame_drawings']``, already bound to the mesh);
+the body. Colours come from the sheet's own fills; details from ``project.layers.details``
+(strokes per view), the style's detail strokes and any given here, plus the details drawn
+over generated frames (``project.layers.frame_drawings``, already bound to the mesh);
 the strokes redrawn over generated frames go to the job as its ``redraws``
 (:mod:`sheetanim.animation._redraws`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 
 from sheetanim.animation._frames import AnimationJob, scaled_style
-from sheetanim.animation._redraws import EXTRAS_KEY, FrameDrawings
 from sheetanim.appearance import (
     BoundDetails,
+    FrameDrawings,
     bind_details,
     colour_from_sheet,
     project_vertex_colours,
@@ -52,33 +51,6 @@ SHEET_LINES_COVERAGE = 0.65
 DEFAULT_SMOOTHING = SmoothingOptions()
 
 
-def stroke_from_record(record: Any, where: str) -> Stroke:
-    """A stroke from ``{"points", "pressure", "width", "colour"}`` (the strokes JSON format)."""
-    if not isinstance(record, Mapping) or "points" not in record:
-        raise InputError(f"{where}: expected a stroke object with 'points'", argument="extras")
-    try:
-        points = np.asarray(record["points"], dtype=np.float64)
-        pressure = record.get("pressure")
-        pressure = np.ones(len(points)) if pressure is None else np.asarray(pressure, float)
-        return Stroke(points, pressure, float(record.get("width", 2.0)),
-                      np.asarray(record.get("colour", (0.1, 0.1, 0.12, 1.0)), np.float64))
-    except (TypeError, ValueError) as error:
-        raise InputError(f"{where}: expected numbers ({error})", argument="extras") from error
-
-
-def project_strokes(project: Project, layer: str) -> dict[str, list[Stroke]]:
-    """``{view: [Stroke]}`` stored in ``project.extras[layer]`` (empty when none)."""
-    records = project.extras.get(layer)
-    if records is None:
-        return {}
-    if not isinstance(records, Mapping):
-        raise InputError(f"expected extras[{layer!r}] as {{view: [stroke, ...]}}",
-                         argument="extras")
-    return {str(view): [stroke_from_record(r, f"{layer}.{view}[{n}]")
-                        for n, r in enumerate(items)]
-            for view, items in records.items() if items}
-
-
 def registered_poses(project: Project) -> dict[str, ViewPose]:
     """Each view's stored pose; InputError telling to register when the project is not."""
     if project.registration is None or project.registered_mesh is None:
@@ -100,7 +72,7 @@ def sheet_style(project: Project, style: str | None = None,
     else the bundled style ``style`` (default :data:`DEFAULT_STYLE`).
     """
     contour = project.views["front"].contour
-    own = project_strokes(project, "strokes").get("front")
+    own = project.layers.strokes.get("front")
     if own and style in (None, "drawn"):
         return capture_strokes(own, contour, spacing=DEFAULT_SPACING_PX)
     if style in (None, "drawn") and sheet_image is not None:
@@ -116,15 +88,6 @@ def sheet_style(project: Project, style: str | None = None,
         raise InputError(f"expected a style among {', '.join(STYLE_NAMES)}, got {name!r}",
                          argument="--style")
     return bundled_style(name, contour, image=sheet_image)
-
-
-def project_frame_drawings(project: Project) -> FrameDrawings:
-    """The strokes and details drawn over generated frames (``extras['frame_drawings']``, as
-    the object or its record); empty when none."""
-    value = project.extras.get(EXTRAS_KEY)
-    if value is None or isinstance(value, FrameDrawings):
-        return value or FrameDrawings()
-    return FrameDrawings.from_record(value)
 
 
 def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
@@ -191,10 +154,10 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
         layers = colour_from_sheet(sheet_image, project.views)
         colours = smooth_vertex_colours(project_vertex_colours(mesh, poses, layers, renderer),
                                         mesh)
-    detail_sets = list(project_strokes(project, "details").items()) + list(details)
+    detail_sets = list(project.layers.details.items()) + list(details)
     if style_at_sheet is not None and style_at_sheet.details:
         detail_sets.append(("front", list(style_at_sheet.details)))
-    drawings = project_frame_drawings(project)
+    drawings = project.layers.frame_drawings
     for item in drawings.redraws + drawings.details:
         if len(item.bound) and item.bound.faces.max() >= len(mesh.faces):
             raise InputError(f"strokes drawn on frame {item.frame + 1} are bound to another "
@@ -210,7 +173,8 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
 def _bind_all(detail_sets, poses, mesh, renderer,
               bound_already: Sequence[BoundDetails] = ()) -> BoundDetails | None:
     """All detail strokes bound to the mesh as one BoundDetails (None when there are none):
-    those drawn on sheet views, bound here, and ``bound_already`` (drawn on frames)."""
+    those drawn on sheet views, bound here, and ``bound_already`` (drawn on frames).
+    """
     bound = []
     for view, strokes in detail_sets:
         if not strokes:

@@ -32,7 +32,8 @@ from sheetanim.render import FrameRenderer
 
 def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int]) -> None:
     """All of one frame's files (``options``: an ExportOptions); the composite last (see
-    :func:`~sheetanim.io.frame_writers.write_frame_layers`)."""
+    :func:`~sheetanim.io.frame_writers.write_frame_layers`).
+    """
     if "svg" in options.formats:
         write_frame_svg(frame_path(folder, "svg", layers.frame),
                         layers.detail_strokes + layers.strokes, size, layers.colour)
@@ -44,7 +45,8 @@ def render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path, 
                  renderer: FrameRenderer, timings: dict,
                  report: Callable[[int, int, int], None], pipelined: bool = True) -> None:
     """Render one chunk from its start; write the frames not in ``done``;
-    ``report(frame, reused_bones, drawn_bones)`` after each."""
+    ``report(frame, reused_bones, drawn_bones)`` after each.
+    """
     timings.setdefault("write", 0.0)
     for layers in iter_animation_frames(job, chunk, renderer=renderer, timings=timings,
                                         pipelined=pipelined):
@@ -59,7 +61,8 @@ def render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path, 
 def one_thread_per_library() -> Iterator[None]:
     """OpenCV and numba on one thread while export processes fill the cores (their own
     thread pools on top only add contention); the previous settings come back after. A
-    user's explicit setting (environment) wins."""
+    user's explicit setting (environment) wins.
+    """
     import cv2
     import numba
 
@@ -77,7 +80,8 @@ def one_thread_per_library() -> Iterator[None]:
 
 def _worker_main(inbox, tasks, results) -> None:
     """A worker process: a renderer, then for every export sent to ``inbox`` chunks from
-    ``tasks`` until a None; a None in ``inbox`` ends it."""
+    ``tasks`` until a None; a None in ``inbox`` ends it.
+    """
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     # Mesa's rasteriser threads too (read when Mesa loads, after this).
     os.environ.setdefault("LP_NUM_THREADS", "1")

@@ -13,9 +13,15 @@ from sheetanim.appearance._details import (
     place_details,
     unproject,
 )
+from sheetanim.appearance._frame_drawings import (
+    FrameDetail,
+    FrameDrawings,
+    FrameRedraw,
+    frame_number,
+)
 
 __all__ = [
     "bind_details", "bind_details_to_surface", "BoundDetails", "colour_from_sheet",
-    "place_details", "project_vertex_colours", "smooth_vertex_colours", "unproject",
-    "VertexColours",
+    "FrameDetail", "FrameDrawings", "frame_number", "FrameRedraw", "place_details",
+    "project_vertex_colours", "smooth_vertex_colours", "unproject", "VertexColours",
 ]

@@ -130,7 +130,8 @@ def _default_line_width(figure_height_px: float) -> int:
 
 def _dark_lines(value: np.ndarray, width: int, fringe_px: int | None = None) -> np.ndarray:
     """Line pixels of a closing ``width`` wide, grown by ``fringe_px`` (default one pixel
-    per 10 of ``width``, at least one)."""
+    per 10 of ``width``, at least one).
+    """
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (width, width))
     closed = cv2.morphologyEx(value, cv2.MORPH_CLOSE, kernel)
     v = value.astype(np.int32)
@@ -251,7 +252,8 @@ def colour_from_sheet(image: np.ndarray,
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(V, 3) float64: area-weighted unit vertex normals (outward for counter-clockwise
-    faces)."""
+    faces).
+    """
     tri = vertices[faces]
     face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     normals = np.zeros_like(vertices)
@@ -295,7 +297,8 @@ def visible_points(points: np.ndarray, camera: Camera, depth: np.ndarray,
 
 def _reachable_layer(layer: np.ndarray, reach_px: float) -> tuple[np.ndarray, np.ndarray]:
     """RGB with the painted colours pushed ``reach_px`` beyond the painted region, and the
-    (H, W) bool of where a colour is available."""
+    (H, W) bool of where a colour is available.
+    """
     painted = layer[..., 3] > 0
     if not painted.any():
         return layer[..., :3], painted

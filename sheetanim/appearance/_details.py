@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from scipy import ndimage
@@ -35,7 +35,8 @@ SAMPLE_SPACING_PX = 1.0
 
 class PoseLike(Protocol):
     """What binding needs of a pose: a :class:`~sheetanim.registration.ViewPose` or
-    :class:`FramePose`."""
+    :class:`FramePose`.
+    """
 
     rotations: np.ndarray
     root_position: np.ndarray
@@ -116,28 +117,6 @@ class BoundDetails:
     def __len__(self) -> int:
         return len(self.faces)
 
-    def to_record(self) -> dict[str, Any]:
-        """JSON-serialisable form (for ``Project.extras``)."""
-        return {"view": self.view, "stroke_index": self.stroke_index.tolist(),
-                "faces": self.faces.tolist(), "barycentric": self.barycentric.round(7).tolist(),
-                "offsets": self.offsets.round(7).tolist(), "pressure": self.pressure.tolist(),
-                "widths": self.widths.tolist(), "colours": self.colours.tolist(),
-                "pixels_per_metre": self.pixels_per_metre}
-
-    @classmethod
-    def from_record(cls, record: dict[str, Any]) -> BoundDetails:
-        """Rebuild from :meth:`to_record`; InputError on a malformed record."""
-        try:
-            return cls(str(record["view"]), record["stroke_index"], record["faces"],
-                       np.reshape(record["barycentric"], (-1, 3)),
-                       np.reshape(record["offsets"], (-1, 3)), record["pressure"],
-                       record["widths"], np.reshape(record["colours"], (-1, 4)),
-                       float(record["pixels_per_metre"]))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"expected a bound-details record ({exc})",
-                             argument="details") from exc
-
-
 def pixels_per_metre(camera: Camera, point: np.ndarray) -> float:
     """Image pixels per metre of a plane facing the camera through ``point`` (3,)."""
     if camera.is_orthographic:
@@ -148,7 +127,8 @@ def pixels_per_metre(camera: Camera, point: np.ndarray) -> float:
 
 def unproject(camera: Camera, pixels: np.ndarray, depth: np.ndarray) -> np.ndarray:
     """(N, 3) float64: world points at view ``depth`` (N,) whose projections are ``pixels``
-    (N, 2); the inverse of :meth:`Camera.project` at a known depth."""
+    (N, 2); the inverse of :meth:`Camera.project` at a known depth.
+    """
     px = np.asarray(pixels, np.float64)
     ndc_x = 2.0 * px[:, 0] / camera.width - 1.0
     ndc_y = 1.0 - 2.0 * px[:, 1] / camera.height

@@ -51,7 +51,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"sheetanim: error: {_os_error_line(exc)}", file=sys.stderr)
         return 2
-    except Exception as exc:  # noqa: BLE001 - any fault ends in one line and a log file
+    except Exception as exc:
         log = _write_crash_log()
         print(f"sheetanim: internal error: {type(exc).__name__}: {exc}"[:300]
               + f" (details in {log}; please report it)", file=sys.stderr)

@@ -157,7 +157,8 @@ def rest_point_regions(points: np.ndarray, bones: np.ndarray, skeleton: Skeleton
 
 def _shape(factors: Mapping[str, tuple[float, float, float]]) -> BodyShape:
     """The default body with (length, front, side) factors per bone; bare names mean both
-    sides (``"shoulder"`` scales ``left_shoulder`` and ``right_shoulder``)."""
+    sides (``"shoulder"`` scales ``left_shoulder`` and ``right_shoulder``).
+    """
     shape = BodyShape.default()
     for bone, (length, front, side) in factors.items():
         names = [bone] if bone in CANONICAL_JOINTS else [f"left_{bone}", f"right_{bone}"]

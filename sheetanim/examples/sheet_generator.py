@@ -132,7 +132,8 @@ class GeneratedSheet:
     @cached_property
     def true_views(self) -> dict[str, SheetView]:
         """Each view as a :class:`SheetView` traced from its true (rendered) silhouette, for
-        tests and benchmarks that want the drawn outline without the ink line around it."""
+        tests and benchmarks that want the drawn outline without the ink line around it.
+        """
         from sheetanim.registration import outer_outline
 
         views = {}
@@ -147,7 +148,8 @@ class GeneratedSheet:
     @cached_property
     def joints_document(self) -> dict[str, dict[str, list[float]]]:
         """``{"front": {joint: [x, y]}, "side": {...}}`` in sheet pixels, rounded to 1/1000 px:
-        the layout of the joints file that ``sheetanim init --joints`` reads."""
+        the layout of the joints file that ``sheetanim init --joints`` reads.
+        """
         return {view: {name: [round(float(v), 3) for v in xy]
                        for name, xy in self.joints[view].as_dict().items()}
                 for view in VIEW_NAMES if view in self.joints}
@@ -259,7 +261,8 @@ def _view_box(mask: np.ndarray, pad: float) -> np.ndarray:
 
 def _outline_curves(mask: np.ndarray, inset: float) -> list[InkCurve]:
     """Every boundary between figure and paper (outer outline and holes), closed, moved
-    ``inset`` pixels into the figure so the line's outer edge stays near the mask's edge."""
+    ``inset`` pixels into the figure so the line's outer edge stays near the mask's edge.
+    """
     contours, _ = cv2.findContours(mask.view(np.uint8), cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
     h, w = mask.shape
     out = []
@@ -508,6 +511,7 @@ BUNDLED_EXAMPLE_FILES: Mapping[str, str] = MappingProxyType({
 
 def bundled_example_sheet(renderer: FrameRenderer | None = None) -> GeneratedSheet:
     """The sheet bundled in ``examples/``: the 'hero' preset (side view mid-stride, facing
-    left), figure 800 px tall, seed 0, titled."""
+    left), figure 800 px tall, seed 0, titled.
+    """
     return generate_model_sheet(CharacterDesign.preset("hero"), height_px=800, seed=0,
                                 title="HERO", renderer=renderer)

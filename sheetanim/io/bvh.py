@@ -259,7 +259,7 @@ def _parse_channels(tokens: list[str], source: _Source) -> tuple[str, ...]:
 class _Block:
     """An open ``{ ... }`` block: a joint, or the End Site of ``joint`` when ``end_site``."""
 
-    __slots__ = ("joint", "end_site", "has_offset", "has_channels")
+    __slots__ = ("end_site", "has_channels", "has_offset", "joint")
 
     def __init__(self, joint: int, end_site: bool) -> None:
         self.joint = joint

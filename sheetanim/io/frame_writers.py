@@ -53,7 +53,8 @@ def frame_path(folder: str | os.PathLike, layer: str, frame: int) -> Path:
 
 def remove_stale_temporaries(folder: str | os.PathLike) -> int:
     """Delete temporaries an interrupted export left (hidden ``.frame_*`` files); returns how
-    many."""
+    many.
+    """
     removed = 0
     root = Path(folder)
     for sub in [root, *(root / name for name in FRAME_FOLDERS.values())]:
@@ -339,7 +340,8 @@ def write_manifest(folder: str | os.PathLike, fingerprint: str, frames: Sequence
 
 def read_manifest(folder: str | os.PathLike) -> dict[str, Any] | None:
     """The manifest as written, with ``done`` expanded to a set of frames; None when absent or
-    unreadable (an export then starts over)."""
+    unreadable (an export then starts over).
+    """
     path = Path(folder) / MANIFEST
     if not path.is_file():
         return None

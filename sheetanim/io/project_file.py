@@ -4,27 +4,22 @@ Layout::
 
     NAME.sheetanim/
         project.json          schema_version, created_by, name, views, joints, registration,
-                              extras
+                              layers
         sources/front.png     copies of the source images (one file when both views share a
                               sheet), so the project is self-contained
         masks/front.png       each view's mask, box-sized, white on black
         contours/front.json   each view's contour, [[x, y], ...] source-image pixels
         registration/mesh.npz the registered template mesh (rest pose), once registered
-        layers/KEY.png        image layers of ``extras`` (e.g. a colour layer), see below
+        paint/VIEW.png        the paint over each source image, RGBA, keyed by the first view
+                              drawn on it
 
 ``project.json`` names every other file by its path relative to the folder. Joints are
 ``{view: {joint: [x, y] or null}}`` in source-image pixels.
 
-Image layers: an ``extras`` entry whose value is a uint8 image array ((H, W), (H, W, 3) or
-(H, W, 4)) is written as ``layers/KEY.png`` and listed in ``project.json`` under
-``image_layers`` (``{KEY: "layers/KEY.png"}``) instead of ``extras``; loading puts the array
-back into ``extras[KEY]``. Keys of image layers are letters, digits, ``_`` and ``-``.
-
-Frame drawings: ``extras['frame_drawings']`` holds strokes redrawn and details drawn over
-generated frames, bound to the mesh (:class:`sheetanim.animation.FrameDrawings`), written
-as its record (``{"redraws": [...], "details": [...]}``) and read back as the object; a
-malformed record is an InputError naming the file. This is additive: schema_version 1 files
-without it read as before.
+``layers`` is :class:`~sheetanim.project.ProjectLayers` as the records of
+:mod:`sheetanim.io.project_records`, its ``paint`` naming the PNG files. Schema 1 (before typed
+layers) read too: its ``extras`` object and its ``image_layers`` (``{colours_VIEW:
+"layers/colours_VIEW.png"}``) become the same layers.
 
 Saving is atomic at the level of the whole folder: everything is written into a temporary
 sibling ``.NAME.sheetanim.new-*``, then the old folder is renamed to ``.NAME.sheetanim.old-*``,
@@ -52,18 +47,17 @@ from sheetanim import __version__
 from sheetanim.errors import InputError
 from sheetanim.io.atomic import write_atomically
 from sheetanim.io.images import write_png
+from sheetanim.io.project_records import layers_from_extras, layers_from_record, layers_record
 from sheetanim.io.rigged_mesh_npz import read_rigged_mesh_npz, write_rigged_mesh_npz
-from sheetanim.project import Project
+from sheetanim.project import Project, ProjectLayers
 from sheetanim.sheet import SheetView, ViewJoints
 
-#: The project.json schema this version writes and the newest it reads.
-SCHEMA_VERSION = 1
+#: The project.json schema this version writes and the newest it reads (1: layers in
+#: ``extras``, 2: typed ``layers``).
+SCHEMA_VERSION = 2
 PROJECT_SUFFIX = ".sheetanim"
 PROJECT_JSON = "project.json"
 MESH_FILE = "registration/mesh.npz"
-#: The extras key of :class:`~sheetanim.animation.FrameDrawings`
-#: (:data:`sheetanim.animation.EXTRAS_KEY`).
-FRAME_DRAWINGS = "frame_drawings"
 
 
 def save_project(project: Project, folder: str | os.PathLike) -> Path:
@@ -90,13 +84,7 @@ def save_project(project: Project, folder: str | os.PathLike) -> Path:
             raise InputError(f"is a folder that is not a sheetanim project (no {PROJECT_JSON}):"
                              f" refusing to replace it", path=folder)
     _check_json("registration", project.registration, folder)
-    _check_json("extras", _json_extras(project.extras), folder)
-    for key, layer in _image_layers(project.extras).items():
-        if not _LAYER_KEY.fullmatch(key) or layer.dtype != np.uint8 or layer.ndim not in (2, 3) \
-                or (layer.ndim == 3 and layer.shape[2] not in (3, 4)):
-            raise InputError(f"image layer {key!r}: expected a key of letters, digits, _ or - "
-                             f"and a uint8 grey, RGB or RGBA image, got {layer.dtype} "
-                             f"{layer.shape}", argument="extras", path=folder)
+    _check_json("layers", layers_record(project.layers), folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.new-", dir=folder.parent))
     try:
@@ -159,45 +147,40 @@ def load_project(folder: str | os.PathLike) -> Project:
     if registration is not None and "mesh" in registration:
         mesh = read_rigged_mesh_npz(_inside(folder, registration["mesh"], "registered mesh",
                                             path))
-    extras = data.get("extras", {})
-    if not isinstance(extras, dict):
-        raise InputError("expected extras to be an object", path=path)
-    if FRAME_DRAWINGS in extras:
-        from sheetanim.animation import FrameDrawings
-
-        try:
-            extras[FRAME_DRAWINGS] = FrameDrawings.from_record(extras[FRAME_DRAWINGS])
-        except InputError as exc:
-            raise InputError(exc.message, argument="extras", path=path) from exc
-    layers = data.get("image_layers", {})
-    if not isinstance(layers, dict):
-        raise InputError("expected image_layers to be an object {key: path}", path=path)
-    for key, rel in layers.items():
-        layer_path = _inside(folder, rel, f"image layer {key!r}", path)
-        try:
-            extras[key] = iio.imread(layer_path)
-        except Exception as exc:  # imageio raises plugin-specific types for broken files
-            raise InputError(f"cannot read image layer {key!r} ({exc}): expected a PNG",
-                             path=layer_path) from exc
+    try:
+        layers = (_read_layers(data, folder, path) if version >= 2 else
+                  layers_from_extras(data.get("extras", {}),
+                                     _read_images(data, "image_layers", folder, path)))
+    except InputError as exc:
+        raise InputError(exc.message, argument=exc.argument, path=path) from exc
     try:
         return Project(name=name, views=views, joints=joints, source_images=sources,
-                       registration=registration, extras=extras, registered_mesh=mesh)
+                       registration=registration, layers=layers, registered_mesh=mesh)
     except InputError as exc:
         raise InputError(exc.message, argument=exc.argument, path=path) from exc
 
 
-_LAYER_KEY = re.compile(r"[A-Za-z0-9_-]+")
+def _read_layers(data: dict, folder: Path, path: Path) -> ProjectLayers:
+    record = data.get("layers", {})
+    if not isinstance(record, dict):
+        raise InputError("expected layers to be an object", path=path)
+    return layers_from_record(record, _read_images(record, "paint", folder, path))
 
 
-def _image_layers(extras: dict[str, Any]) -> dict[str, np.ndarray]:
-    return {k: v for k, v in extras.items() if isinstance(v, np.ndarray)}
-
-
-def _json_extras(extras: dict[str, Any]) -> dict[str, Any]:
-    out = {k: v for k, v in extras.items() if not isinstance(v, np.ndarray)}
-    if hasattr(out.get(FRAME_DRAWINGS), "to_record"):
-        out[FRAME_DRAWINGS] = out[FRAME_DRAWINGS].to_record()
-    return out
+def _read_images(data: dict, key: str, folder: Path, path: Path) -> dict[str, np.ndarray]:
+    """The PNG files ``data[key]`` names (``{KEY: path}``), read."""
+    entries = data.get(key, {})
+    if not isinstance(entries, dict):
+        raise InputError(f"expected {key} to be an object {{key: path}}", path=path)
+    images = {}
+    for name, rel in entries.items():
+        image_path = _inside(folder, rel, f"image {name!r}", path)
+        try:
+            images[name] = iio.imread(image_path)
+        except Exception as exc:  # imageio raises plugin-specific types for broken files
+            raise InputError(f"cannot read image {name!r} ({exc}): expected a PNG",
+                             path=image_path) from exc
+    return images
 
 
 def _check_json(name: str, value: Any, folder: Path) -> None:
@@ -240,19 +223,17 @@ def _write_folder(project: Project, staging: Path) -> None:
     for key, view_joints in project.joints.items():
         joints[key] = {n: None if np.any(np.isnan(p)) else [float(p[0]), float(p[1])]
                        for n, p in zip(view_joints.names, view_joints.positions, strict=True)}
-    layers = {}
-    for key, layer in _image_layers(project.extras).items():
-        layers[key] = f"layers/{key}.png"
-        write_png(staging / layers[key], layer)
+    layers = layers_record(project.layers)
+    layers["paint"] = {key: f"paint/{key}.png" for key in project.layers.paint}
+    for key, image in project.layers.paint.items():
+        write_png(staging / layers["paint"][key], image)
     registration = project.registration
     if project.registered_mesh is not None:
         write_rigged_mesh_npz(staging / MESH_FILE, project.registered_mesh)
         registration = {**(registration or {}), "mesh": MESH_FILE}
     data = {"schema_version": SCHEMA_VERSION, "created_by": f"sheetanim {__version__}",
             "name": project.name, "views": views, "joints": joints,
-            "registration": registration, "extras": _json_extras(project.extras)}
-    if layers:
-        data["image_layers"] = layers
+            "registration": registration, "layers": layers}
     # Lists of numbers on one line keep the file readable where indent=2 alone spreads a point
     # [x, y] over four lines.
     text = re.sub(r"\[\s+((?:-?[\d.eE+-]+,\s+)*-?[\d.eE+-]+)\s+\]",

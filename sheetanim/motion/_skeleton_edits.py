@@ -17,9 +17,8 @@ can reach (nearest the joint's current depth).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -78,58 +77,6 @@ class SkeletonEdit:
     @property
     def is_2d(self) -> bool:
         return self.position.shape == (2,)
-
-    def to_record(self) -> dict[str, Any]:
-        """JSON-serialisable form (``Project.extras['edits']`` holds a list of these)."""
-        record: dict[str, Any] = {"frame": self.frame, "joint": self.joint,
-                                  "position": [float(v) for v in self.position]}
-        if self.camera is not None:
-            record["camera"] = camera_record(self.camera)
-        return record
-
-    @classmethod
-    def from_record(cls, record: Mapping[str, Any]) -> SkeletonEdit:
-        """Rebuild from :meth:`to_record`; InputError on a malformed record."""
-        try:
-            camera = record.get("camera")
-            return cls(int(record["frame"]), str(record["joint"]),
-                       np.array(record["position"], dtype=np.float64),
-                       None if camera is None else camera_from_record(camera))
-        except (KeyError, TypeError, ValueError, AttributeError) as exc:
-            raise InputError(f"expected a skeleton edit record ({exc})",
-                             argument="edits") from exc
-
-
-def camera_record(camera: Camera) -> dict[str, Any]:
-    """JSON-serialisable form of a camera."""
-    record = {"pose": camera.pose.round(12).tolist(), "width": camera.width,
-              "height": camera.height, "znear": camera.znear, "zfar": camera.zfar}
-    if camera.is_orthographic:
-        record.update(xmag=camera.xmag, ymag=camera.ymag)
-    else:
-        record["yfov"] = camera.yfov
-    return record
-
-
-def camera_from_record(record: Mapping[str, Any]) -> Camera:
-    """Inverse of :func:`camera_record`."""
-    optics = ({"yfov": float(record["yfov"])} if "yfov" in record else
-              {"xmag": float(record["xmag"]), "ymag": float(record["ymag"])})
-    return Camera(np.array(record["pose"], dtype=np.float64), int(record["width"]),
-                  int(record["height"]), float(record["znear"]), float(record["zfar"]),
-                  **optics)
-
-
-def edits_to_record(edits: Sequence[SkeletonEdit]) -> list[dict[str, Any]]:
-    """The edits as a JSON-serialisable list."""
-    return [edit.to_record() for edit in edits]
-
-
-def edits_from_record(records: Sequence[Mapping[str, Any]]) -> tuple[SkeletonEdit, ...]:
-    """Inverse of :func:`edits_to_record`."""
-    if not isinstance(records, Sequence) or isinstance(records, str | bytes):
-        raise InputError("expected a list of skeleton edit records", argument="edits")
-    return tuple(SkeletonEdit.from_record(r) for r in records)
 
 
 # ----------------------------------------------------------------------------- IK

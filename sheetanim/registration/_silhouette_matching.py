@@ -87,7 +87,8 @@ class SilhouetteVertices:
 
 def outer_outline(mask: np.ndarray) -> np.ndarray:
     """(n, 2) float64: pixel-centre points of the largest outer boundary of ``mask``,
-    counter-clockwise on screen (y down), like :class:`sheetanim.sheet.SheetView` contours."""
+    counter-clockwise on screen (y down), like :class:`sheetanim.sheet.SheetView` contours.
+    """
     contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
                                    cv2.CHAIN_APPROX_NONE)
     if not contours:
@@ -118,7 +119,8 @@ def mask_edge_outline(mask: np.ndarray) -> np.ndarray:
 
 def signed_area(points: np.ndarray) -> float:
     """Shoelace area of a closed polygon in image pixels; positive when counter-clockwise on
-    screen (y down)."""
+    screen (y down).
+    """
     x, y = points[:, 0], points[:, 1]
     return float(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) * -1.0
 

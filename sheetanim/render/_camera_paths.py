@@ -165,7 +165,8 @@ class CameraPath:
     @classmethod
     def still(cls, camera: Camera) -> CameraPath:
         """Every frame seen through the orthographic ``camera`` as it is (no follow, no
-        fitting)."""
+        fitting).
+        """
         return cls("still", still_camera=camera, follow=False)
 
     @classmethod

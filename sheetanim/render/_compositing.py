@@ -72,7 +72,8 @@ def _composite_box(layers, rows: tuple[int, int], cols: tuple[int, int],
 def premultiplied_to_straight(premultiplied: np.ndarray, out: np.ndarray) -> None:
     """Write ``premultiplied`` (h, w, 4) float32 (colour 0..255 times alpha, alpha 0..1) into
     ``out`` (h, w, 4) uint8 as straight RGBA, rounded; pixels with no alpha are left as
-    they are."""
+    they are.
+    """
     height, width = premultiplied.shape[:2]
     for y in range(height):
         for x in range(width):

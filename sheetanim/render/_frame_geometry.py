@@ -50,7 +50,8 @@ class FrameGeometry:
 
 class FrameCancelled(SheetanimError):
     """A frame stopped because its ``cancelled`` callback said so (:func:`iter_frame_geometry`,
-    :func:`sheetanim.animation.iter_animation_frames`)."""
+    :func:`sheetanim.animation.iter_animation_frames`).
+    """
 
 
 def stop_if_cancelled(cancelled: Callable[[], bool] | None, what: str = "the frame") -> None:

@@ -33,7 +33,7 @@ import numpy as np
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError, SheetanimError
-from sheetanim.render._buffers import (  # noqa: F401  (re-exported: the render API)
+from sheetanim.render._buffers import (
     BACKGROUND_BONE,
     BACKGROUND_FACE,
     FrameBuffers,
@@ -218,7 +218,8 @@ class FrameRenderer:
                     faces: np.ndarray, vertices: np.ndarray, camera: Camera) -> None:
         """Bind ``framebuffer`` with the state every pass shares: exact ids, no blending,
         and the faces pointing away from the camera culled where that cannot change the
-        image (see :meth:`_away_faces`)."""
+        image (see :meth:`_away_faces`).
+        """
         gl = self._gl
         gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, framebuffer)
         gl.glViewport(0, 0, width, height)
@@ -397,7 +398,8 @@ class FrameRenderer:
 
     def _read_box(self, box: tuple[int, int, int, int], targets) -> None:
         """Read colour attachment k of the bound framebuffer into ``targets[k]``'s array
-        ``(format, type, array)``, only inside ``box``; ``None`` skips an attachment."""
+        ``(format, type, array)``, only inside ``box``; ``None`` skips an attachment.
+        """
         gl = self._gl
         x0, y0, x1, y1 = box
         # Straight into the full-size arrays: their rows are the image width apart.
@@ -445,7 +447,8 @@ class FrameRenderer:
     def render_face_ids(self, vertices: np.ndarray, faces: np.ndarray,
                         camera: Camera) -> np.ndarray:
         """(H, W) int32: index of the face seen at each pixel, :data:`BACKGROUND_FACE` (-1)
-        where none is; same depth test as :meth:`render`."""
+        where none is; same depth test as :meth:`render`.
+        """
         return self._colour_pass(vertices, faces, None, camera)[1]
 
     def _colour_pass(self, vertices, faces, colours, camera) -> tuple[np.ndarray, np.ndarray]:

@@ -144,7 +144,8 @@ def _tied_indices(points: np.ndarray, tree: cKDTree, count: int,
 def _fractional_positions(points: np.ndarray, idx: np.ndarray, contour: np.ndarray
                           ) -> np.ndarray:
     """Each point's projection onto the contour polyline next to its closest sample
-    ``idx``, as ``idx + u`` with u in [-1/2, 1/2] (the nearer of the two adjoining edges)."""
+    ``idx``, as ``idx + u`` with u in [-1/2, 1/2] (the nearer of the two adjoining edges).
+    """
     count = len(contour)
     best_u = np.zeros(len(points))
     best_d = np.full(len(points), np.inf)

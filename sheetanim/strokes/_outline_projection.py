@@ -67,7 +67,8 @@ class FrameOutline:
         """For points (m, 2): the nearest point of the outline (of each point's own bone's
         curves when ``bones`` (m,) is given) (m, 2), its distance (m,) and where it lies (m,)
         float: index of the segment's first vertex plus the fraction along. Points further
-        than ``within`` may be reported at distance inf (the search stops earlier)."""
+        than ``within`` may be reported at distance inf (the search stops earlier).
+        """
         # A point within `within` of a segment is within `within + L/2` of one of its ends.
         bound = within + 0.5 * float(self.segment.max(initial=0.0))
         if bones is None:
@@ -100,7 +101,8 @@ class FrameOutline:
 
     def at_open_end(self, at: np.ndarray) -> np.ndarray:
         """(m,) bool: positions (from :meth:`project`) at the first or last vertex of an open
-        curve."""
+        curve.
+        """
         c = self.curve_of[np.minimum(at.astype(np.int64), len(self.points) - 1)]
         return ~self.closed[c] & ((at == self.starts[c]) | (at == self.starts[c] + self.sizes[c]
                                                              - 1))
@@ -114,7 +116,8 @@ class FrameOutline:
         """Arc between positions ``a0[k]`` and ``a1[k]`` (the shorter way round a closed
         curve; inf when they lie on different curves), and ``(lo, hi, wrap, start, end)``:
         the pair in order, whether the arc runs round through the curve's start, and the
-        curve's vertex range."""
+        curve's vertex range.
+        """
         c0 = self.curve_of[a0.astype(np.int64)]
         same = c0 == self.curve_of[a1.astype(np.int64)]
         lo, hi = np.minimum(a0, a1), np.maximum(a0, a1)
@@ -128,7 +131,8 @@ class FrameOutline:
 
     def covered(self, at: np.ndarray, run_id: np.ndarray, spans: np.ndarray) -> np.ndarray:
         """(n,) bool per segment: covered by consecutive anchors of one run (``at`` from
-        :meth:`project`) whose arc between them is at most ``spans`` (one per pair), pixels."""
+        :meth:`project`) whose arc between them is at most ``spans`` (one per pair), pixels.
+        """
         n = len(self.points)
         if len(at) < 2:
             return np.zeros(n, bool)
@@ -148,7 +152,8 @@ class FrameOutline:
                          pad: float) -> list[BoneCurve]:
         """Open curves of ``bones`` along runs of uncovered segments at least ``min_gap`` px
         long, reaching ``pad`` px into the covered outline on both sides (new strokes overlap
-        old ones)."""
+        old ones).
+        """
         open_length = np.bincount(self.curve_of, self.segment * ~covered, len(self.curves))
         out = []
         for c in np.flatnonzero(open_length >= min_gap):

@@ -188,7 +188,8 @@ class StrokeStyle:
     def scaled(self, factor: float) -> StrokeStyle:
         """The style at another pixel scale (capture is scale-covariant: the contour, spacing,
         stroke samples and widths scale by ``factor``, b_p (px^3) by ``factor**3``; indices
-        into the contour and overlaps in samples stay)."""
+        into the contour and overlaps in samples stay).
+        """
         if not (np.isfinite(factor) and factor > 0):
             raise InputError(f"expected a positive scale factor, got {factor!r}",
                              argument="factor")

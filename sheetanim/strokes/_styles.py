@@ -294,7 +294,8 @@ def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
     with no such run are kept whole (capture files them as details), and so are shorter ones
     inked about as wide as the median stroke that stand alone, a stroke width clear of
     every other stroke (a dot for an eye, not a crumb the vectorising leaves at a junction
-    or a fleck of crayon grain)."""
+    or a fleck of crayon grain).
+    """
     tree = cKDTree(resample_polyline(contour, 1.0, closed=True))
     strokes = list(strokes)
     # A dot is inked about as boldly as the lines are (its skeleton is short, so its width
@@ -323,7 +324,8 @@ def _over_figure(strokes, contour: np.ndarray, margin_px: float) -> list[Stroke]
     """The strokes drawn over the figure ``contour`` bounds: most of their samples inside it
     or within ``margin_px`` of it. The sheet's other view, its labels and any doodle beside
     the figure are no lines of this view (as details they would be pinned, far off, to the
-    nearest point of the body)."""
+    nearest point of the body).
+    """
     loop = np.asarray(contour, dtype=np.float64)
     reach = int(np.ceil(max(margin_px, 1.0)))
     origin = np.floor(loop.min(axis=0)) - reach - 1
@@ -345,7 +347,8 @@ def _over_figure(strokes, contour: np.ndarray, margin_px: float) -> list[Stroke]
 
 def _line_width(strokes) -> float:
     """The drawn lines' width, pixels: the strokes' median width by length (the outline's
-    long strokes count, not the crumbs of the vectorising)."""
+    long strokes count, not the crumbs of the vectorising).
+    """
     if not strokes:
         return 0.0
     widths = np.array([s.width for s in strokes])

@@ -309,7 +309,8 @@ def sample_penalty(break_penalty: float, spacing: float) -> float:
 
 def window_usable(sample_indices: np.ndarray, j: int, length: int) -> bool:
     """Whether window ``C_i[j : j + length]`` may replace a part: it holds at least two of the
-    stroke's samples, some of them at its first and at its last contour sample."""
+    stroke's samples, some of them at its first and at its last contour sample.
+    """
     inside = (sample_indices >= j) & (sample_indices < j + length)
     return bool(np.count_nonzero(inside) >= 2 and np.any(sample_indices == j)
                 and np.any(sample_indices == j + length - 1))
@@ -438,7 +439,8 @@ def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
 
 def style_break_penalty(style: StrokeStyle, break_penalty: float | None) -> float:
     """b_p to synthesize with (px^3): the given one, else the style's own, else
-    :data:`DEFAULT_BREAK_PENALTY`."""
+    :data:`DEFAULT_BREAK_PENALTY`.
+    """
     if break_penalty is not None:
         return break_penalty
     own = getattr(style, "break_penalty", None)
@@ -489,7 +491,8 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
 
 def resample_curve(points: np.ndarray, spacing: float, closed: bool) -> np.ndarray:
     """(k, 2) float64 samples at uniform arc length ``spacing`` (a closed curve's closing
-    segment included, its first point not repeated)."""
+    segment included, its first point not repeated).
+    """
     p = np.asarray(points, dtype=np.float64)
     if closed:
         p = np.vstack([p, p[:1]])
@@ -577,5 +580,6 @@ def synthesize_curves(boundaries, style: StrokeStyle, *, workers: int | None = N
 def synthesize_frame(curves: FrameCurves, style: StrokeStyle, **options) -> tuple[Stroke, ...]:
     """Strokes for every boundary curve of a frame (see :func:`frame_boundaries`), in curve
     order; curves too short for one part are skipped. ``options`` go to
-    :func:`synthesize_curves`."""
+    :func:`synthesize_curves`.
+    """
     return synthesize_curves(frame_boundaries(curves, style), style, **options)

@@ -103,7 +103,8 @@ def _tighten(s, length, lmax, low, penalty, overlap, chain, upper):
 @numba.njit(cache=True, nogil=True)
 def _bound(length, lmax, upper, bound):
     """``bound[L']``: the largest of ``upper`` over ``(length, L']`` (what a window reaching
-    L' must stay under)."""
+    L' must stay under).
+    """
     top = 0.0
     bound[length] = 0.0
     for l2 in range(length + 1, lmax + 1):
@@ -114,7 +115,8 @@ def _bound(length, lmax, upper, bound):
 @numba.njit(cache=True, nogil=True)
 def _residual(spread, moment, dt, cr, wx, wy, sbx, sby, inv):
     """Equation (3)'s residual from a window's running sums (one formula for every phase, so
-    every phase computes the same floats)."""
+    every phase computes the same floats).
+    """
     d = dt - (wx * sbx + wy * sby) * inv
     x = cr - (wx * sby - wy * sbx) * inv
     root = 2.0 * np.sqrt(d * d + x * x)
@@ -124,7 +126,8 @@ def _residual(spread, moment, dt, cr, wx, wy, sbx, sby, inv):
 @numba.njit(cache=True, nogil=True)
 def _least(values, m):
     """Least of ``values[:m]`` (eight running minima, so the loop vectorises; min is exact in
-    any order)."""
+    any order).
+    """
     l0 = l1 = l2 = l3 = l4 = l5 = l6 = l7 = np.inf
     c = 0
     while c + 8 <= m:
@@ -146,7 +149,8 @@ def _least(values, m):
 @numba.njit(cache=True, nogil=True)
 def _survivor_margin(fit_term, limit):
     """Half of ``spread + fit - limit`` less a margin: a window whose root of (3) is at least
-    twice this (``d^2 + x^2 >= margin^2``) may stay under ``limit`` at a longer length."""
+    twice this (``d^2 + x^2 >= margin^2``) may stay under ``limit`` at a longer length.
+    """
     return 0.5 * (fit_term - limit - MARGIN * (1.0 + limit + fit_term))
 
 
@@ -154,7 +158,8 @@ def _survivor_margin(fit_term, limit):
 def _reference(spread, wm, full_dot, full_cross, step_x, step_y, wx, wy, bx, by, sbx, sby, inv,
                c):
     """Residual of window c at this length before the dense pass updates its sums (inf where
-    no placement may use it)."""
+    no placement may use it).
+    """
     if wm[c] == np.inf:
         return np.inf
     r, _ = _residual(spread, wm[c], full_dot[c] + (step_x[c] * bx + step_y[c] * by),
@@ -360,7 +365,8 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
 def chain_costs(best, window, lmin, overlap, penalty):
     """``D[e]``: least cost of a chain covering ``b[0:e]``; ``start[e]``: its last part's
     start (see :mod:`sheetanim.strokes._synthesis` for why this equals the paper's interval
-    recursion)."""
+    recursion).
+    """
     n = best.shape[0]
     cost = np.full(n + 1, np.inf)
     start = np.full(n + 1, -1, np.int64)

@@ -8,15 +8,8 @@ import numpy as np
 import pytest
 
 from sheetanim.animation._frames import iter_animation_frames
-from sheetanim.animation._redraws import (
-    EXTRAS_KEY,
-    FrameDetail,
-    FrameDrawings,
-    FrameRedraw,
-    assign_bones,
-    bind_frame_detail,
-    bind_frame_redraw,
-)
+from sheetanim.animation._redraws import assign_bones, bind_frame_detail, bind_frame_redraw
+from sheetanim.appearance import FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.errors import InputError
 from sheetanim.strokes._stroke import Stroke
 
@@ -64,7 +57,7 @@ def _red(layer):
 
 
 def _with_drawings(project, drawings):
-    return project.with_extras(**{EXTRAS_KEY: drawings})
+    return project.with_layers(frame_drawings=drawings)
 
 
 def test_a_redraw_replaces_its_bone_in_its_frame_only(example):
@@ -144,18 +137,22 @@ def test_a_detail_drawn_on_a_frame_shows_in_other_frames(example):
 
 def test_records_round_trip_through_the_project_file(example, tmp_path):
     from sheetanim.io.project_file import load_project, save_project
+    from sheetanim.io.project_records import (
+        frame_drawings_from_record,
+        frame_drawings_record,
+    )
 
     project, _, renderer = example
     geometry = _frames(_job(example), renderer, range(FRAME, FRAME + 1))[FRAME].geometry
     redraw, _, _ = _redraw_of(example, geometry)
     detail = FrameDetail(2, redraw.bound)
     drawings = FrameDrawings((redraw,), (detail,))
-    again = FrameDrawings.from_record(drawings.to_record())
+    again = frame_drawings_from_record(frame_drawings_record(drawings))
     assert again.redraws[0].frame == FRAME and again.details[0].frame == 2
     assert np.array_equal(again.redraws[0].bones, redraw.bones)
     assert np.allclose(again.redraws[0].bound.barycentric, redraw.bound.barycentric, atol=1e-6)
     folder = save_project(_with_drawings(project, drawings), tmp_path / "hero.sheetanim")
-    loaded = load_project(folder).extras[EXTRAS_KEY]
+    loaded = load_project(folder).layers.frame_drawings
     assert isinstance(loaded, FrameDrawings)
     assert loaded.redraws[0].bound.faces.tolist() == redraw.bound.faces.tolist()
     # A broken record is an InputError naming the file.
@@ -163,7 +160,7 @@ def test_records_round_trip_through_the_project_file(example, tmp_path):
 
     path = folder / "project.json"
     data = json.loads(path.read_text())
-    data["extras"][EXTRAS_KEY]["redraws"][0]["bones"] = [1, 2, 3]
+    data["layers"]["frame_drawings"]["redraws"][0]["bones"] = [1, 2, 3]
     path.write_text(json.dumps(data))
     with pytest.raises(InputError) as error:
         load_project(folder)
@@ -179,7 +176,5 @@ def test_bad_input_is_refused(example):
         assign_bones([stroke], FrameCurves((), 64, 64))
     with pytest.raises(InputError):
         FrameRedraw(-1, [0], None)
-    with pytest.raises(InputError):
-        FrameDrawings.from_record({"redraws": "no"})
     with pytest.raises(InputError):
         FrameDrawings((stroke,))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -11,7 +10,6 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from sheetanim.appearance._details import (
-    BoundDetails,
     FramePose,
     bind_details,
     place_details,
@@ -182,15 +180,6 @@ def test_detail_drawn_on_a_generated_frame(reg, renderer):
     (moved,) = place_details(bound, later, mesh)
     shift = cam.project(walk.positions[9, mesh.skeleton.index("chest")][None])[0] - centre
     assert np.linalg.norm(moved.points.mean(0) - again.points.mean(0) - shift) < 3.0
-
-
-def test_records_round_trip(bound):
-    back = BoundDetails.from_record(json.loads(json.dumps(bound.to_record())))
-    np.testing.assert_array_equal(back.faces, bound.faces)
-    np.testing.assert_allclose(back.barycentric, bound.barycentric, atol=1e-7)
-    assert back.view == "front" and back.pixels_per_metre == bound.pixels_per_metre
-    with pytest.raises(InputError):
-        BoundDetails.from_record({"view": "front"})
 
 
 def test_unproject_inverts_project():

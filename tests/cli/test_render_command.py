@@ -142,8 +142,7 @@ def test_skeleton_corrections_in_the_project_apply_from_their_frame(project, tmp
     import numpy as np
 
     from sheetanim.io.project_file import load_project, save_project
-    from sheetanim.motion import retarget
-    from sheetanim.motion._skeleton_edits import SkeletonEdit, edits_to_record
+    from sheetanim.motion import SkeletonEdit, retarget
 
     folder, _ = project
     walk = REPO / "motions" / "walk.bvh"
@@ -154,7 +153,7 @@ def test_skeleton_corrections_in_the_project_apply_from_their_frame(project, tmp
     wrist = motion.skeleton.index("left_wrist")
     target = motion.positions[2, wrist] + np.array([0.0, 0.35, 0.1])
     edit = SkeletonEdit(2, "left_wrist", target)
-    save_project(stored.with_extras(edits=edits_to_record([edit])), edited)
+    save_project(stored.with_layers(edits=(edit,)), edited)
     outs = {}
     for name, proj in (("plain", folder), ("edited", edited)):
         outs[name] = tmp_path / name

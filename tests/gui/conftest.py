@@ -7,12 +7,12 @@ import os
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-import pytest  # noqa: E402
+import pytest
 
 pytest.importorskip("PySide6")
 pytest.importorskip("pytestqt")
 
-from tests.gui.gui_helpers import JOINTS, SHEET, close_window, make_window  # noqa: E402, F401
+from tests.gui.gui_helpers import JOINTS, SHEET, close_window, make_window
 
 
 @pytest.fixture

@@ -194,7 +194,7 @@ def test_autosave_recovers_after_a_crash(example, qtbot, tmp_path):
         assert again.is_modified and "hero_sheet" in again.windowTitle()
         assert again.save_as(tmp_path / "saved.sheetanim"), again.last_error
         assert not again.is_modified
-        assert load_project(tmp_path / "saved.sheetanim").extras["motion"]["bvh"] == str(WALK)
+        assert load_project(tmp_path / "saved.sheetanim").layers.motion.path == str(WALK)
     finally:
         close_window(again)
     assert list((tmp_path / "recovery").glob("*.json")) == []

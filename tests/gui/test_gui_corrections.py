@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from PySide6.QtCore import QPointF
 
-from sheetanim.motion._skeleton_edits import edits_from_record
 from tests.gui.gui_helpers import WALK, drag
 
 
@@ -49,7 +48,7 @@ def test_dragging_a_joint_in_the_preview_corrects_from_that_frame_on(example, qt
     target = np.array(display.to_image(end))
     assert np.allclose(edit.position, target)
     # Stored in the project, and the wrist reaches the dragged pixel at frame 10.
-    assert len(edits_from_record(doc.snapshot().extras["edits"])) == 1
+    assert doc.snapshot().layers.edits == (edit,)
     edited = doc.motion()
     wrist_index = edited.skeleton.index("left_wrist")
     seen = preview.frame_camera(10).project(edited.positions[10, wrist_index][None])[0]

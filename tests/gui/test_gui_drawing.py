@@ -35,8 +35,8 @@ def test_pen_stroke_is_stored_captured_saved_and_undone(example, tmp_path):
     assert len(style.strokes) == 1 and not style.details
     assert len(canvas._stroke_items[("strokes", "front")]) == 1
     assert example.save_as(tmp_path / "hero.sheetanim")
-    saved = load_project(tmp_path / "hero.sheetanim").extras["strokes"]["front"]
-    assert len(saved) == 1 and np.allclose(saved[0]["points"], stroke.points, atol=1e-3)
+    saved = load_project(tmp_path / "hero.sheetanim").layers.strokes["front"]
+    assert len(saved) == 1 and np.allclose(saved[0].points, stroke.points, atol=1e-3)
     example.actions["undo"].trigger()
     assert doc.view_strokes("strokes", "front") == []
     assert canvas._stroke_items[("strokes", "front")] == []
@@ -100,8 +100,8 @@ def test_fill_brush_picker_and_eraser_paint_the_colour_layer(example, tmp_path):
     assert tuple(layer[hy, hx]) == (230, 40, 40, 255)
 
     assert example.save_as(tmp_path / "painted.sheetanim")
-    assert (tmp_path / "painted.sheetanim" / "layers" / "colours_front.png").is_file()
-    loaded = load_project(tmp_path / "painted.sheetanim").extras["colours_front"]
+    assert (tmp_path / "painted.sheetanim" / "paint" / "front.png").is_file()
+    loaded = load_project(tmp_path / "painted.sheetanim").layers.paint["front"]
     assert np.array_equal(loaded, layer)
 
     example.set_tool("eraser")

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from sheetanim.animation._redraws import EXTRAS_KEY
 from tests.gui.gui_helpers import drag
 
 FRAME = 10
@@ -53,7 +52,7 @@ def test_a_stroke_redrawn_over_a_frame_replaces_that_frame_s_lines(registered, q
     redraw = doc.frame_drawings.redraws[0]
     assert redraw.frame == FRAME and redraw.bones.tolist() == [curve.bone]
     assert doc.undo_stack.undoText() == f"Redraw strokes at frame {FRAME + 1}"
-    assert len(doc.snapshot().extras[EXTRAS_KEY].redraws) == 1
+    assert doc.snapshot().layers.frame_drawings.redraws == (redraw,)
     after = _layers(registered, qtbot, FRAME)
     assert (after.layers.lines[px[:, 1], px[:, 0], 3] > 0).mean() > 0.8
     assert "redrawn" in registered.preview.display.caption

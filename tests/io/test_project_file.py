@@ -1,5 +1,7 @@
 import json
 import os
+import shutil
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -7,11 +9,17 @@ import pytest
 from PIL import Image
 
 from sheetanim import __version__
+from sheetanim.appearance import BoundDetails, FrameDetail, FrameDrawings, FrameRedraw
+from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.io.project_file import SCHEMA_VERSION, load_project, save_project
-from sheetanim.project import Project
+from sheetanim.motion import SkeletonEdit
+from sheetanim.project import MotionReference, Project, ProjectLayers
 from sheetanim.sheet._tracing import trace_views
 from sheetanim.sheet._views import ViewJoints
+from sheetanim.strokes import Stroke
+
+LEGACY = Path(__file__).resolve().parents[1] / "data" / "legacy_project" / "legacy.sheetanim"
 
 
 def _sheet(tmp_path):
@@ -39,11 +47,10 @@ def _snapshot(folder):
 
 
 def test_round_trip(tmp_path):
-    project = _project(tmp_path, registration={"iou": {"front": 0.96}, "pose": [[0, 0, 0, 1]]},
-                       extras={"strokes": {"front": [[1, 2], [3, 4]]}})
+    project = _project(tmp_path, registration={"iou": {"front": 0.96}, "pose": [[0, 0, 0, 1]]})
     folder = save_project(project, tmp_path / "hero.sheetanim")
     data = json.loads((folder / "project.json").read_text())
-    assert data["schema_version"] == SCHEMA_VERSION == 1
+    assert data["schema_version"] == SCHEMA_VERSION == 2
     assert data["created_by"] == f"sheetanim {__version__}"
     assert data["views"]["front"]["source"] == "sources/sheet.png"  # one file for both views
     assert (folder / "sources" / "sheet.png").read_bytes() == (tmp_path / "sheet.png").read_bytes()
@@ -60,7 +67,7 @@ def test_round_trip(tmp_path):
         assert got.source == str(folder / "sources" / "sheet.png") == loaded.source_images[name]
         a, b = project.joints[name], loaded.joints[name]
         assert a.names == b.names and np.array_equal(a.positions, b.positions, equal_nan=True)
-    assert loaded.registration == project.registration and loaded.extras == project.extras
+    assert loaded.registration == project.registration and loaded.layers.views() == set()
 
     # Saving a loaded project over its own folder keeps its sources (copied before the swap).
     before = _snapshot(folder)
@@ -164,48 +171,152 @@ def test_registered_mesh_is_saved_beside_the_json_and_read_back(tmp_path):
         load_project(folder)
 
 
-def test_image_layers_are_pngs_beside_project_json(tmp_path):
-    colours = np.zeros((8, 12, 4), np.uint8)
-    colours[2:5, 3:9] = (200, 40, 10, 255)
-    project = _project(tmp_path, extras={"colours": colours, "style": "long"})
-    folder = save_project(project, tmp_path / "hero.sheetanim")
+def _bound(view="frame 3", faces=(5, 6, 7)):
+    return BoundDetails(view, [0, 0, 0], list(faces), np.full((3, 3), 1 / 3), np.zeros((3, 3)),
+                        [1.0, 1.0, 0.5], [2.5], [[0.1, 0.1, 0.1, 1.0]], 400.0)
+
+
+def _layers():
+    """Every layer, each with something in it."""
+    paint = np.zeros((200, 400, 4), np.uint8)
+    paint[20:50, 30:90] = (200, 40, 10, 255)
+    camera = Camera(np.eye(4), 64, 48, 0.1, 20.0, yfov=0.8)
+    return ProjectLayers(
+        strokes={"front": [Stroke(np.array([[1.0, 2.0], [3.5, 4.25]]), np.array([0.5, 1.0]),
+                                  3.0, (0.2, 0.3, 0.4, 1.0))]},
+        details={"side": [Stroke.from_points([[300.0, 50.0], [310.0, 52.0], [320.0, 50.0]])]},
+        paint={"front": paint},
+        frame_drawings=FrameDrawings((FrameRedraw(3, [7], _bound()),),
+                                     (FrameDetail(5, _bound("frame 5", (1, 2, 3))),)),
+        edits=(SkeletonEdit(4, "left_wrist", [12.0, 30.0], camera),
+               SkeletonEdit(6, "head", [0.0, 1.5, 0.1])),
+        style="sketchy", motion=MotionReference("walk.bvh", {"head": "Head", "chest": None}, 12))
+
+
+def _same_strokes(a, b):
+    assert list(a) == list(b)
+    for view in a:
+        assert len(a[view]) == len(b[view])
+        for x, y in zip(a[view], b[view], strict=True):
+            np.testing.assert_allclose(x.points, y.points, atol=5e-4)
+            np.testing.assert_allclose(x.pressure, y.pressure, atol=5e-5)
+            assert abs(x.width - y.width) < 5e-5
+            np.testing.assert_allclose(x.colour, y.colour, atol=5e-5)
+
+
+def _same_bound(a, b):
+    assert a.view == b.view and a.pixels_per_metre == b.pixels_per_metre
+    for name in ("stroke_index", "faces", "pressure", "widths", "colours"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    np.testing.assert_allclose(a.barycentric, b.barycentric, atol=1e-7)
+    np.testing.assert_allclose(a.offsets, b.offsets, atol=1e-7)
+
+
+def test_typed_layers_round_trip(tmp_path):
+    layers = _layers()
+    folder = save_project(_project(tmp_path, layers=layers), tmp_path / "hero.sheetanim")
     data = json.loads((folder / "project.json").read_text())
-    assert data["image_layers"] == {"colours": "layers/colours.png"}
-    assert data["extras"] == {"style": "long"}
-    loaded = load_project(folder)
-    assert loaded.extras["style"] == "long"
-    assert np.array_equal(loaded.extras["colours"], colours)
-    # A loaded project saved again (e.g. by `sheetanim register`) keeps its layers.
-    save_project(loaded, folder)
-    assert np.array_equal(load_project(folder).extras["colours"], colours)
-    with pytest.raises(InputError, match="image layer"):
-        save_project(_project(tmp_path, extras={"../x": colours}), tmp_path / "bad.sheetanim")
-    with pytest.raises(InputError, match="image layer"):
-        save_project(_project(tmp_path, extras={"c": colours.astype(float)}),
-                     tmp_path / "bad.sheetanim")
+    assert "extras" not in data and "image_layers" not in data
+    assert data["layers"]["paint"] == {"front": "paint/front.png"}
+    assert data["layers"]["motion"] == {"bvh": "walk.bvh", "mapping": {"head": "Head",
+                                                                       "chest": None},
+                                        "frame": 12}
+    back = load_project(folder).layers
+    for name in ("strokes", "details"):
+        _same_strokes(getattr(layers, name), getattr(back, name))
+    assert list(back.paint) == ["front"]
+    np.testing.assert_array_equal(back.paint["front"], layers.paint["front"])
+    assert back.style == "sketchy"
+    assert (back.motion.path, dict(back.motion.mapping), back.motion.frame) == (
+        "walk.bvh", {"head": "Head", "chest": None}, 12)
+    assert [(e.frame, e.joint, e.position.tolist()) for e in back.edits] == [
+        (4, "left_wrist", [12.0, 30.0]), (6, "head", [0.0, 1.5, 0.1])]
+    cam, got = layers.edits[0].camera, back.edits[0].camera
+    assert got.yfov == cam.yfov and (got.width, got.height) == (64, 48)
+    np.testing.assert_array_equal(got.pose, cam.pose)
+    assert back.edits[1].camera is None
+    (redraw,), (detail,) = back.frame_drawings.redraws, back.frame_drawings.details
+    assert (redraw.frame, redraw.bones.tolist(), detail.frame) == (3, [7], 5)
+    _same_bound(redraw.bound, layers.frame_drawings.redraws[0].bound)
+    _same_bound(detail.bound, layers.frame_drawings.details[0].bound)
+    # A loaded project saved again (e.g. by `sheetanim register`) writes the same files.
+    before = _snapshot(folder)
+    save_project(load_project(folder), folder)
+    assert _snapshot(folder) == before
 
 
-def test_frame_drawings_are_stored_as_records_and_read_back_as_objects(tmp_path):
-    from sheetanim.animation._redraws import EXTRAS_KEY, FrameDetail, FrameDrawings, FrameRedraw
-    from sheetanim.appearance._details import BoundDetails
+def test_malformed_layers_are_refused_naming_the_file(tmp_path):
+    folder = save_project(_project(tmp_path, layers=_layers()), tmp_path / "hero.sheetanim")
+    cases = [
+        (lambda d: d["layers"]["frame_drawings"]["details"][0].update(frame=-2),
+         r"frame_drawings\.details\[0\]"),
+        (lambda d: d["layers"]["strokes"]["front"][0].update(points=[[1, 2]]),
+         r"strokes\.front\[0\]"),
+        (lambda d: d["layers"]["edits"][0].pop("camera"), r"edits\[0\].*camera"),
+        (lambda d: d["layers"].update(motion={"mapping": {}}), "BVH path"),
+        (lambda d: d["layers"]["paint"].update(front="paint/none.png"), "none.png is missing"),
+        (lambda d: d["layers"]["details"].update(back=[]), "back"),
+    ]
+    original = (folder / "project.json").read_text()
+    for edit, message in cases:
+        data = json.loads(original)
+        edit(data)
+        (folder / "project.json").write_text(json.dumps(data))
+        with pytest.raises(InputError, match=message) as err:
+            load_project(folder)
+        assert "project.json" in str(err.value)
 
-    bound = BoundDetails("frame 3", [0, 0, 0], [5, 6, 7], np.full((3, 3), 1 / 3),
-                         np.zeros((3, 3)), [1.0, 1.0, 0.5], [2.5], [[0.1, 0.1, 0.1, 1.0]], 400.0)
-    drawings = FrameDrawings((FrameRedraw(3, [7], bound),), (FrameDetail(5, bound),))
-    folder = save_project(_project(tmp_path, extras={EXTRAS_KEY: drawings, "style": "long"}),
-                          tmp_path / "hero.sheetanim")
+
+def test_loads_a_project_saved_before_typed_layers(tmp_path):
+    """tests/data/legacy_project was written by main before typed layers (schema 1, every
+    layer in ``extras``, the paint as the image layer ``colours_front``)."""
+    folder = shutil.copytree(LEGACY, tmp_path / "legacy.sheetanim")
+    before = _snapshot(folder)
+    project = load_project(folder)
+    assert _snapshot(folder) == before  # loading writes nothing
+    assert json.loads((folder / "project.json").read_text())["schema_version"] == 1
+    assert project.name == "legacy" and list(project.views) == ["front", "side"]
+    layers = project.layers
+    (stroke,) = layers.strokes["front"]
+    assert stroke.points.tolist() == [[40.0, 20.0], [50.0, 30.5], [60.0, 41.0]]
+    assert stroke.pressure.tolist() == [0.5, 0.8, 1.0] and stroke.width == 2.5
+    assert stroke.colour.tolist() == [0.1, 0.2, 0.3, 1.0]
+    (detail,) = layers.details["front"]
+    assert detail.points.tolist() == [[55.0, 50.0], [65.0, 50.0]] and detail.width == 1.5
+    assert detail.colour.tolist() == [0.8, 0.1, 0.1, 1.0] and list(layers.details) == ["front"]
+    assert layers.style == "sketchy"
+    wrist, head = layers.edits
+    assert (wrist.frame, wrist.joint, wrist.position.tolist()) == (5, "left_wrist", [10, 20])
+    assert wrist.camera.is_orthographic and (wrist.camera.width, wrist.camera.xmag) == (64, 1.0)
+    np.testing.assert_allclose(wrist.camera.pose[:3, 3], [2.5, 0.0, 4.330127018922])
+    assert (head.frame, head.joint, head.position.tolist(), head.camera) == (
+        9, "head", [0.0, 1.6, 0.1], None)
+    (redraw,), (drawn,) = layers.frame_drawings.redraws, layers.frame_drawings.details
+    assert (redraw.frame, redraw.bones.tolist(), drawn.frame) == (3, [4, 5], 7)
+    assert redraw.bound.faces.tolist() == [10, 11, 12] and redraw.bound.view == "frame 3"
+    assert redraw.bound.widths.tolist() == [2.0, 3.0] and redraw.bound.pixels_per_metre == 200
+    assert list(layers.paint) == ["front"]
+    paint = layers.paint["front"]
+    assert paint.shape == (120, 240, 4) and paint.dtype == np.uint8
+    png = np.asarray(Image.open(folder / "layers" / "colours_front.png"))
+    np.testing.assert_array_equal(paint, png)
+    assert paint[..., 3].any()
+    assert layers.motion.path == "motions/walk.bvh" and dict(layers.motion.mapping) == {
+        "head": "Head"}
+    assert layers.motion.frame == 4
+    # Saved again, it is a schema-2 project with the same layers.
+    again = load_project(save_project(project, tmp_path / "again.sheetanim")).layers
+    for name in ("strokes", "details"):
+        _same_strokes(getattr(layers, name), getattr(again, name))
+    np.testing.assert_array_equal(again.paint["front"], paint)
+    assert (again.style, again.motion.frame, len(again.edits)) == ("sketchy", 4, 2)
+    _same_bound(again.frame_drawings.redraws[0].bound, redraw.bound)
+
+
+def test_schema_1_layers_it_never_held_are_refused(tmp_path):
+    folder = shutil.copytree(LEGACY, tmp_path / "legacy.sheetanim")
     data = json.loads((folder / "project.json").read_text())
-    assert data["schema_version"] == 1
-    assert data["extras"][EXTRAS_KEY]["redraws"][0]["bones"] == [7]
-    loaded = load_project(folder).extras[EXTRAS_KEY]
-    assert isinstance(loaded, FrameDrawings)
-    assert loaded.redraws[0].frame == 3 and loaded.details[0].frame == 5
-    assert loaded.details[0].bound.faces.tolist() == [5, 6, 7]
-    # A project without frame drawings (every earlier schema 1 file) reads as before.
-    del data["extras"][EXTRAS_KEY]
+    data["extras"]["sparkles"] = 1
     (folder / "project.json").write_text(json.dumps(data))
-    assert EXTRAS_KEY not in load_project(folder).extras
-    data["extras"][EXTRAS_KEY] = {"details": [{"frame": -2}]}
-    (folder / "project.json").write_text(json.dumps(data))
-    with pytest.raises(InputError, match=r"details\[0\]"):
+    with pytest.raises(InputError, match="unknown layers.*sparkles"):
         load_project(folder)

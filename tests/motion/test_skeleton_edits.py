@@ -1,8 +1,6 @@
-"""Skeleton edits: hard from their frame on, the edited joint lands where asked, records."""
+"""Skeleton edits: hard from their frame on, the edited joint lands where asked."""
 
 from __future__ import annotations
-
-import json
 
 import numpy as np
 import pytest
@@ -10,12 +8,7 @@ import pytest
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.motion._default_motions import default_motion
-from sheetanim.motion._skeleton_edits import (
-    SkeletonEdit,
-    apply_skeleton_edits,
-    edits_from_record,
-    edits_to_record,
-)
+from sheetanim.motion._skeleton_edits import SkeletonEdit, apply_skeleton_edits
 from sheetanim.render._skinning import skin
 from sheetanim.template import load_template
 
@@ -103,19 +96,6 @@ def test_a_later_edit_refines_an_earlier_one(walk):
     np.testing.assert_allclose(edited.rotations[:5], walk.rotations[:5])
 
 
-def test_records_round_trip_through_json(walk):
-    cam = _camera(walk, 3)
-    edits = [SkeletonEdit(3, "head", (100.5, 80.25), cam),
-             SkeletonEdit(7, "left_knee", (0.1, 0.5, 0.2))]
-    back = edits_from_record(json.loads(json.dumps(edits_to_record(edits))))
-    assert [(e.frame, e.joint) for e in back] == [(3, "head"), (7, "left_knee")]
-    np.testing.assert_allclose(back[0].camera.pose, cam.pose)
-    assert back[0].camera.ymag == cam.ymag and back[1].camera is None
-    a = apply_skeleton_edits(walk, edits)
-    b = apply_skeleton_edits(walk, back)
-    np.testing.assert_allclose(a.rotations, b.rotations, atol=1e-9)
-
-
 def test_bad_edits_raise(walk):
     with pytest.raises(InputError):
         SkeletonEdit(-1, "head", (0.0, 0.0, 0.0))
@@ -128,5 +108,3 @@ def test_bad_edits_raise(walk):
         apply_skeleton_edits(walk, [SkeletonEdit(walk.frames, "head", (0.0, 1.0, 0.0))])
     with pytest.raises(InputError):
         apply_skeleton_edits(walk, [SkeletonEdit(0, "tail", (0.0, 1.0, 0.0))])
-    with pytest.raises(InputError):
-        edits_from_record([{"frame": 1}])
