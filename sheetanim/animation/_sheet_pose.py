@@ -35,9 +35,10 @@ def sheet_pose_motion(project: Project, view: str) -> Motion:
 
 def sheet_pose_job(project: Project, view: str, *, renderer: FrameRenderer,
                    **options) -> AnimationJob:
-    """The job of one frame: ``view``'s registered pose through its registered camera,
-    cropped to the view's box (frames the box's size, pixel ``(x, y)`` = sheet pixel
-    ``(x0 + x, y0 + y)``).
+    """The job of one frame: ``view``'s registered pose through its own registered camera.
+
+    The camera is cropped to the view's box: frames are the box's size and frame pixel
+    ``(x, y)`` is sheet pixel ``(x0 + x, y0 + y)``.
 
     Parameters
     ----------

@@ -13,6 +13,13 @@ from sheetanim.appearance._details import (
     place_details,
     unproject,
 )
+from sheetanim.appearance._fidelity import (
+    COLOUR_DELTA_E,
+    RoundTripFidelity,
+    fidelity_picture,
+    palette_share,
+    round_trip_fidelity,
+)
 from sheetanim.appearance._frame_drawings import (
     FrameDetail,
     FrameDrawings,
@@ -24,4 +31,6 @@ __all__ = [
     "bind_details", "bind_details_to_surface", "BoundDetails", "colour_from_sheet",
     "FrameDetail", "FrameDrawings", "frame_number", "FrameRedraw", "place_details",
     "project_vertex_colours", "smooth_vertex_colours", "unproject", "VertexColours",
+    "COLOUR_DELTA_E", "fidelity_picture", "palette_share", "round_trip_fidelity",
+    "RoundTripFidelity",
 ]
