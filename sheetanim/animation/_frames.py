@@ -67,8 +67,9 @@ MIN_CHUNK_FRAMES = 24
 
 
 def automatic_chunk_frames(frame_count: int) -> int:
-    """Chunk length for a range of ``frame_count`` frames: an eighth of it, at least
-    :data:`MIN_CHUNK_FRAMES`.
+    """Chunk length for a range of ``frame_count`` frames.
+
+    An eighth of it, at least :data:`MIN_CHUNK_FRAMES`.
 
     Smoothing restarts at every chunk, and a restart pops like an unsmoothed frame (measured
     on the default walk at 512 px: flicker 0.015 at seams against 0.003 elsewhere), so chunks
@@ -82,9 +83,10 @@ CURVE_LINE_COLOUR = (0.1, 0.1, 0.12, 1.0)
 
 
 def scaled_style(style: StrokeStyle, factor: float) -> StrokeStyle:
-    """A captured style moved to another pixel scale (:meth:`StrokeStyle.scaled`: capture is
-    scale-covariant; the contour, spacing, stroke samples, widths and the style's b_p scale,
-    indices into the contour stay).
+    """A captured style moved to another pixel scale.
+
+    (:meth:`StrokeStyle.scaled`: capture is scale-covariant; the contour, spacing, stroke samples,
+    widths and the style's b_p scale, indices into the contour stay).
     """
     return style.scaled(factor)
 
@@ -318,9 +320,10 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
 def layers_from_geometry(job: AnimationJob, geometry: FrameGeometry, *,
                          cancelled: Callable[[], bool] | None = None,
                          timings: dict[str, float] | None = None) -> FrameLayers:
-    """One frame's layers from geometry already made for it (the same frame, camera and
-    vertex colours: e.g. by the job without its style, for a quick draft first), as
-    :func:`iter_animation_frames` would give it for a run of that one frame.
+    """One frame's layers from geometry already made for it.
+
+    (the same frame, camera and vertex colours: e.g. by the job without its style, for a quick draft
+    first), as :func:`iter_animation_frames` would give it for a run of that one frame.
 
     Parameters
     ----------
@@ -341,8 +344,9 @@ def layers_from_geometry(job: AnimationJob, geometry: FrameGeometry, *,
 
 
 def _stages(job: AnimationJob, timings: dict[str, float] | None, cancelled):
-    """The timings dict with every stage's key, and the job's per-bone synthesis (None
-    without a style).
+    """The timings dict with every stage's key, and the job's per-bone synthesis.
+
+    (None without a style).
     """
     timings = {} if timings is None else timings
     for key in ("geometry", "strokes", "colour", "details", "raster"):

@@ -1,5 +1,6 @@
-"""Strokes and details drawn over a generated frame (SheetAnim: the animator edits "the strokes
-produced by our method" at any frame).
+"""Strokes and details drawn over a generated frame.
+
+(SheetAnim: the animator edits "the strokes produced by our method" at any frame).
 
 Both are bound to the mesh surface as :mod:`sheetanim.appearance._details` binds details
 (:func:`~sheetanim.appearance.bind_details_to_surface` at the frame's posed vertices and camera),

@@ -172,8 +172,10 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
 
 def _bind_all(detail_sets, poses, mesh, renderer,
               bound_already: Sequence[BoundDetails] = ()) -> BoundDetails | None:
-    """All detail strokes bound to the mesh as one BoundDetails (None when there are none):
-    those drawn on sheet views, bound here, and ``bound_already`` (drawn on frames).
+    """All detail strokes bound to the mesh as one BoundDetails.
+
+    (None when there are none): those drawn on sheet views, bound here, and ``bound_already`` (drawn
+    on frames).
     """
     bound = []
     for view, strokes in detail_sets:

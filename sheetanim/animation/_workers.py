@@ -31,7 +31,9 @@ from sheetanim.render import FrameRenderer
 
 
 def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int]) -> None:
-    """All of one frame's files (``options``: an ExportOptions); the composite last (see
+    """All of one frame's files, the composite last.
+
+    All of one frame's files (``options``: an ExportOptions); the composite last (see
     :func:`~sheetanim.io.frame_writers.write_frame_layers`).
     """
     if "svg" in options.formats:
@@ -44,8 +46,9 @@ def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int
 def render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path, options,
                  renderer: FrameRenderer, timings: dict,
                  report: Callable[[int, int, int], None], pipelined: bool = True) -> None:
-    """Render one chunk from its start; write the frames not in ``done``;
-    ``report(frame, reused_bones, drawn_bones)`` after each.
+    """Render one chunk from its start.
+
+    Write the frames not in ``done``; ``report(frame, reused_bones, drawn_bones)`` after each.
     """
     timings.setdefault("write", 0.0)
     for layers in iter_animation_frames(job, chunk, renderer=renderer, timings=timings,
@@ -59,8 +62,9 @@ def render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path, 
 
 @contextmanager
 def one_thread_per_library() -> Iterator[None]:
-    """OpenCV and numba on one thread while export processes fill the cores (their own
-    thread pools on top only add contention); the previous settings come back after. A
+    """OpenCV and numba on one thread while export processes fill the cores.
+
+    (their own thread pools on top only add contention); the previous settings come back after. A
     user's explicit setting (environment) wins.
     """
     import cv2
@@ -79,8 +83,10 @@ def one_thread_per_library() -> Iterator[None]:
 
 
 def _worker_main(inbox, tasks, results) -> None:
-    """A worker process: a renderer, then for every export sent to ``inbox`` chunks from
-    ``tasks`` until a None; a None in ``inbox`` ends it.
+    """A worker process: a renderer, then chunks of every export it is sent.
+
+    A worker process: a renderer, then for every export sent to ``inbox`` chunks from ``tasks``
+    until a None; a None in ``inbox`` ends it.
     """
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     # Mesa's rasteriser threads too (read when Mesa loads, after this).

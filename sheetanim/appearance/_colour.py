@@ -129,8 +129,9 @@ def _default_line_width(figure_height_px: float) -> int:
 
 
 def _dark_lines(value: np.ndarray, width: int, fringe_px: int | None = None) -> np.ndarray:
-    """Line pixels of a closing ``width`` wide, grown by ``fringe_px`` (default one pixel
-    per 10 of ``width``, at least one).
+    """Line pixels of a closing ``width`` wide, grown by ``fringe_px``.
+
+    (default one pixel per 10 of ``width``, at least one).
     """
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (width, width))
     closed = cv2.morphologyEx(value, cv2.MORPH_CLOSE, kernel)
@@ -251,8 +252,9 @@ def colour_from_sheet(image: np.ndarray,
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(V, 3) float64: area-weighted unit vertex normals (outward for counter-clockwise
-    faces).
+    """Area-weighted unit vertex normals.
+
+    (V, 3) float64: area-weighted unit vertex normals (outward for counter-clockwise faces).
     """
     tri = vertices[faces]
     face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
@@ -296,8 +298,9 @@ def visible_points(points: np.ndarray, camera: Camera, depth: np.ndarray,
 
 
 def _reachable_layer(layer: np.ndarray, reach_px: float) -> tuple[np.ndarray, np.ndarray]:
-    """RGB with the painted colours pushed ``reach_px`` beyond the painted region, and the
-    (H, W) bool of where a colour is available.
+    """RGB with the painted colours pushed ``reach_px`` beyond the painted region.
+
+    Also the (H, W) bool of where a colour is available.
     """
     painted = layer[..., 3] > 0
     if not painted.any():
@@ -437,8 +440,10 @@ def project_vertex_colours(mesh: RiggedMesh, poses: Mapping[str, ViewPose],
 
 def smooth_vertex_colours(colours: VertexColours, mesh: RiggedMesh, *,
                           iterations: int = 3, colour_sigma: float = 24.0) -> VertexColours:
-    """The smoothing pass: each vertex's colour averaged with its mesh neighbours', weighted by
-    how close their colours are.
+    """The smoothing pass: vertex colours averaged with similar neighbours'.
+
+    The smoothing pass: each vertex's colour averaged with its mesh neighbours', weighted by how
+    close their colours are.
 
     A bilateral filter over the mesh's edges (Jacobi steps: every vertex moves towards the
     weighted mean of its neighbours at once); written here because libigl and trimesh smooth

@@ -34,8 +34,9 @@ SAMPLE_SPACING_PX = 1.0
 
 
 class PoseLike(Protocol):
-    """What binding needs of a pose: a :class:`~sheetanim.registration.ViewPose` or
-    :class:`FramePose`.
+    """What binding needs of a pose.
+
+    A :class:`~sheetanim.registration.ViewPose` or :class:`FramePose`.
     """
 
     rotations: np.ndarray
@@ -126,8 +127,10 @@ def pixels_per_metre(camera: Camera, point: np.ndarray) -> float:
 
 
 def unproject(camera: Camera, pixels: np.ndarray, depth: np.ndarray) -> np.ndarray:
-    """(N, 3) float64: world points at view ``depth`` (N,) whose projections are ``pixels``
-    (N, 2); the inverse of :meth:`Camera.project` at a known depth.
+    """World points at a known view depth whose projections are given pixels.
+
+    (N, 3) float64: world points at view ``depth`` (N,) whose projections are ``pixels`` (N, 2); the
+    inverse of :meth:`Camera.project` at a known depth.
     """
     px = np.asarray(pixels, np.float64)
     ndc_x = 2.0 * px[:, 0] / camera.width - 1.0

@@ -156,8 +156,9 @@ def rest_point_regions(points: np.ndarray, bones: np.ndarray, skeleton: Skeleton
 
 
 def _shape(factors: Mapping[str, tuple[float, float, float]]) -> BodyShape:
-    """The default body with (length, front, side) factors per bone; bare names mean both
-    sides (``"shoulder"`` scales ``left_shoulder`` and ``right_shoulder``).
+    """The default body with (length, front, side) factors per bone.
+
+    Bare names mean both sides (``"shoulder"`` scales ``left_shoulder`` and ``right_shoulder``).
     """
     shape = BodyShape.default()
     for bone, (length, front, side) in factors.items():

@@ -131,8 +131,10 @@ class GeneratedSheet:
 
     @cached_property
     def true_views(self) -> dict[str, SheetView]:
-        """Each view as a :class:`SheetView` traced from its true (rendered) silhouette, for
-        tests and benchmarks that want the drawn outline without the ink line around it.
+        """Each view as a SheetView traced from its true (rendered) silhouette.
+
+        Each view as a :class:`SheetView` traced from its true (rendered) silhouette, for tests and
+        benchmarks that want the drawn outline without the ink line around it.
         """
         from sheetanim.registration import outer_outline
 
@@ -147,8 +149,10 @@ class GeneratedSheet:
 
     @cached_property
     def joints_document(self) -> dict[str, dict[str, list[float]]]:
-        """``{"front": {joint: [x, y]}, "side": {...}}`` in sheet pixels, rounded to 1/1000 px:
-        the layout of the joints file that ``sheetanim init --joints`` reads.
+        """The views' joints in the layout of a joints file.
+
+        ``{"front": {joint: [x, y]}, "side": {...}}`` in sheet pixels, rounded to 1/1000 px: the
+        layout of the joints file that ``sheetanim init --joints`` reads.
         """
         return {view: {name: [round(float(v), 3) for v in xy]
                        for name, xy in self.joints[view].as_dict().items()}
@@ -260,8 +264,10 @@ def _view_box(mask: np.ndarray, pad: float) -> np.ndarray:
 
 
 def _outline_curves(mask: np.ndarray, inset: float) -> list[InkCurve]:
-    """Every boundary between figure and paper (outer outline and holes), closed, moved
-    ``inset`` pixels into the figure so the line's outer edge stays near the mask's edge.
+    """Every boundary between figure and paper, moved ``inset`` pixels inward.
+
+    Every boundary between figure and paper (outer outline and holes), closed, moved ``inset``
+    pixels into the figure so the line's outer edge stays near the mask's edge.
     """
     contours, _ = cv2.findContours(mask.view(np.uint8), cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
     h, w = mask.shape
@@ -510,8 +516,9 @@ BUNDLED_EXAMPLE_FILES: Mapping[str, str] = MappingProxyType({
 
 
 def bundled_example_sheet(renderer: FrameRenderer | None = None) -> GeneratedSheet:
-    """The sheet bundled in ``examples/``: the 'hero' preset (side view mid-stride, facing
-    left), figure 800 px tall, seed 0, titled.
+    """The sheet bundled in ``examples/``.
+
+    The 'hero' preset (side view mid-stride, facing left), figure 800 px tall, seed 0, titled.
     """
     return generate_model_sheet(CharacterDesign.preset("hero"), height_px=800, seed=0,
                                 title="HERO", renderer=renderer)

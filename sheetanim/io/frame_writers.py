@@ -1,5 +1,6 @@
-"""Animation frames on disk (serialisation only): PNG and SVG sequences, MP4, GIF, sprite sheets,
-and the export's progress manifest.
+"""Animation frames on disk (serialisation only).
+
+PNG and SVG sequences, MP4, GIF, sprite sheets, and the export's progress manifest.
 
 Layout of an export folder ``DIR``::
 
@@ -52,8 +53,9 @@ def frame_path(folder: str | os.PathLike, layer: str, frame: int) -> Path:
 
 
 def remove_stale_temporaries(folder: str | os.PathLike) -> int:
-    """Delete temporaries an interrupted export left (hidden ``.frame_*`` files); returns how
-    many.
+    """Delete temporaries an interrupted export left (hidden ``.frame_*`` files).
+
+    Returns how many.
     """
     removed = 0
     root = Path(folder)
@@ -339,8 +341,9 @@ def write_manifest(folder: str | os.PathLike, fingerprint: str, frames: Sequence
 
 
 def read_manifest(folder: str | os.PathLike) -> dict[str, Any] | None:
-    """The manifest as written, with ``done`` expanded to a set of frames; None when absent or
-    unreadable (an export then starts over).
+    """The manifest as written, with ``done`` expanded to a set of frames.
+
+    None when absent or unreadable (an export then starts over).
     """
     path = Path(folder) / MANIFEST
     if not path.is_file():

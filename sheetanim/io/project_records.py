@@ -95,8 +95,9 @@ def strokes_record(layer: Mapping[str, tuple[Stroke, ...]]) -> dict[str, list[di
 
 
 def strokes_from_record(records: Any, layer: str) -> dict[str, tuple[Stroke, ...]]:
-    """Inverse of :func:`strokes_record` (None reads as no strokes); ``layer`` names it in
-    errors.
+    """Inverse of :func:`strokes_record` (None reads as no strokes).
+
+    ``layer`` names it in errors.
     """
     if records is None:
         return {}
@@ -182,8 +183,9 @@ def frame_drawings_record(drawings: FrameDrawings) -> dict[str, list[dict]]:
 
 
 def frame_drawings_from_record(record: Any) -> FrameDrawings:
-    """Inverse of :func:`frame_drawings_record` (None reads as nothing drawn); InputError
-    naming the bad entry.
+    """Inverse of :func:`frame_drawings_record` (None reads as nothing drawn).
+
+    InputError naming the bad entry.
     """
     if record is None:
         return FrameDrawings()
@@ -225,8 +227,10 @@ def _style(style: Any) -> str | None:
 
 
 def _named(argument: str, build: Callable[[], Any], where: str | None = None) -> Any:
-    """``build()``, a malformed record (a missing key, a wrong type) as InputError naming
-    ``where`` and ``argument``.
+    """``build()``, a malformed record as an InputError.
+
+    ``build()``, a malformed record (a missing key, a wrong type) as InputError naming ``where`` and
+    ``argument``.
     """
     try:
         return build()

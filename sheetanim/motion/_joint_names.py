@@ -239,8 +239,10 @@ def _rest_positions(parents: np.ndarray, offsets: np.ndarray) -> np.ndarray:
 
 def _neck_and_head_by_structure(h: _Hierarchy, found: dict[str, int | None]
                                 ) -> tuple[int | None, int | None]:
-    """Neck and head of a rig that does not name them (Rigify's ``spine.004``-``.006``): the
-    longest chain above the joint the two arms branch from, not leading into an arm.
+    """Neck and head of a rig that does not name them.
+
+    (Rigify's ``spine.004``-``.006``): the longest chain above the joint the two arms branch from,
+    not leading into an arm.
     """
     tops = [found.get(f"{s}_clavicle", found.get(f"{s}_shoulder")) for s in ("left", "right")]
     if tops[0] is None or tops[1] is None:

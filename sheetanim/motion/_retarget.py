@@ -113,8 +113,10 @@ def _shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _twist(world: np.ndarray, bone: np.ndarray, rest_secondary: np.ndarray,
            secondary: np.ndarray, bend: np.ndarray | None = None) -> np.ndarray:
-    """Turn ``world`` about the unit ``bone`` (F, 3) so its ``rest_secondary`` meets
-    ``secondary`` projected off the bone.
+    """Turn ``world`` about ``bone`` so its secondary axis meets ``secondary``.
+
+    Turn ``world`` about the unit ``bone`` (F, 3) so its ``rest_secondary`` meets ``secondary``
+    projected off the bone.
 
     With ``bend`` (F,), the sine of a hinge's bend, ``secondary`` is that hinge's bend normal,
     unreliable near straight: the turn is then weighted down to nothing, and more so where the

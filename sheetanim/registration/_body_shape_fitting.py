@@ -169,8 +169,10 @@ def _width_equations(mesh: RiggedMesh, shape: BodyShape, sheet: SheetView, pose:
 
 
 def _allowed_bones(skeleton: Skeleton) -> np.ndarray:
-    """(J, J + 1) bool: which bone ids (shifted by one, background first) a bone's width
-    march may cross: the bone, its parent and children.
+    """Which bone ids a bone's width march may cross.
+
+    (J, J + 1) bool: which bone ids (shifted by one, background first) a bone's width march may
+    cross: the bone, its parent and children.
     """
     n = len(skeleton)
     allowed = np.zeros((n, n + 1), bool)

@@ -1,5 +1,6 @@
-"""Pictures that let a person check a registration: silhouette and skeleton over the drawing,
-and the registered mesh's outline in each view.
+"""Pictures that let a person check a registration.
+
+Silhouette and skeleton over the drawing, and the registered mesh's outline in each view.
 """
 
 from __future__ import annotations

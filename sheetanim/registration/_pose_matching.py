@@ -198,7 +198,9 @@ def _chain_length(skeleton: Skeleton, lengths: np.ndarray) -> float:
 
 def _fit_camera(positions: np.ndarray, pixels: np.ndarray, azimuth: float,
                 size: tuple[int, int]) -> Camera:
-    """Orthographic camera at ``azimuth`` whose projection of ``positions`` (J, 3) best meets
+    """Orthographic camera at ``azimuth`` fitted to the drawn joints.
+
+    Orthographic camera at ``azimuth`` whose projection of ``positions`` (J, 3) best meets
     ``pixels`` (J, 2, NaN = unplaced): scale and translation by linear least squares.
     """
     across = {0.0: np.array([1.0, 0, 0]), 90.0: np.array([0, 0, -1.0]),
@@ -390,8 +392,10 @@ def _free_offsets(drawn: _FrontDrawing) -> np.ndarray:
 
 
 def _front_only_cues(skeleton: Skeleton, drawn: _FrontDrawing) -> _DepthCues:
-    """Lengths without a side view: the template's (scaled) or the longer drawing of either
-    side of the body; the rest of the length is depth.
+    """Lengths without a side view.
+
+    The template's (scaled) or the longer drawing of either side of the body; the rest of the length
+    is depth.
     """
     flen, mirror = drawn.lengths, drawn.mirror
     template = np.linalg.norm(skeleton.offsets, axis=1)
@@ -465,8 +469,10 @@ def _bone_scale(lengths_m: np.ndarray, template: np.ndarray, base: np.ndarray) -
 def _segments_3d(skeleton: Skeleton, drawn: _FrontDrawing, cues: _DepthCues,
                  lengths_px: np.ndarray, k: float, bone_scale: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
-    """(J, 3) offsets in metres with their depths' signs chosen and the girdles fitted, and
-    (J,) their lengths (the suggested ones for joints not drawn).
+    """The offsets in 3D with their depths' signs chosen and the girdles fitted.
+
+    (J, 3) offsets in metres with their depths' signs chosen and the girdles fitted, and (J,) their
+    lengths (the suggested ones for joints not drawn).
     """
     present, planar = drawn.present, drawn.planar
     template = np.linalg.norm(skeleton.offsets, axis=1)
@@ -495,9 +501,11 @@ def _view_poses(shaped: Skeleton, drawn: _FrontDrawing, cues: _DepthCues,
                 spx: np.ndarray | None, segments: np.ndarray,
                 lengths: tuple[np.ndarray, float],
                 sizes: dict[str, tuple[int, int]]) -> dict[str, ViewPose]:
-    """The analytic front pose and, with a side view, the side's (its own when drawn in
-    another pose), each with its fitted camera; ``lengths`` are the (J,) offsets' lengths
-    in metres and the front pixels per metre.
+    """The analytic pose of each view, with its fitted camera.
+
+    The analytic front pose and, with a side view, the side's (its own when drawn in another pose),
+    each with its fitted camera; ``lengths`` are the (J,) offsets' lengths in metres and the front
+    pixels per metre.
     """
     rot, root = pose_segments(shaped, segments, drawn.present)
     views = {"front": ViewPose("front", shaped, rot, root,

@@ -86,8 +86,10 @@ class SilhouetteVertices:
 
 
 def outer_outline(mask: np.ndarray) -> np.ndarray:
-    """(n, 2) float64: pixel-centre points of the largest outer boundary of ``mask``,
-    counter-clockwise on screen (y down), like :class:`sheetanim.sheet.SheetView` contours.
+    """The largest outer boundary of ``mask`` as pixel-centre points.
+
+    (n, 2) float64: pixel-centre points of the largest outer boundary of ``mask``, counter-clockwise
+    on screen (y down), like :class:`sheetanim.sheet.SheetView` contours.
     """
     contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
                                    cv2.CHAIN_APPROX_NONE)
@@ -118,8 +120,9 @@ def mask_edge_outline(mask: np.ndarray) -> np.ndarray:
 
 
 def signed_area(points: np.ndarray) -> float:
-    """Shoelace area of a closed polygon in image pixels; positive when counter-clockwise on
-    screen (y down).
+    """Shoelace area of a closed polygon in image pixels.
+
+    Positive when counter-clockwise on screen (y down).
     """
     x, y = points[:, 0], points[:, 1]
     return float(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) * -1.0

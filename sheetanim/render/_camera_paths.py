@@ -164,7 +164,9 @@ class CameraPath:
 
     @classmethod
     def still(cls, camera: Camera) -> CameraPath:
-        """Every frame seen through the orthographic ``camera`` as it is (no follow, no fit)."""
+        """Every frame seen through the orthographic ``camera`` as it is (no follow, no
+        fitting).
+        """
         return cls("still", still_camera=camera, follow=False)
 
     @classmethod
@@ -284,8 +286,9 @@ def camera_for_frame(path: CameraPath, frame: int, frames_total: int,
 
 def frame_cameras(path: CameraPath, frames: Sequence[int], width: int, height: int,
                   first_points: np.ndarray) -> Callable[[int, np.ndarray], Camera]:
-    """A ``camera(frame, vertices)`` callable for
-    :func:`~sheetanim.render.iter_frame_geometry`.
+    """The path as a per-frame camera callable.
+
+    A ``camera(frame, vertices)`` callable for :func:`~sheetanim.render.iter_frame_geometry`.
 
     The pixel scale is fitted once to ``first_points`` (unless the path fixes it); a motion
     frame's position in ``frames`` drives the orbit or the keys.

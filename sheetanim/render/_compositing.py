@@ -22,10 +22,12 @@ _INV_255 = np.float32(1.0 / 255.0)
 @numba.njit(cache=True, nogil=True)
 def _composite_box(layers, rows: tuple[int, int], cols: tuple[int, int],
                    out: np.ndarray) -> None:
-    """Composite a tuple of uint8 straight-alpha layers (bottom first) into ``out`` inside
-    ``rows`` x ``cols``: per pixel, each layer "over" a float32 premultiplied sum (colour in
-    0..255 times alpha), then back to straight uint8, rounded; pixels no layer covers are
-    left as they are. One pass, no full-size float buffer.
+    """Composite uint8 straight-alpha layers into ``out`` inside a box.
+
+    Composite a tuple of uint8 straight-alpha layers (bottom first) into ``out`` inside ``rows`` x
+    ``cols``: per pixel, each layer "over" a float32 premultiplied sum (colour in 0..255 times
+    alpha), then back to straight uint8, rounded; pixels no layer covers are left as they are. One
+    pass, no full-size float buffer.
 
     A pixel only one layer covers, or whose topmost covering layer is opaque, is that
     layer's pixel: the sum would give it back exactly, so it is copied (most of a frame).
@@ -70,9 +72,10 @@ def _composite_box(layers, rows: tuple[int, int], cols: tuple[int, int],
 
 @numba.njit(cache=True, nogil=True)
 def premultiplied_to_straight(premultiplied: np.ndarray, out: np.ndarray) -> None:
-    """Write ``premultiplied`` (h, w, 4) float32 (colour 0..255 times alpha, alpha 0..1) into
-    ``out`` (h, w, 4) uint8 as straight RGBA, rounded; pixels with no alpha are left as
-    they are.
+    """Write premultiplied float32 pixels into ``out`` as straight RGBA.
+
+    Write ``premultiplied`` (h, w, 4) float32 (colour 0..255 times alpha, alpha 0..1) into ``out``
+    (h, w, 4) uint8 as straight RGBA, rounded; pixels with no alpha are left as they are.
     """
     height, width = premultiplied.shape[:2]
     for y in range(height):

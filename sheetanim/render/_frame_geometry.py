@@ -49,8 +49,9 @@ class FrameGeometry:
 
 
 class FrameCancelled(SheetanimError):
-    """A frame stopped because its ``cancelled`` callback said so (:func:`iter_frame_geometry`,
-    :func:`sheetanim.animation.iter_animation_frames`).
+    """A frame stopped because its ``cancelled`` callback said so.
+
+    (:func:`iter_frame_geometry`, :func:`sheetanim.animation.iter_animation_frames`).
     """
 
 

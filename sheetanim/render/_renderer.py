@@ -216,9 +216,10 @@ class FrameRenderer:
 
     def _begin_pass(self, framebuffer: int, width: int, height: int, topology: tuple,
                     faces: np.ndarray, vertices: np.ndarray, camera: Camera) -> None:
-        """Bind ``framebuffer`` with the state every pass shares: exact ids, no blending,
-        and the faces pointing away from the camera culled where that cannot change the
-        image (see :meth:`_away_faces`).
+        """Bind ``framebuffer`` with the state every pass shares.
+
+        Exact ids, no blending, and the faces pointing away from the camera culled where that cannot
+        change the image (see :meth:`_away_faces`).
         """
         gl = self._gl
         gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, framebuffer)
@@ -397,8 +398,10 @@ class FrameRenderer:
         return FrameBuffers(depth, bone_ids, rgba)
 
     def _read_box(self, box: tuple[int, int, int, int], targets) -> None:
-        """Read colour attachment k of the bound framebuffer into ``targets[k]``'s array
-        ``(format, type, array)``, only inside ``box``; ``None`` skips an attachment.
+        """Read the bound framebuffer's colour attachments inside ``box``.
+
+        Read colour attachment k of the bound framebuffer into ``targets[k]``'s array ``(format,
+        type, array)``, only inside ``box``; ``None`` skips an attachment.
         """
         gl = self._gl
         x0, y0, x1, y1 = box
@@ -446,8 +449,10 @@ class FrameRenderer:
 
     def render_face_ids(self, vertices: np.ndarray, faces: np.ndarray,
                         camera: Camera) -> np.ndarray:
-        """(H, W) int32: index of the face seen at each pixel, :data:`BACKGROUND_FACE` (-1)
-        where none is; same depth test as :meth:`render`.
+        """Index of the face seen at each pixel.
+
+        (H, W) int32: index of the face seen at each pixel, :data:`BACKGROUND_FACE` (-1) where none
+        is; same depth test as :meth:`render`.
         """
         return self._colour_pass(vertices, faces, None, camera)[1]
 

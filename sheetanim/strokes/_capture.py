@@ -143,8 +143,10 @@ def _tied_indices(points: np.ndarray, tree: cKDTree, count: int,
 
 def _fractional_positions(points: np.ndarray, idx: np.ndarray, contour: np.ndarray
                           ) -> np.ndarray:
-    """Each point's projection onto the contour polyline next to its closest sample
-    ``idx``, as ``idx + u`` with u in [-1/2, 1/2] (the nearer of the two adjoining edges).
+    """Each point's fractional position on the contour polyline.
+
+    Each point's projection onto the contour polyline next to its closest sample ``idx``, as ``idx +
+    u`` with u in [-1/2, 1/2] (the nearer of the two adjoining edges).
     """
     count = len(contour)
     best_u = np.zeros(len(points))

@@ -116,8 +116,9 @@ class BoneDrawing:
 
 def synthesized_drawing(bone_curves: Sequence[BoneCurve], pose: FramePose,
                         synthesize: BoneSynthesis) -> BoneDrawing:
-    """One bone's strokes synthesized anew for ``pose`` (anchors come later, for all bones in
-    one query: :func:`anchor_synthesized`).
+    """One bone's strokes synthesized anew for ``pose``.
+
+    (anchors come later, for all bones in one query: :func:`anchor_synthesized`).
     """
     strokes = list(synthesize(bone_curves))
     return BoneDrawing(strokes, [], [], pose, False, len(strokes))
@@ -125,9 +126,10 @@ def synthesized_drawing(bone_curves: Sequence[BoneCurve], pose: FramePose,
 
 def carried_drawings(befores: Sequence[BoneStrokes], pose: FramePose, outline: FrameOutline,
                      options: SmoothingOptions) -> dict[int, BoneDrawing]:
-    """The bones' strokes moved from the frame they were drawn in onto this one and re-fitted
-    to the current outline, all samples at once; bones whose strokes no longer lie on it are
-    absent.
+    """The bones' strokes carried onto this frame and re-fitted to its outline.
+
+    The bones' strokes moved from the frame they were drawn in onto this one and re-fitted to the
+    current outline, all samples at once; bones whose strokes no longer lie on it are absent.
     """
     tol, reach = options.tolerance_px, options.reach_px
     references = {id(b.last_seen): b.last_seen for b in befores}
@@ -204,9 +206,10 @@ def carried_drawings(befores: Sequence[BoneStrokes], pose: FramePose, outline: F
 
 def _covered(drawings: Mapping[int, BoneDrawing], outline: FrameOutline,
              tolerance_px: float) -> np.ndarray:
-    """(n,) bool per outline segment: drawn by some carried or gap stroke. Consecutive samples
-    cover the outline between their anchors when that arc is not much longer than the stroke
-    between them.
+    """Which outline segments some carried or gap stroke draws.
+
+    (n,) bool per outline segment: drawn by some carried or gap stroke. Consecutive samples cover
+    the outline between their anchors when that arc is not much longer than the stroke between them.
     """
     strokes = [s for d in drawings.values() if d.positions for s in d.strokes]
     positions = [p for d in drawings.values() for p in d.positions]
@@ -222,9 +225,11 @@ def _covered(drawings: Mapping[int, BoneDrawing], outline: FrameOutline,
 def fill_gaps(drawings: dict[int, BoneDrawing], by_bone: Mapping[int, Sequence[BoneCurve]],
               outline: FrameOutline, pose: FramePose, synthesize: BoneSynthesis,
               options: SmoothingOptions) -> None:
-    """Stretches of a reused bone's outline that no stroke draws (an outline that grew at a
-    joint seam or came into view) get strokes of their own; a reused bone whose outline stays
-    too little covered is synthesized anew.
+    """New strokes for the stretches of reused bones' outlines no stroke draws.
+
+    Stretches of a reused bone's outline that no stroke draws (an outline that grew at a joint seam
+    or came into view) get strokes of their own; a reused bone whose outline stays too little
+    covered is synthesized anew.
     """
     covered = _covered(drawings, outline, options.tolerance_px)
     reused = frozenset(bone for bone, d in drawings.items() if d.reused)
@@ -249,8 +254,10 @@ def fill_gaps(drawings: dict[int, BoneDrawing], by_bone: Mapping[int, Sequence[B
 
 def _anchored(strokes: Sequence[Stroke], bones: Sequence[int],
               outline: FrameOutline) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Per stroke (drawn for ``bones[k]``), its samples' nearest points of that bone's
-    outline and where they lie on it: one query for all.
+    """Each stroke's samples projected onto its bone's outline.
+
+    Per stroke (drawn for ``bones[k]``), its samples' nearest points of that bone's outline and
+    where they lie on it: one query for all.
     """
     if not strokes:
         return [], []
@@ -263,8 +270,9 @@ def _anchored(strokes: Sequence[Stroke], bones: Sequence[int],
 
 def anchor_synthesized(drawings: Mapping[int, BoneDrawing],
                        outline: FrameOutline | None) -> None:
-    """Anchors for every bone synthesized anew this frame, in one query: the points of its
-    outline its samples follow (their own points where the bone has no outline).
+    """Anchors for every bone synthesized anew this frame, in one query.
+
+    The points of its outline its samples follow (their own points where the bone has no outline).
     """
     fresh = [(bone, d) for bone, d in drawings.items() if not d.reused]
     onto = [(bone, d) for bone, d in fresh if outline is not None and bone in outline.bones]

@@ -64,10 +64,12 @@ class FrameOutline:
 
     def project(self, query: np.ndarray, bones: np.ndarray | None = None,
                 within: float = np.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """For points (m, 2): the nearest point of the outline (of each point's own bone's
-        curves when ``bones`` (m,) is given) (m, 2), its distance (m,) and where it lies (m,)
-        float: index of the segment's first vertex plus the fraction along. Points further
-        than ``within`` may be reported at distance inf (the search stops earlier).
+        """Each point's nearest point of the outline, its distance and position.
+
+        For points (m, 2): the nearest point of the outline (of each point's own bone's curves when
+        ``bones`` (m,) is given) (m, 2), its distance (m,) and where it lies (m,) float: index of
+        the segment's first vertex plus the fraction along. Points further than ``within`` may be
+        reported at distance inf (the search stops earlier).
         """
         # A point within `within` of a segment is within `within + L/2` of one of its ends.
         bound = within + 0.5 * float(self.segment.max(initial=0.0))
@@ -100,8 +102,9 @@ class FrameOutline:
         return foot[k[0], m], dist, np.take_along_axis(at, k, 0)[0]
 
     def at_open_end(self, at: np.ndarray) -> np.ndarray:
-        """(m,) bool: positions (from :meth:`project`) at the first or last vertex of an open
-        curve.
+        """Which positions lie at the first or last vertex of an open curve.
+
+        (m,) bool: positions (from :meth:`project`) at the first or last vertex of an open curve.
         """
         c = self.curve_of[np.minimum(at.astype(np.int64), len(self.points) - 1)]
         return ~self.closed[c] & ((at == self.starts[c]) | (at == self.starts[c] + self.sizes[c]
@@ -113,10 +116,11 @@ class FrameOutline:
         return self.cumulative[i] + (at - i) * self.segment[i]
 
     def pair_arcs(self, a0: np.ndarray, a1: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Arc between positions ``a0[k]`` and ``a1[k]`` (the shorter way round a closed
-        curve; inf when they lie on different curves), and ``(lo, hi, wrap, start, end)``:
-        the pair in order, whether the arc runs round through the curve's start, and the
-        curve's vertex range.
+        """Arc lengths between pairs of outline positions.
+
+        Arc between positions ``a0[k]`` and ``a1[k]`` (the shorter way round a closed curve; inf
+        when they lie on different curves), and ``(lo, hi, wrap, start, end)``: the pair in order,
+        whether the arc runs round through the curve's start, and the curve's vertex range.
         """
         c0 = self.curve_of[a0.astype(np.int64)]
         same = c0 == self.curve_of[a1.astype(np.int64)]
@@ -130,7 +134,9 @@ class FrameOutline:
         return np.where(same, np.where(wrap, around, direct), np.inf), lo, hi, wrap, start, end
 
     def covered(self, at: np.ndarray, run_id: np.ndarray, spans: np.ndarray) -> np.ndarray:
-        """(n,) bool per segment: covered by consecutive anchors of one run (``at`` from
+        """Which segments consecutive anchors of one run cover.
+
+        (n,) bool per segment: covered by consecutive anchors of one run (``at`` from
         :meth:`project`) whose arc between them is at most ``spans`` (one per pair), pixels.
         """
         n = len(self.points)
@@ -150,9 +156,10 @@ class FrameOutline:
 
     def uncovered_pieces(self, covered: np.ndarray, bones: frozenset[int], min_gap: float,
                          pad: float) -> list[BoneCurve]:
-        """Open curves of ``bones`` along runs of uncovered segments at least ``min_gap`` px
-        long, reaching ``pad`` px into the covered outline on both sides (new strokes overlap
-        old ones).
+        """Open curves along the uncovered runs of the outline.
+
+        Open curves of ``bones`` along runs of uncovered segments at least ``min_gap`` px long,
+        reaching ``pad`` px into the covered outline on both sides (new strokes overlap old ones).
         """
         open_length = np.bincount(self.curve_of, self.segment * ~covered, len(self.curves))
         out = []

@@ -25,8 +25,10 @@ def _points(value, argument: str) -> np.ndarray:
 
 
 def rotation_matrix(angle: float | np.ndarray) -> np.ndarray:
-    """(..., 2, 2) float64 counter-clockwise rotation(s) by ``angle`` radians (in x-right,
-    y-up terms; on a y-down image the same matrix turns clockwise).
+    """Counter-clockwise rotation matrices by ``angle`` radians.
+
+    (..., 2, 2) float64 counter-clockwise rotation(s) by ``angle`` radians (in x-right, y-up terms;
+    on a y-down image the same matrix turns clockwise).
     """
     c, s = np.cos(angle), np.sin(angle)
     return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)

@@ -186,9 +186,11 @@ class StrokeStyle:
             object.__setattr__(self, "break_penalty", float(self.break_penalty))
 
     def scaled(self, factor: float) -> StrokeStyle:
-        """The style at another pixel scale (capture is scale-covariant: the contour, spacing,
-        stroke samples and widths scale by ``factor``, b_p (px^3) by ``factor**3``; indices
-        into the contour and overlaps in samples stay).
+        """The style at another pixel scale.
+
+        (capture is scale-covariant: the contour, spacing, stroke samples and widths scale by
+        ``factor``, b_p (px^3) by ``factor**3``; indices into the contour and overlaps in samples
+        stay).
         """
         if not (np.isfinite(factor) and factor > 0):
             raise InputError(f"expected a positive scale factor, got {factor!r}",

@@ -289,12 +289,13 @@ def line_centre_contour(strokes, contour: np.ndarray,
 def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
                   shortest_px: float = 0.0,
                   near_px: float = LINE_ART_DISTANCE_PX) -> list[Stroke]:
-    """Strokes cut to their runs within ``near_px`` of ``contour``, the runs
-    cut at corners (:func:`_cut_at_corners`, pieces under ``shortest_px`` dropped); strokes
-    with no such run are kept whole (capture files them as details), and so are shorter ones
-    inked about as wide as the median stroke that stand alone, a stroke width clear of
-    every other stroke (a dot for an eye, not a crumb the vectorising leaves at a junction
-    or a fleck of crayon grain).
+    """Strokes cut to their runs along ``contour``.
+
+    Strokes cut to their runs within ``near_px`` of ``contour``, the runs cut at corners
+    (:func:`_cut_at_corners`, pieces under ``shortest_px`` dropped); strokes with no such run are
+    kept whole (capture files them as details), and so are shorter ones inked about as wide as the
+    median stroke that stand alone, a stroke width clear of every other stroke (a dot for an eye,
+    not a crumb the vectorising leaves at a junction or a fleck of crayon grain).
     """
     tree = cKDTree(resample_polyline(contour, 1.0, closed=True))
     strokes = list(strokes)
@@ -321,10 +322,11 @@ def _outline_runs(strokes, contour: np.ndarray, min_samples: int = 5,
 
 
 def _over_figure(strokes, contour: np.ndarray, margin_px: float) -> list[Stroke]:
-    """The strokes drawn over the figure ``contour`` bounds: most of their samples inside it
-    or within ``margin_px`` of it. The sheet's other view, its labels and any doodle beside
-    the figure are no lines of this view (as details they would be pinned, far off, to the
-    nearest point of the body).
+    """The strokes drawn over the figure ``contour`` bounds.
+
+    Most of their samples inside it or within ``margin_px`` of it. The sheet's other view, its
+    labels and any doodle beside the figure are no lines of this view (as details they would be
+    pinned, far off, to the nearest point of the body).
     """
     loop = np.asarray(contour, dtype=np.float64)
     reach = int(np.ceil(max(margin_px, 1.0)))
@@ -346,8 +348,10 @@ def _over_figure(strokes, contour: np.ndarray, margin_px: float) -> list[Stroke]
 
 
 def _line_width(strokes) -> float:
-    """The drawn lines' width, pixels: the strokes' median width by length (the outline's
-    long strokes count, not the crumbs of the vectorising).
+    """The drawn lines' width, pixels.
+
+    The strokes' median width by length (the outline's long strokes count, not the crumbs of the
+    vectorising).
     """
     if not strokes:
         return 0.0
@@ -368,8 +372,10 @@ def _cut_at_corners(strokes, angle_deg: float = LINE_ART_CORNER_DEG,
                     window_px: float = LINE_ART_CORNER_WINDOW_PX,
                     min_length_px: float = 0.0,
                     max_px: float = LINE_ART_LONGEST_PX) -> list[Stroke]:
-    """Strokes cut where they turn by more than ``angle_deg`` over ``window_px``, pieces longer
-    than ``max_px`` into equal parts; pieces shorter than ``min_length_px`` are dropped.
+    """Strokes cut at corners and into parts no longer than ``max_px``.
+
+    Strokes cut where they turn by more than ``angle_deg`` over ``window_px``, pieces longer than
+    ``max_px`` into equal parts; pieces shorter than ``min_length_px`` are dropped.
 
     Vectorising finds the corners of the drawn line itself (over a line width); a trace that
     runs round the neck, down the arm and back along the side still reads as one stroke, as no

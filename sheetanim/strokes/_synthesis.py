@@ -308,8 +308,10 @@ def sample_penalty(break_penalty: float, spacing: float) -> float:
 
 
 def window_usable(sample_indices: np.ndarray, j: int, length: int) -> bool:
-    """Whether window ``C_i[j : j + length]`` may replace a part: it holds at least two of the
-    stroke's samples, some of them at its first and at its last contour sample.
+    """Whether window ``C_i[j : j + length]`` may replace a part.
+
+    It holds at least two of the stroke's samples, some of them at its first and at its last contour
+    sample.
     """
     inside = (sample_indices >= j) & (sample_indices < j + length)
     return bool(np.count_nonzero(inside) >= 2 and np.any(sample_indices == j)
@@ -375,8 +377,9 @@ def open_at_sharpest_turn(boundary: np.ndarray, overlap: int) -> tuple[np.ndarra
 
 def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
                  push_weight_boundary: float, smoothing: bool, cut: int | None) -> SynthesisResult:
-    """Strokes for chosen pieces (indices into ``boundary``), re-indexed past a cut; ``cost``
-    in the residual's unit (px^2), reported times the spacing.
+    """Strokes for chosen pieces (indices into ``boundary``), re-indexed past a cut.
+
+    ``cost`` in the residual's unit (px^2), reported times the spacing.
 
     Equations (6) to (8) run in :func:`sheetanim.strokes._synthesis_kernels.place_strokes`
     (the rigid fit is :func:`sheetanim.strokes._rigid_fit.fit_rigid`'s closed form, inlined: it runs
@@ -401,8 +404,9 @@ def build_result(boundary: np.ndarray, style: StrokeStyle, pieces, cost: float,
 
 def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
                 break_penalty: float) -> tuple[list[tuple[int, int, int, int]], float]:
-    """The optimal chain of parts of an open ``boundary`` and its cost (equations 3 to 5, 9);
-    ``break_penalty`` in the residual's unit (:func:`sample_penalty`).
+    """The optimal chain of parts of an open ``boundary`` and its cost.
+
+    (equations 3 to 5, 9); ``break_penalty`` in the residual's unit (:func:`sample_penalty`).
 
     Parts left out by the kernel's pruning
     (:func:`sheetanim.strokes._synthesis_kernels.window_costs`) cost more than a chain over the
@@ -438,8 +442,9 @@ def best_pieces(boundary: np.ndarray, tables: SynthesisTables, window: int,
 
 
 def style_break_penalty(style: StrokeStyle, break_penalty: float | None) -> float:
-    """b_p to synthesize with (px^3): the given one, else the style's own, else
-    :data:`DEFAULT_BREAK_PENALTY`.
+    """b_p to synthesize with (px^3).
+
+    The given one, else the style's own, else :data:`DEFAULT_BREAK_PENALTY`.
     """
     if break_penalty is not None:
         return break_penalty
@@ -490,8 +495,10 @@ def synthesize_curve(boundary: np.ndarray, style: StrokeStyle, *,
 
 
 def resample_curve(points: np.ndarray, spacing: float, closed: bool) -> np.ndarray:
-    """(k, 2) float64 samples at uniform arc length ``spacing`` (a closed curve's closing
-    segment included, its first point not repeated).
+    """Samples at uniform arc length ``spacing``.
+
+    (k, 2) float64 samples at uniform arc length ``spacing`` (a closed curve's closing segment
+    included, its first point not repeated).
     """
     p = np.asarray(points, dtype=np.float64)
     if closed:
@@ -511,8 +518,10 @@ def _counter_clockwise_on_screen(points: np.ndarray) -> bool:
 
 
 def sampled_boundaries(curves, style: StrokeStyle) -> list[tuple[np.ndarray, bool]]:
-    """``(boundary, closed)`` per curve that one part can cover, ready for
-    :func:`synthesize_curve`: resampled at ``style.spacing`` and oriented like the contour.
+    """The curves one part can cover, ready for :func:`synthesize_curve`.
+
+    ``(boundary, closed)`` per curve that one part can cover, ready for :func:`synthesize_curve`:
+    resampled at ``style.spacing`` and oriented like the contour.
 
     Parameters
     ----------
@@ -578,8 +587,9 @@ def synthesize_curves(boundaries, style: StrokeStyle, *, workers: int | None = N
 
 
 def synthesize_frame(curves: FrameCurves, style: StrokeStyle, **options) -> tuple[Stroke, ...]:
-    """Strokes for every boundary curve of a frame (see :func:`frame_boundaries`), in curve
-    order; curves too short for one part are skipped. ``options`` go to
-    :func:`synthesize_curves`.
+    """Strokes for every boundary curve of a frame.
+
+    (see :func:`frame_boundaries`), in curve order; curves too short for one part are skipped.
+    ``options`` go to :func:`synthesize_curves`.
     """
     return synthesize_curves(frame_boundaries(curves, style), style, **options)

@@ -1,5 +1,7 @@
-"""Numba kernels of :mod:`sheetanim.strokes._synthesis`: the contour windows' running sums, every
-part's best window (equation 3) with exact pruning, and the chain recursion (4, 5, 9).
+"""Numba kernels of :mod:`sheetanim.strokes._synthesis`.
+
+The contour windows' running sums, every part's best window (equation 3) with exact pruning, and the
+chain recursion (4, 5, 9).
 
 Hand-written (no library fits every window of one curve against every part of another). The
 module docstring of :mod:`sheetanim.strokes._synthesis` explains what is computed and why the
@@ -102,8 +104,10 @@ def _tighten(s, length, lmax, low, penalty, overlap, chain, upper):
 
 @numba.njit(cache=True, nogil=True)
 def _bound(length, lmax, upper, bound):
-    """``bound[L']``: the largest of ``upper`` over ``(length, L']`` (what a window reaching
-    L' must stay under).
+    """The largest of ``upper`` over each range of lengths.
+
+    ``bound[L']``: the largest of ``upper`` over ``(length, L']`` (what a window reaching L' must
+    stay under).
     """
     top = 0.0
     bound[length] = 0.0
@@ -114,8 +118,9 @@ def _bound(length, lmax, upper, bound):
 
 @numba.njit(cache=True, nogil=True)
 def _residual(spread, moment, dt, cr, wx, wy, sbx, sby, inv):
-    """Equation (3)'s residual from a window's running sums (one formula for every phase, so
-    every phase computes the same floats).
+    """Equation (3)'s residual from a window's running sums.
+
+    (one formula for every phase, so every phase computes the same floats).
     """
     d = dt - (wx * sbx + wy * sby) * inv
     x = cr - (wx * sby - wy * sbx) * inv
@@ -125,8 +130,9 @@ def _residual(spread, moment, dt, cr, wx, wy, sbx, sby, inv):
 
 @numba.njit(cache=True, nogil=True)
 def _least(values, m):
-    """Least of ``values[:m]`` (eight running minima, so the loop vectorises; min is exact in
-    any order).
+    """Least of ``values[:m]``.
+
+    (eight running minima, so the loop vectorises; min is exact in any order).
     """
     l0 = l1 = l2 = l3 = l4 = l5 = l6 = l7 = np.inf
     c = 0
@@ -148,8 +154,10 @@ def _least(values, m):
 
 @numba.njit(cache=True, nogil=True)
 def _survivor_margin(fit_term, limit):
-    """Half of ``spread + fit - limit`` less a margin: a window whose root of (3) is at least
-    twice this (``d^2 + x^2 >= margin^2``) may stay under ``limit`` at a longer length.
+    """Half of ``spread + fit - limit`` less a margin.
+
+    A window whose root of (3) is at least twice this (``d^2 + x^2 >= margin^2``) may stay under
+    ``limit`` at a longer length.
     """
     return 0.5 * (fit_term - limit - MARGIN * (1.0 + limit + fit_term))
 
@@ -157,8 +165,9 @@ def _survivor_margin(fit_term, limit):
 @numba.njit(cache=True, nogil=True)
 def _reference(spread, wm, full_dot, full_cross, step_x, step_y, wx, wy, bx, by, sbx, sby, inv,
                c):
-    """Residual of window c at this length before the dense pass updates its sums (inf where
-    no placement may use it).
+    """Residual of window c at this length before the dense pass updates its sums.
+
+    Inf where no placement may use it.
     """
     if wm[c] == np.inf:
         return np.inf
@@ -172,10 +181,12 @@ def _reference(spread, wm, full_dot, full_cross, step_x, step_y, wx, wy, bx, by,
 def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, alive, column,
                  order, window, lmin, overlap, penalty, best, arg,
                  survivor_share=DENSE_SURVIVOR_SHARE, survivor_every=SURVIVOR_TEST_EVERY):
-    """d1 of equation (3) for every part ``b[s:s+length]``, written to ``best[s, length]``,
-    and the placement ``arg[s, length]`` of its best window (the first in drawing order on
-    ties), wherever that part may be in an optimal chain; elsewhere ``best`` holds a value
-    above the part's least chain cost (or inf).
+    """d1 of equation (3) and its best window for every part that may be optimal.
+
+    d1 of equation (3) for every part ``b[s:s+length]``, written to ``best[s, length]``, and the
+    placement ``arg[s, length]`` of its best window (the first in drawing order on ties), wherever
+    that part may be in an optimal chain; elsewhere ``best`` holds a value above the part's least
+    chain cost (or inf).
 
     The window arrays are :class:`sheetanim.strokes._synthesis.ContourWindows`' (columns in
     decreasing reach, ``alive[L]`` of them reach L).
@@ -363,9 +374,10 @@ def window_costs(b, steps_x, steps_y, sx, sy, moment, fit, placement, reach, ali
 
 @numba.njit(cache=True, nogil=True)
 def chain_costs(best, window, lmin, overlap, penalty):
-    """``D[e]``: least cost of a chain covering ``b[0:e]``; ``start[e]``: its last part's
-    start (see :mod:`sheetanim.strokes._synthesis` for why this equals the paper's interval
-    recursion).
+    """Least chain costs of the boundary's prefixes and their last parts' starts.
+
+    ``D[e]``: least cost of a chain covering ``b[0:e]``; ``start[e]``: its last part's start (see
+    :mod:`sheetanim.strokes._synthesis` for why this equals the paper's interval recursion).
     """
     n = best.shape[0]
     cost = np.full(n + 1, np.inf)
@@ -388,10 +400,11 @@ def chain_costs(best, window, lmin, overlap, penalty):
 @numba.njit(cache=True, nogil=True)
 def place_strokes(boundary, pieces, segment_points, segment_offsets, stroke_points,
                   stroke_indices, stroke_positions, stroke_offsets, push, smoothing):
-    """Equations (6) to (8) for every piece ``(a, b, i, j)`` of one curve: stroke i's samples
-    in window ``C_i[j : j + b - a]``, moved by the best rigid motion onto ``boundary[a:b]``
-    and, with ``smoothing``, pushed by ``push`` (w_b) times the displacement of the contour
-    sample each was captured against (interpolated at its fractional position).
+    """Equations (6) to (8) for every piece ``(a, b, i, j)`` of one curve.
+
+    Stroke i's samples in window ``C_i[j : j + b - a]``, moved by the best rigid motion onto
+    ``boundary[a:b]`` and, with ``smoothing``, pushed by ``push`` (w_b) times the displacement of
+    the contour sample each was captured against (interpolated at its fractional position).
 
     The stroke arrays are every captured stroke's samples concatenated
     (:attr:`sheetanim.strokes._synthesis.SynthesisTables.stroke_offsets`). Returns the moved

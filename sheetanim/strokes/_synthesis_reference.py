@@ -32,8 +32,10 @@ from sheetanim.strokes._synthesis import (
 
 def part_costs_reference(boundary: np.ndarray, style: StrokeStyle, window: int,
                          lmin: int) -> dict[tuple[int, int], tuple[float, int, int]]:
-    """``{(a, b): (d1, i*, j*)}`` for every part of ``lmin .. window`` samples that some
-    usable window (inside one segment, :func:`window_usable`) can replace.
+    """Every part some usable window can replace, with its best window.
+
+    ``{(a, b): (d1, i*, j*)}`` for every part of ``lmin .. window`` samples that some usable window
+    (inside one segment, :func:`window_usable`) can replace.
     """
     segments = [style.segment(s) for s in style.strokes]
     out: dict[tuple[int, int], tuple[float, int, int]] = {}

@@ -1,5 +1,6 @@
-"""The template body as an implicit surface: tapered elliptical capsules along the bones,
-joined by a smooth union.
+"""The template body as an implicit surface.
+
+Tapered elliptical capsules along the bones, joined by a smooth union.
 
 Only IEEE-exact arithmetic (``+ - * / sqrt``, min, max) is used to evaluate the field, so it is
 bit-identical on every machine and the meshing that follows is reproducible.

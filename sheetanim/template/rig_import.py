@@ -431,8 +431,10 @@ def gltf_source_rig(skin: GltfSkin) -> SourceRig:
 
 def load_gltf(path: str | PathLike, *, user_mapping: Mapping[str, str | None] | None = None
               ) -> RiggedMesh:
-    """Load a skinned glTF 2.0 mesh (``.glb``/``.gltf``; metres, Y up, facing +Z) onto the
-    canonical skeleton. All triangle primitives of the mesh nodes using the first skin are
-    merged; bone names are the joint nodes' names.
+    """Load a skinned glTF 2.0 mesh onto the canonical skeleton.
+
+    Load a skinned glTF 2.0 mesh (``.glb``/``.gltf``; metres, Y up, facing +Z) onto the canonical
+    skeleton. All triangle primitives of the mesh nodes using the first skin are merged; bone names
+    are the joint nodes' names.
     """
     return rig_to_canonical(gltf_source_rig(read_gltf(path)), user_mapping)
