@@ -34,15 +34,16 @@ from sheetanim.animation._workers import RenderWorkers, render_chunk
 from sheetanim.errors import InputError
 from sheetanim.io.frame_writers import (
     FORMATS,
+    check_video_fps,
     frame_path,
     read_frames,
     read_manifest,
     remove_stale_temporaries,
     sprite_sheet,
     write_manifest,
+    write_verified_png,
     write_video,
 )
-from sheetanim.io.images import write_png
 from sheetanim.render import FrameRenderer
 
 
@@ -58,12 +59,18 @@ class ExportOptions:
     layers : bool
         Also write ``lines/``, ``colour/``, ``details/`` PNG sequences.
     fps : float, optional
-        Video frame rate; default the motion's.
+        Video frame rate, 1 to 240 (:data:`~sheetanim.io.frame_writers.VIDEO_FPS_RANGE`);
+        default the motion's. The motion is expected at this rate already
+        (:func:`sheetanim.motion.resample`, the ``render`` command's ``--fps``): this only
+        times the frames.
+    hold : int
+        Frames each drawing is held in the videos (2: on twos, the motion at half ``fps``).
     """
 
     formats: tuple[str, ...] = ("png",)
     layers: bool = False
     fps: float | None = None
+    hold: int = 1
 
     def __post_init__(self) -> None:
         formats = tuple(dict.fromkeys(str(f).strip().lower() for f in self.formats if f))
@@ -72,6 +79,12 @@ class ExportOptions:
             raise InputError(f"expected formats among {', '.join(FORMATS)}, got "
                              f"{', '.join(bad)}", argument="--format")
         object.__setattr__(self, "formats", formats)
+        if self.fps is not None:
+            object.__setattr__(self, "fps", check_video_fps(self.fps, "--fps"))
+        if int(self.hold) != self.hold or not 1 <= self.hold <= 8:
+            raise InputError(f"expected each drawing held 1 to 8 frames, got {self.hold!r}",
+                             argument="hold")
+        object.__setattr__(self, "hold", int(self.hold))
 
 
 @dataclass(frozen=True)
@@ -183,6 +196,9 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
             raise InputError(f"expected at least one worker, got {workers!r}",
                              argument="--workers")
         pool = None if pool == 1 else pool
+    if options.fps is None and {"mp4", "gif"} & set(options.formats):
+        # Refused before any frame renders, not after: a video of this rate would not encode.
+        check_video_fps(job.motion.fps, "--fps (the motion's frame rate)")
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise InputError("exists and is not a folder", path=folder)
@@ -231,8 +247,11 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
         finally:
             if own:
                 renderer.close()
-    outputs = _assemble(job, folder, options, timings)
-    write_manifest(folder, fingerprint, job.frame_range, done, outputs)
+    outputs: list[str] = []
+    try:
+        _assemble(job, folder, options, timings, outputs)
+    finally:  # the manifest lists the outputs verified, also when a later one failed
+        write_manifest(folder, fingerprint, job.frame_range, done, outputs)
     reused_share = counts[0] / counts[1] if counts[1] else 0.0
     kinds = ("composite", "svg") if "svg" in options.formats else ("composite",)
     files = [frame_path(folder, kind, f).relative_to(folder).as_posix() for kind in kinds
@@ -242,21 +261,24 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
                         reused_share, tuple(files + outputs))
 
 
-def _assemble(job: AnimationJob, folder: Path, options: ExportOptions,
-              timings: dict) -> list[str]:
-    """Videos and the sprite sheet from the composited PNGs."""
+def _assemble(job: AnimationJob, folder: Path, options: ExportOptions, timings: dict,
+              outputs: list[str]) -> None:
+    """Videos and the sprite sheet from the composited PNGs.
+
+    Each appended to ``outputs`` once it is written and verified.
+    """
     paths = [frame_path(folder, "composite", f) for f in range(*job.frame_range)]
-    fps = options.fps or job.motion.fps
-    outputs = []
+    fps = options.fps or job.motion.fps * options.hold
     with timed(timings, "assemble"):
         for kind in ("mp4", "gif"):
             if kind in options.formats:
-                write_video(folder / f"animation.{kind}", read_frames(paths), fps)
+                write_video(folder / f"animation.{kind}", read_frames(paths), fps,
+                            hold=options.hold)
                 outputs.append(f"animation.{kind}")
         if "sprite" in options.formats:
-            write_png(folder / "sprite_sheet.png", sprite_sheet(read_frames(paths), len(paths)))
+            write_verified_png(folder / "sprite_sheet.png",
+                               sprite_sheet(read_frames(paths), len(paths)))
             outputs.append("sprite_sheet.png")
-    return outputs
 
 
 def parse_frame_range(text: str | None, frames: int) -> tuple[int, int]:

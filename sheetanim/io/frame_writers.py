@@ -14,7 +14,9 @@ Layout of an export folder ``DIR``::
 
 Every file is written to a hidden temporary beside its target and renamed into place
 (:mod:`sheetanim.io.atomic`), so no half-written frame ever appears under its name. MP4 and GIF
-go through ffmpeg (the binary shipped in the ``imageio-ffmpeg`` wheel), one frame at a time.
+go through ffmpeg (the binary shipped in the ``imageio-ffmpeg`` wheel), one frame at a time; a
+video or sprite sheet is decoded back before it is renamed into place, so a failed encode is an
+error, never an empty file under the output's name.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Iterable, Iterator, Sequence
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +44,11 @@ MANIFEST = "manifest.json"
 VIDEO_FORMATS = ("mp4", "gif")
 FORMATS = ("png", "svg", "mp4", "gif", "sprite")
 MANIFEST_VERSION = 1
+VIDEO_FPS_RANGE: tuple[float, float] = (1.0, 240.0)
+#: Shortest GIF frame delay browsers play as written, hundredths of a second.
+GIF_MIN_DELAY_CS = 2
+"""Frame rates a video may have, frames per second (ffmpeg fails, writing nothing, far
+outside it)."""
 
 
 def frame_path(folder: str | os.PathLike, layer: str, frame: int) -> Path:
@@ -202,13 +210,40 @@ def read_frames(paths: Iterable[str | os.PathLike]) -> Iterator[np.ndarray]:
         yield iio.imread(path)
 
 
+def gif_timing(fps: float, hold: int = 1) -> tuple[int, Fraction]:
+    """The drawings a GIF keeps and the rate it plays them at.
+
+    ``(step, rate)``: a GIF of drawings each shown ``hold`` frames at ``fps`` keeps every
+    ``step``-th drawing, played at ``rate`` drawings a second.
+
+    GIF delays are whole hundredths of a second and browsers slow down any under 20 ms
+    (:data:`GIF_MIN_DELAY_CS`), so drawings faster than 50 a second are thinned out (120 fps:
+    every third, at 40 fps) and the duration stays. ffmpeg's GIF muxer gives each frame the
+    difference of its rounded times, so 24 fps alternates 4, 4, 5 hundredths without drift.
+    """
+    if int(hold) != hold or hold < 1:
+        raise InputError(f"expected a hold of at least one frame, got {hold!r}",
+                         argument="hold")
+    rate = exact_rate(fps) / int(hold)
+    step = max(1, int(np.ceil(float(rate) * GIF_MIN_DELAY_CS / 100.0 - 1e-9)))
+    return step, rate / step
+
+
+def exact_rate(fps: float) -> Fraction:
+    """``fps`` (checked) as the fraction ffmpeg writes exactly: 30, 24000/1001."""
+    return Fraction(check_video_fps(fps)).limit_denominator(1001)
+
+
 def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float, *,
-                background=(255, 255, 255), quality: int = 23) -> int:
-    """Stream frames into an MP4 (H.264) or GIF by the path's suffix; returns the count.
+                hold: int = 1, background=(255, 255, 255), quality: int = 23) -> int:
+    """Stream frames into an MP4 (H.264) or GIF by the path's suffix; returns the count read.
 
     Frames are composited over ``background`` (neither format keeps alpha well) and piped to
-    ffmpeg one at a time. MP4: ``quality`` is x264's CRF, odd sizes are padded by one pixel for
-    4:2:0 sampling. GIF: one palette made for the whole animation (``palettegen``), looping.
+    ffmpeg one at a time; each is a drawing shown ``hold`` frames at ``fps``. MP4: at exactly
+    ``fps`` (:func:`exact_rate`), each drawing repeated ``hold`` times; ``quality`` is x264's
+    CRF, odd sizes are padded by one pixel for 4:2:0 sampling. GIF: delays in whole
+    hundredths, never under 20 ms (:func:`gif_timing`); one palette made for the whole
+    animation (``palettegen``), looping.
     """
     import imageio_ffmpeg
 
@@ -216,13 +251,16 @@ def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: floa
     kind = target.suffix.lower().lstrip(".")
     if kind not in VIDEO_FORMATS:
         raise InputError(f"expected a .mp4 or .gif path, got {target.name!r}", path=target)
-    if not (np.isfinite(fps) and fps > 0):
-        raise InputError(f"expected a positive frame rate, got {fps!r}", argument="fps")
-    count = 0
+    step, gif_rate = gif_timing(fps, hold)
+    rate, repeat = (exact_rate(fps), int(hold)) if kind == "mp4" else (gif_rate, 1)
+    count = sent = 0
     with atomic_path(target, suffix=target.suffix) as tmp:
         writer = None
         try:
-            for image in frames:
+            for n, image in enumerate(frames):
+                count += 1
+                if n % step and kind == "gif":
+                    continue
                 rgb = over_background(image, background)
                 if kind == "mp4" and (rgb.shape[0] % 2 or rgb.shape[1] % 2):
                     rgb = np.pad(rgb, ((0, rgb.shape[0] % 2), (0, rgb.shape[1] % 2), (0, 0)),
@@ -231,25 +269,92 @@ def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: floa
                     size = (rgb.shape[1], rgb.shape[0])
                     if kind == "mp4":
                         writer = imageio_ffmpeg.write_frames(
-                            str(tmp), size, fps=float(fps), codec="libx264",
+                            str(tmp), size, fps=rate, codec="libx264",
                             pix_fmt_out="yuv420p", quality=None, macro_block_size=1,
                             output_params=["-crf", str(int(quality))], ffmpeg_log_level="error")
                     else:
                         writer = imageio_ffmpeg.write_frames(
-                            str(tmp), size, fps=float(fps), codec="gif", pix_fmt_out=None,
+                            str(tmp), size, fps=rate, codec="gif", pix_fmt_out=None,
                             quality=None, macro_block_size=1, ffmpeg_log_level="error",
                             output_params=["-filter_complex",
                                            "split[a][b];[a]palettegen[p];[b][p]paletteuse",
                                            "-loop", "0"])
                     writer.send(None)  # start the generator
-                writer.send(np.ascontiguousarray(rgb))
-                count += 1
+                for _ in range(repeat):
+                    _send(writer, np.ascontiguousarray(rgb), target, sent)
+                    sent += 1
         finally:
             if writer is not None:
                 writer.close()
         if count == 0:
             raise InputError("no frames to write", argument="frames")
+        _verify_video(tmp, target, sent, size)
     return count
+
+
+def _send(writer, rgb: np.ndarray, target: Path, count: int) -> None:
+    """One frame into ffmpeg's pipe.
+
+    Its failure means ffmpeg quit (its message is on stderr).
+    """
+    try:
+        writer.send(rgb)
+    except OSError:
+        raise InputError(f"the video encoder stopped after {count} frames (ffmpeg's message "
+                         "is above); nothing was written", path=target) from None
+
+
+def check_video_fps(fps: float, argument: str = "fps") -> float:
+    """``fps`` as a float within :data:`VIDEO_FPS_RANGE`, else an :class:`InputError`."""
+    low, high = VIDEO_FPS_RANGE
+    try:
+        value = float(fps)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not low <= value <= high:  # also refuses NaN
+        raise InputError(f"expected a video frame rate of {low:g} to {high:g} frames a second, "
+                         f"got {fps}", argument=argument)
+    return value
+
+
+def _verify_video(path: Path, target: Path, count: int, size: tuple[int, int]) -> None:
+    """Decode the encoded video at ``path``.
+
+    ``count`` frames of ``size`` (w, h), else an error naming ``target``.
+    """
+    decoded, shape = 0, None
+    try:
+        # A named plugin: on failure imageio would otherwise try every format it knows.
+        plugin = "pillow" if path.suffix.lower() == ".gif" else "FFMPEG"
+        for image in iio.imiter(path, plugin=plugin):
+            shape = shape or image.shape[1::-1]
+            decoded += 1
+    except Exception as exc:
+        problem = f"it does not decode ({type(exc).__name__})"
+    else:
+        problem = None if (decoded, shape) == (count, size) else (
+            f"it decodes to {decoded} frames of {shape}, not {count} of {size}")
+    if problem is not None:
+        raise InputError(f"the video encoder failed: {problem}; nothing was written",
+                         path=target)
+
+
+def write_verified_png(path: str | os.PathLike, image: np.ndarray) -> None:
+    """Write ``image`` as PNG only once it reads back as ``image``.
+
+    Write ``image`` as PNG to a temporary file, decode it back, and rename it onto ``path`` only
+    when it reads back as ``image`` (an :class:`InputError` otherwise).
+    """
+    target = Path(path)
+    with atomic_path(target, suffix=".png") as tmp:
+        write_png(tmp, image)
+        try:
+            same = np.array_equal(iio.imread(tmp), np.asarray(image))
+        except Exception:
+            same = False
+        if not same:
+            raise InputError("the PNG written does not read back as the image; nothing was "
+                             "written", path=target)
 
 
 def sprite_sheet(frames: Iterable[np.ndarray], count: int, *, columns: int | None = None,
@@ -285,7 +390,7 @@ def sprite_sheet(frames: Iterable[np.ndarray], count: int, *, columns: int | Non
             break
         image = np.asarray(image)
         if image.ndim == 3 and image.shape[2] == 3:
-            image = np.concatenate([image, np.full(image.shape[:2] + (1,), 255, np.uint8)], 2)
+            image = np.concatenate([image, np.full((*image.shape[:2], 1), 255, np.uint8)], 2)
         if sheet is None:
             h, w = image.shape[:2]
             scale = min(1.0, max_side / (columns * w), max_side / (rows * h))

@@ -1,6 +1,10 @@
-"""Export: what the report says was written."""
+"""Export: what the report says was written, and only verified outputs."""
+
+import pytest
 
 from sheetanim.animation._export import ExportOptions, export_animation
+from sheetanim.errors import InputError
+from sheetanim.io.frame_writers import read_manifest
 from tests.animation_fixtures import walk_job
 
 
@@ -16,3 +20,21 @@ def test_the_report_lists_the_frames_of_each_format_then_the_outputs(example, tm
     assert (tmp_path / "lines" / f"{frames[0]}.png").is_file()
     again = export_animation(job, tmp_path, ExportOptions(), renderer=example[2])
     assert again.files == tuple(f"frames/{f}.png" for f in frames)
+
+
+def test_the_manifest_lists_only_the_outputs_written_and_verified(example, tmp_path):
+    # A folder where the GIF goes: the MP4 is written and verified, the GIF fails.
+    (tmp_path / "animation.gif").mkdir()
+    job = walk_job(example, frames=(0, 3))
+    with pytest.raises(IsADirectoryError):
+        export_animation(job, tmp_path, ExportOptions(formats=("png", "mp4", "gif")),
+                         renderer=example[2])
+    manifest = read_manifest(tmp_path)
+    assert manifest["done"] == {0, 1, 2} and manifest["outputs"] == ["animation.mp4"]
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.parametrize("fps", [1e300, float("nan"), 0.0, 500])
+def test_a_video_frame_rate_outside_1_to_240_is_refused_at_entry(fps):
+    with pytest.raises(InputError, match="--fps"):
+        ExportOptions(formats=("mp4",), fps=fps)
