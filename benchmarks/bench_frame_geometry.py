@@ -3,8 +3,8 @@
 Run from the repository root: ``.venv/bin/python benchmarks/bench_frame_geometry.py``.
 Poses the template mesh (``sheetanim.template.load_template``) through the bundled dance
 loop, renders depth + bone ids at 512 and 1024 px from a three-quarter view and extracts
-per-bone curves. The Bezier fit is lazy (only computed when a curve's ``beziers`` is read), so it is timed
-separately. Prints a table of median / mean milliseconds per frame and writes
+per-bone curves. The Bezier fit is lazy (only computed when a curve's ``beziers`` is read),
+so it is timed separately. Prints a table of median / mean milliseconds per frame and writes
 ``benchmarks/results/frame_geometry.json``.
 """
 

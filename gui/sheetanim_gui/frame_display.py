@@ -126,7 +126,7 @@ class FrameDisplay(QWidget):
         self._gesture = (self.draw_tool, [self.to_image(point)], [pressure])
 
     def _extend_stroke(self, point: QPointF, pressure: float) -> None:
-        tool, points, pressures = self._gesture
+        _tool, points, pressures = self._gesture
         p = self.to_image(point)
         if np.hypot(p[0] - points[-1][0], p[1] - points[-1][1]) >= 0.75:
             points.append(p)

@@ -52,7 +52,7 @@ class RecoveryEntry:
 
 
 class Recovery:
-    """This session's autosave, and the autosaves other sessions left."""
+    """The autosave of this session, and the autosaves other sessions left."""
 
     def __init__(self, folder: Path | None = None) -> None:
         self.folder = default_folder() if folder is None else Path(folder)

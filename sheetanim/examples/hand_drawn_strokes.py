@@ -12,6 +12,7 @@ Every length in :class:`SketchStyle` is in pixels for a figure 800 px tall; call
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -151,7 +152,7 @@ def _stroke_spans(count: int, closed: bool, spacing: float, style: SketchStyle, 
     cuts[-1] = total
     spans = []
     o_lo, o_hi = (v * scale for v in style.overlap)
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+    for a, b in itertools.pairwise(cuts):
         a -= rng.uniform(o_lo, o_hi) / 2.0
         b += rng.uniform(o_lo, o_hi) / 2.0
         if not closed:

@@ -302,7 +302,7 @@ def _runs(selected: np.ndarray) -> list[np.ndarray]:
 def _seam_curves(regions: np.ndarray, depth: np.ndarray, min_length: float,
                  weight: float) -> list[InkCurve]:
     """Open curves along boundaries between two colour regions of one continuous surface."""
-    h, w = regions.shape
+    _h, _w = regions.shape
     padded = np.pad(regions, 1, constant_values=-1)
     dpad = np.pad(depth, 1, constant_values=np.inf)
     out = []

@@ -506,7 +506,7 @@ def _number_line(values: Iterable[float]) -> str:
 
 
 def format_bvh(data: BvhData) -> Iterator[str]:
-    """Serialise ``data`` as BVH lines, one line per item, each ending in ``'\\n'``.
+    r"""Serialise ``data`` as BVH lines, one line per item, each ending in ``'\n'``.
 
     Joints are written depth first (file order when ``data`` came from a file); motion
     columns follow that order.

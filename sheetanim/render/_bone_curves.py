@@ -16,6 +16,7 @@ numpy / OpenCV / scipy: no GL here.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -310,7 +311,7 @@ def _runs(kind: np.ndarray) -> list[tuple[int, int, int, bool]]:
     cuts = np.flatnonzero(kind != np.roll(kind, 1))
     bounds = np.append(cuts, cuts[0] + len(kind))
     return [(int(a), int(b), int(kind[a]), False)
-            for a, b in zip(bounds[:-1], bounds[1:], strict=True) if kind[a]]
+            for a, b in itertools.pairwise(bounds) if kind[a]]
 
 
 def _resample_runs(points: np.ndarray, runs: list[np.ndarray], closed: list[bool],

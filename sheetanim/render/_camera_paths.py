@@ -174,7 +174,7 @@ class CameraPath:
         return cls("keyframed", keys=tuple(keys), **options)
 
     def fitted(self, points: np.ndarray, height: int) -> CameraPath:
-        """This path with its pixel scale (and centre height) fixed to fit ``points``.
+        """The path with its pixel scale (and centre height) fixed to fit ``points``.
 
         The fit is view-independent (the points' height and widest horizontal extent about
         their centroid), so every azimuth of an orbit shows the character at one size.

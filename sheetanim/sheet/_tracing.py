@@ -188,7 +188,7 @@ def _filled_components(ink: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     area).
     """
     filled = _fill_holes(_close_gaps(ink))
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(filled.astype(np.uint8),
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(filled.astype(np.uint8),
                                                                connectivity=8)
     return filled, labels, stats
 
@@ -281,7 +281,7 @@ def _split_views(ink: np.ndarray, names: tuple[str, ...] | None,
 
 def _trace_outline(ink: np.ndarray, name: str, source: str | None) -> np.ndarray:
     """The view's character mask: the largest filled component in the box."""
-    filled, labels, stats = _filled_components(ink)
+    _filled, labels, stats = _filled_components(ink)
     figures = _figures(stats, ink.shape[0])
     if figures.size == 0:
         raise InputError(f"nothing drawn in the {name} view: expected a character drawn in "
@@ -291,7 +291,7 @@ def _trace_outline(ink: np.ndarray, name: str, source: str | None) -> np.ndarray
                          f"figure per view (give a box per view)", path=source)
     label = int(figures[0])
     mask = labels == label
-    x, y, w, h, area = (int(v) for v in stats[label])
+    _x, _y, w, h, area = (int(v) for v in stats[label])
     enclosed = int((mask & ~ink).sum())
     # A closed outline encloses paper; an open stroke (an arc, a scribble) covers a sliver of
     # its bounding box and encloses next to nothing even after gap closing.

@@ -21,6 +21,8 @@ Steps 3 to 5 are hand-written (OpenCV thins but does not trace skeleton graphs).
 
 from __future__ import annotations
 
+import itertools
+
 import cv2
 import numpy as np
 from scipy.ndimage import convolve, gaussian_filter1d
@@ -157,11 +159,11 @@ def _typical_width(ink: np.ndarray, dist: np.ndarray) -> float:
 
 def _clean(ink: np.ndarray, line_width: float) -> np.ndarray:
     area = max(4, int(round(line_width * line_width)))
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), 8)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(ink.astype(np.uint8), 8)
     small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] < area)
     cleaned = ink & ~np.isin(labels, small[small > 0])
     # Pinholes (paper specks inside a line) would thin into tiny loops.
-    count, labels, stats, _ = cv2.connectedComponentsWithStats((~cleaned).astype(np.uint8), 4)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats((~cleaned).astype(np.uint8), 4)
     holes = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] < max(2, area // 2))
     return cleaned | np.isin(labels, holes)
 
@@ -353,9 +355,9 @@ def _smooth_and_split(points: np.ndarray, closed: bool, sigma: float, corner_ang
         rolled = np.roll(dense, -corners[0], axis=0)
         cuts = [c - corners[0] for c in corners] + [n]
         loop = np.vstack([rolled, rolled[:1]])
-        return [loop[a:b + 1] for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+        return [loop[a:b + 1] for a, b in itertools.pairwise(cuts)]
     cuts = [0] + corners + [n - 1]
-    return [dense[a:b + 1] for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b > a]
+    return [dense[a:b + 1] for a, b in itertools.pairwise(cuts) if b > a]
 
 
 def _stroke(samples: np.ndarray, dist: np.ndarray, image: np.ndarray | None) -> Stroke:

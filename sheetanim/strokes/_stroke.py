@@ -66,7 +66,7 @@ class Stroke:
         return float(np.linalg.norm(np.diff(self.points, axis=0), axis=1).sum())
 
     def with_samples(self, points: np.ndarray, pressure: np.ndarray) -> Stroke:
-        """This stroke's width and colour on new samples, without the checks.
+        """The stroke's width and colour on new samples, without the checks.
 
         For samples sheetanim derives from a checked stroke (moved, pushed or cut: finite
         points, a slice of its pressures), where the checks would cost more than the work: a

@@ -19,6 +19,7 @@ contour's height. Deterministic given the seed. The generators are hand-written.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from dataclasses import dataclass
 
 import cv2
@@ -214,13 +215,13 @@ def generated_strokes(name: str, contour: np.ndarray, *, seed: int = 0,
     bounds = np.concatenate([corners, [corners[0] + n]])
     strokes: list[Stroke] = []
     lo, hi = (v * scale for v in spec.length)
-    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+    for a, b in itertools.pairwise(bounds):
         run = float(b - a)
         count = max(1, int(round(run / (0.5 * (lo + hi)))))
         # Randomised cuts, each piece within the style's length range where the run allows.
         weights = rng.uniform(lo, hi, count)
         cuts = a + np.concatenate([[0.0], np.cumsum(weights) / weights.sum() * run])
-        for s, e in zip(cuts[:-1], cuts[1:], strict=True):
+        for s, e in itertools.pairwise(cuts):
             half = 0.5 * rng.uniform(*spec.overlap) * scale
             first, last = (s - half, e + half)
             passes = int(rng.integers(spec.passes[0], spec.passes[1] + 1))
@@ -403,10 +404,10 @@ def _cut_at_corners(strokes, angle_deg: float = LINE_ART_CORNER_DEG,
                 if turn[i] >= turn[max(i - k, 0):i + k + 1].max() and i - cuts[-1] > k:
                     cuts.append(int(i))
         cuts.append(n - 1)
-        cuts = [int(c) for a, b in zip(cuts[:-1], cuts[1:], strict=True)
+        cuts = [int(c) for a, b in itertools.pairwise(cuts)
                 for c in np.linspace(a, b, int(np.ceil((arc[b] - arc[a]) / max_px)) + 1)[:-1]
                 ] + [n - 1]
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        for a, b in itertools.pairwise(cuts):
             if b > a and arc[b] - arc[a] >= min_length_px:
                 out.append(Stroke(stroke.points[a:b + 1], stroke.pressure[a:b + 1],
                                   stroke.width, stroke.colour))

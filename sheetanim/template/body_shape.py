@@ -142,7 +142,7 @@ class BodyShape:
 
     def scaled(self, bone: str, length: float = 1.0, front: float = 1.0,
                side: float = 1.0) -> BodyShape:
-        """This shape with one bone's length and girths multiplied by the given factors."""
+        """The shape with one bone's length and girths multiplied by the given factors."""
         j = CANONICAL_JOINTS.index(bone) if bone in CANONICAL_JOINTS else None
         if j is None:
             raise InputError(f"unknown bone {bone!r}; expected one of "

@@ -46,7 +46,7 @@ def test_frame_range_parsing():
 def test_frames_have_lines_colour_and_details_on_the_figure(example):
     from sheetanim.cli.demo_command import glasses_strokes
 
-    project, image, renderer = example
+    project, _image, renderer = example
     from sheetanim.render._camera_paths import CameraPath
 
     job = walk_job(example, frames=(0, 3), size=160, camera=CameraPath.fixed(20.0),

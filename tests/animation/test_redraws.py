@@ -109,7 +109,7 @@ def test_a_redraw_is_placed_at_another_size(example):
 def test_a_redraw_with_synthesized_strokes_and_smoothing(example):
     project, _, renderer = example
     styled = _frames(_job(example, size=160, lines=True), renderer)
-    redraw, _, bone = _redraw_of(example, styled[FRAME].geometry)
+    redraw, _, _bone = _redraw_of(example, styled[FRAME].geometry)
     job = _job(example, size=160, lines=True,
                project=_with_drawings(project, FrameDrawings((redraw,))))
     drawn = _frames(job, renderer)
@@ -170,7 +170,7 @@ def test_records_round_trip_through_the_project_file(example, tmp_path):
 def test_bad_input_is_refused(example):
     from sheetanim.render._bone_curves import FrameCurves
 
-    project, _, _ = example
+    _project, _, _ = example
     stroke = Stroke.from_points([[0, 0], [5, 5]])
     with pytest.raises(InputError):
         assign_bones([stroke], FrameCurves((), 64, 64))

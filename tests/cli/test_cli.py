@@ -46,7 +46,7 @@ def test_motion_positions_and_preview_on_cmu(shared_data, tmp_path, capsys):
                  "--frames", "8"]) == 0
     text = capsys.readouterr().out
     assert "left_elbow      <- LeftElbow" in text  # this CMU export names joints by joint
-    positions, names, fps = read_joint_positions(npz)
+    positions, names, _fps = read_joint_positions(npz)
     assert names == CANONICAL_JOINTS and positions.shape[1:] == (len(names), 3)
     head, pelvis = names.index("head"), names.index("pelvis")
     assert np.median(positions[:, head, 1] - positions[:, pelvis, 1]) > 0.4  # Y up, upright

@@ -221,7 +221,7 @@ def test_flat_colours_by_region(sheets):
         patch = sheet.image[int(y) - 1:int(y) + 2, int(x) - 1:int(x) + 2].reshape(-1, 3)
         # Fill multiplied into off-white paper: a little darker than the flat colour.
         assert np.abs(patch.mean(axis=0) - np.array(colours[region]) * 0.96).max() < 14, region
-    x0, y0, x1, y1 = sheet.views["front"]
+    x0, y0, _x1, _y1 = sheet.views["front"]
     paper = sheet.image[y0 + 2, x0 + 2].astype(int)
     assert 225 < paper.min() and paper.max() < 255  # off-white paper
 

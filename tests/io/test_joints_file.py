@@ -52,7 +52,7 @@ def test_unknown_and_missing_joints_name_the_file(tmp_path):
     table["left_ear"] = [1, 2]
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(table))
-    with pytest.raises(InputError, match="left_ear.*expected pelvis") as info:
+    with pytest.raises(InputError, match=r"left_ear.*expected pelvis") as info:
         read_joints_file(path)
     assert "bad.json" in str(info.value)
     table = _front_table()

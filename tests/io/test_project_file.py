@@ -140,9 +140,9 @@ def test_newer_broken_and_incomplete_projects_are_refused_without_changes(tmp_pa
 
     folder = save_project(_project(tmp_path), tmp_path / "again.sheetanim")
     (folder / "masks" / "side.png").unlink()
-    with pytest.raises(InputError, match="masks/side.png is missing"):
+    with pytest.raises(InputError, match=r"masks/side.png is missing"):
         load_project(folder)
-    with pytest.raises(InputError, match="no project.json"):
+    with pytest.raises(InputError, match=r"no project.json"):
         load_project(tmp_path / "absent.sheetanim")
 
 
@@ -167,7 +167,7 @@ def test_registered_mesh_is_saved_beside_the_json_and_read_back(tmp_path):
     np.testing.assert_array_equal(back.registered_mesh.faces, mesh.faces)
     assert back.registered_mesh.skeleton.names == mesh.skeleton.names
     (folder / "registration" / "mesh.npz").unlink()
-    with pytest.raises(InputError, match="registered mesh file registration/mesh.npz is missing"):
+    with pytest.raises(InputError, match=r"registered mesh file registration/mesh.npz is missing"):
         load_project(folder)
 
 
@@ -318,5 +318,5 @@ def test_schema_1_layers_it_never_held_are_refused(tmp_path):
     data = json.loads((folder / "project.json").read_text())
     data["extras"]["sparkles"] = 1
     (folder / "project.json").write_text(json.dumps(data))
-    with pytest.raises(InputError, match="unknown layers.*sparkles"):
+    with pytest.raises(InputError, match=r"unknown layers.*sparkles"):
         load_project(folder)

@@ -149,7 +149,7 @@ def test_schema_1_extras_become_layers():
     assert layers.strokes == {}
     # Saved before a motion was loaded: the frame alone is no motion.
     assert layers_from_extras({"frame": 3}, {}).motion is None
-    with pytest.raises(InputError, match="unknown layers.*'colours'"):
+    with pytest.raises(InputError, match=r"unknown layers.*'colours'"):
         layers_from_extras({}, {"colours": paint})
-    with pytest.raises(InputError, match="unknown layers.*'extra'"):
+    with pytest.raises(InputError, match=r"unknown layers.*'extra'"):
         layers_from_extras({"extra": 1}, {})

@@ -141,7 +141,7 @@ def _limit_violation(match):
 
 def test_front_only_reprojects_and_bends_knees_backward():
     truth, _, q = _truth()
-    pos, front, _, _, _ = _views(truth, q)
+    _pos, front, _, _, _ = _views(truth, q)
     m = match_pose(front, None, image_sizes={"front": SIZES["front"]})
     assert set(m.views) == {"front"}
     height = np.ptp(front.positions[:, 1])

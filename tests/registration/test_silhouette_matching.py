@@ -80,7 +80,7 @@ def test_dp_matches_in_order_and_avoids_jumps():
     # Matched vertex index runs around in order (mod 60), never backwards.
     step = (np.diff(m.vertices) + 30) % 60 - 30
     assert np.all(step >= 0)
-    targets_v, targets = m.targets()
+    targets_v, _targets = m.targets()
     assert len(targets_v) == 60
 
 

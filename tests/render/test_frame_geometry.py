@@ -40,7 +40,7 @@ def test_a_moving_camera_follows_the_character(renderer):
     follow = _following(90.0, 0.0)
     geo = list(iter_frame_geometry(mesh, walk, follow, frames=[0, 30], renderer=renderer))
     for g in geo:
-        ys, xs = np.nonzero(g.buffers.mask)
+        _ys, xs = np.nonzero(g.buffers.mask)
         assert abs(xs.mean() - 64) < 12  # centred although the walk travels 1.3 m
 
 

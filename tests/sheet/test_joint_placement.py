@@ -107,12 +107,12 @@ def test_side_view_places_toes_forward():
 
 
 def test_validate_joints_outside_image_and_swaps():
-    mask, truth = _stick_figure()
+    mask, _truth = _stick_figure()
     view = _view(mask)
     joints = place_joints(view)
     pos = joints.positions.copy()
     pos[CANONICAL_JOINTS.index("left_wrist")] = (450, 100)
-    with pytest.raises(InputError, match="outside the 400x500 image.*left_wrist"):
+    with pytest.raises(InputError, match=r"outside the 400x500 image.*left_wrist"):
         validate_joints(ViewJoints("front", CANONICAL_JOINTS, pos), view)
     swapped = swap_left_right(joints, ["knee", "ankle"])
     assert left_right_swaps(swapped) == ["knee", "ankle"]

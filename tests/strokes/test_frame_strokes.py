@@ -160,7 +160,7 @@ def test_joined_curves_chain_continuations_only():
 
 
 def test_render_frame_strokes_layer_and_background(example):
-    _, _, frames, outputs = example
+    _, _, _frames, outputs = example
     strokes = outputs["long"][0]
     layer = render_frame_strokes(strokes, (SIZE, SIZE), scale=0.5)
     assert layer.shape == (SIZE // 2, SIZE // 2, 4)

@@ -1,3 +1,5 @@
+import itertools
+
 import numpy as np
 import pytest
 
@@ -128,7 +130,7 @@ def test_strokes_carried_along_a_slow_long_turn_stay_on_the_outline():
             p = c.points
             n = len(p)
             cuts = [0, n // 3, 2 * n // 3, n] if c.closed else [0, n]
-            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            for a, b in itertools.pairwise(cuts):
                 idx = np.arange(a, b + 3 if c.closed else b) % n
                 wobble = 0.8 * np.sin(np.linspace(0, np.pi, len(idx)))[:, None]
                 out.append(Stroke.from_points(p[idx] + wobble * [0.0, 1.0]))
@@ -170,7 +172,7 @@ def test_smoothing_cuts_flicker_on_the_default_walk_and_keeps_fidelity(example):
     print(results)
     off = results["off"][0]
     for name in ("default", "since strokes"):
-        flicker, mean_fidelity, min_fidelity, reused = results[name]
+        _flicker, mean_fidelity, min_fidelity, reused = results[name]
         assert mean_fidelity >= 0.95 and min_fidelity >= 0.9, name
         assert reused > 0.7, name
     # The default (the paper's frame-to-frame test) cuts flicker at least 3x (issue 5); the
