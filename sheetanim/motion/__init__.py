@@ -16,8 +16,9 @@ from sheetanim.motion._retarget import (
 from sheetanim.motion._skeleton_edits import SkeletonEdit, apply_skeleton_edits
 
 __all__ = [
-    "apply_skeleton_edits", "COMMON_RATES", "common_rate", "dance", "default_motion", "DEFAULT_MOTIONS", "JointLabel",
-    "JointMapping", "label_joint", "local_rotations", "map_joint_names", "Motion",
-    "motion_to_bvh", "Part", "REQUIRED_JOINTS", "resample", "retarget", "Retargeted",
-    "Side", "SkeletonEdit", "slerp", "world_positions", "world_rotations_from_points",
+    "apply_skeleton_edits", "COMMON_RATES", "common_rate", "dance", "default_motion",
+    "DEFAULT_MOTIONS", "JointLabel", "JointMapping", "label_joint", "local_rotations",
+    "map_joint_names", "Motion", "motion_to_bvh", "Part", "REQUIRED_JOINTS", "resample",
+    "retarget", "Retargeted", "Side", "SkeletonEdit", "slerp", "world_positions",
+    "world_rotations_from_points",
 ]

@@ -200,3 +200,57 @@ def test_sheet_pose_names_the_views(project, tmp_path, capsys):
     assert "--camera" in capsys.readouterr().err
     assert main(["render", str(folder), "--out", str(tmp_path / "y")]) == 2
     assert "--motion" in capsys.readouterr().err
+
+
+def _motion_file(tmp_path, name="walk", fps=120.0):
+    """A synthetic BVH of a bundled motion at ``fps`` (runs without the shared data)."""
+    from sheetanim.io.bvh import write_bvh
+    from sheetanim.motion import default_motion, motion_to_bvh
+
+    path = tmp_path / f"{name}_{fps:g}.bvh"
+    write_bvh(path, motion_to_bvh(default_motion(name, fps=fps)))
+    return path
+
+
+def test_a_120_fps_clip_at_24_fps_has_a_fifth_of_the_frames_and_its_duration(project,
+                                                                             tmp_path):
+    from PIL import Image
+
+    folder, _ = project
+    bvh = _motion_file(tmp_path)
+    source = read_bvh(bvh)
+    out = tmp_path / "24"
+    assert main(["render", str(folder), "--motion", str(bvh), "--out", str(out), "--fps", "24",
+                 "--size", "64", "--format", "mp4,gif", "--no-progress"]) == 0
+    frames = len(list((out / "frames").iterdir()))
+    assert frames == round(source.frames / 5)
+    duration = source.frames * source.frame_time
+    assert _mp4_rate_and_frames(out / "animation.mp4") == (24.0, frames)
+    with Image.open(out / "animation.gif") as gif:
+        delays = [gif.seek(n) or gif.info["duration"] for n in range(gif.n_frames)]
+    assert min(delays) >= 20 and sum(delays) == pytest.approx(1000 * duration, abs=25)
+    # On twos: half the drawings, each held two frames of the 24 fps video.
+    twos = tmp_path / "twos"
+    assert main(["render", str(folder), "--motion", str(bvh), "--out", str(twos), "--fps", "24",
+                 "--on-twos", "--size", "64", "--format", "mp4", "--no-progress"]) == 0
+    drawings = len(list((twos / "frames").iterdir()))
+    assert drawings == round(source.frames / 10)
+    assert _mp4_rate_and_frames(twos / "animation.mp4") == (24.0, 2 * drawings)
+
+
+def test_the_default_rate_is_the_bvh_rate_rounded_to_a_common_one(project, tmp_path):
+    folder, _ = project
+    bvh = _motion_file(tmp_path, fps=120.0)
+    out = tmp_path / "default"
+    assert main(["render", str(folder), "--motion", str(bvh), "--out", str(out), "--size", "48",
+                 "--format", "mp4", "--no-progress", "--no-smoothing"]) == 0
+    rate, count = _mp4_rate_and_frames(out / "animation.mp4")
+    assert rate == 60.0 and count == round(read_bvh(bvh).frames / 2)
+
+
+def _mp4_rate_and_frames(path):
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    return meta["fps"], sum(1 for _ in reader)
