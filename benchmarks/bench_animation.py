@@ -76,8 +76,10 @@ def setup(renderer, size: int, frames: int, start: int = 0):
 
 
 def export_speed(size: int, frames: int, workers: int, warm: bool = False) -> dict:
-    """``warm``: the worker processes start before the set-up (registration), as
-    ``sheetanim render --workers N`` starts them; else export_animation starts them.
+    """One export's speed at ``size`` px with ``workers`` worker processes.
+
+    ``warm``: the worker processes start before the set-up (registration), as ``sheetanim render
+    --workers N`` starts them; else export_animation starts them.
     """
     from contextlib import nullcontext
 
@@ -129,6 +131,7 @@ def _memory_child(frames: int, size: int, queue) -> None:
 
 
 def peak_memory(frames: int, size: int) -> dict:
+    """Peak memory of an export of ``frames`` frames at ``size`` px, in a fresh process."""
     context = mp.get_context("spawn")
     queue = context.Queue()
     proc = context.Process(target=_memory_child, args=(frames, size, queue))
@@ -139,6 +142,7 @@ def peak_memory(frames: int, size: int) -> dict:
 
 
 def main() -> None:
+    """Run the benchmark and write its results."""
     quick = "--quick" in sys.argv
     frames = 24 if quick else 240  # enough that worker start-up (~2 s) is a small part
     runs = [export_speed(size, frames, workers, warm) for size in (512, 1024)

@@ -40,6 +40,7 @@ def repeated_motion(lines: list[str], factor: int) -> list[str]:
 
 
 def main() -> None:
+    """Run the benchmark and write its results."""
     files = sorted((SHARED / "bvh").rglob("*.bvh"))
     if not files:
         raise SystemExit(f"no BVH files under {SHARED / 'bvh'}")

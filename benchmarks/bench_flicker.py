@@ -1,5 +1,7 @@
-"""Flicker of the default walk with temporal smoothing off, on (default) and on since the
-strokes were made, and what smoothing costs per frame.
+"""Flicker of the default walk with and without temporal smoothing, and its cost.
+
+Flicker of the default walk with temporal smoothing off, on (default) and on since the strokes were
+made, and what smoothing costs per frame.
 
 Usage: ``PYOPENGL_PLATFORM=egl .venv/bin/python benchmarks/bench_flicker.py [--sizes 512 1024]``.
 Prints, per frame size, a table (flicker, off/this ratio, fidelity, reused share of bones,
@@ -58,6 +60,7 @@ def _run(project, renderer, size, smoothing):
 
 
 def main() -> None:
+    """Run the benchmark and write its results."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sizes", type=int, nargs="+", default=[512, 1024])
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "flicker.json"))

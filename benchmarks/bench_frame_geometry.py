@@ -35,6 +35,7 @@ def figure():
 
 
 def main() -> None:
+    """Run the benchmark and write its results."""
     mesh, mesh_name = figure()
     motion = dance(mesh.skeleton)
     frames = np.arange(FRAMES) % motion.frames

@@ -66,11 +66,12 @@ def _stats(ms: list[float]) -> dict[str, float]:
 
 
 def _wait_shown(preview, condition, seconds: float) -> bool:
-    """Run the event loop, as the application does (it sleeps until an event comes; a frame
-    posted from a render thread is shown at once), until ``condition()`` holds after a frame
-    was shown, or ``seconds`` pass. No polling timer: one waking the GUI thread every
-    millisecond would take the interpreter from the render threads and slow what it
-    measures.
+    """Run the event loop until ``condition()`` holds after a frame was shown.
+
+    Run the event loop, as the application does (it sleeps until an event comes; a frame posted from
+    a render thread is shown at once), until ``condition()`` holds after a frame was shown, or
+    ``seconds`` pass. No polling timer: one waking the GUI thread every millisecond would take the
+    interpreter from the render threads and slow what it measures.
     """
     if condition():
         return True
@@ -88,10 +89,12 @@ def _wait_shown(preview, condition, seconds: float) -> bool:
 
 
 def _lone_drafts(preview, frames: int) -> list[float]:
-    """Milliseconds per draft drawn alone: the draft thread's own work for an uncached request
-    (:func:`~sheetanim_gui.preview_rendering.pipeline_frame`, the same job) on this thread
-    with the preview's threads stopped and no event loop running: what the machine takes
-    for a draft, to hold the GUI's latencies against.
+    """Milliseconds per draft drawn alone.
+
+    The draft thread's own work for an uncached request
+    (:func:`~sheetanim_gui.preview_rendering.pipeline_frame`, the same job) on this thread with the
+    preview's threads stopped and no event loop running: what the machine takes for a draft, to hold
+    the GUI's latencies against.
     """
     from sheetanim_gui.frame_preview import FrameView
     from sheetanim_gui.preview_rendering import (
@@ -120,10 +123,11 @@ def _lone_drafts(preview, frames: int) -> list[float]:
 
 
 def _stalls(seconds: float) -> dict[str, float]:
-    """How often this machine stops a running thread: a busy loop on one thread, alone in
-    the process, reading the clock; every gap over 5 ms between two readings is time it was
-    not running (on a virtual machine, its CPU taken by the host). Drafts hit by such gaps
-    are late however fast the code is.
+    """How often this machine stops a running thread.
+
+    A busy loop on one thread, alone in the process, reading the clock; every gap over 5 ms between
+    two readings is time it was not running (on a virtual machine, its CPU taken by the host).
+    Drafts hit by such gaps are late however fast the code is.
     """
     gaps = []
     end = time.perf_counter() + seconds
@@ -141,9 +145,11 @@ def _stalls(seconds: float) -> dict[str, float]:
 
 
 def _latencies(shown: list[tuple]) -> dict[str, list]:
-    """Per request (serial): ms to its first frame shown, to its styled frame, and to its
-    first frame where that was not in the cache at the request (drawn for it, or finished
-    by a draw ahead under way; a frame shown from the cache at once has ``seconds`` 0).
+    """Per request, milliseconds to its first frame, its styled frame and a drawn one.
+
+    Per request (serial): ms to its first frame shown, to its styled frame, and to its first frame
+    where that was not in the cache at the request (drawn for it, or finished by a draw ahead under
+    way; a frame shown from the cache at once has ``seconds`` 0).
     """
     first: dict[int, float] = {}
     styled: dict[int, float] = {}
@@ -162,6 +168,7 @@ def _latencies(shown: list[tuple]) -> dict[str, list]:
 
 
 def main() -> int:
+    """Run the benchmark, write its results; the exit status."""
     app = make_application()
     tmp = Path(tempfile.mkdtemp(prefix="bench-gui-"))
     window = MainWindow(settings=QSettings(str(tmp / "s.ini"), QSettings.Format.IniFormat),

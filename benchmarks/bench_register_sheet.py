@@ -32,6 +32,7 @@ RUNS = 3
 
 
 def main() -> None:
+    """Run the benchmark and write its results."""
     template = load_template()
     rows = []
     with FrameRenderer() as renderer:

@@ -35,6 +35,7 @@ def sheet_views(sheet) -> dict:
 
 
 def main() -> None:
+    """Run the benchmark and write its results."""
     template = load_template()
     with FrameRenderer() as renderer:
         sheet = generate_model_sheet(CharacterDesign.preset("hero"), height_px=1600,

@@ -58,6 +58,7 @@ STUDY_FRAMES = {"walk": 5, "run": 10, "jump": 30, "dance": 40}
 
 
 def scene():
+    """The bundled sheet, its front contour, and the walk (and study) frames to draw."""
     image = read_sheet_image(ROOT / "examples" / "hero_sheet.png")
     views = trace_views(image)
     reg = register_sheet(views, read_joints_file(ROOT / "examples" / "hero_joints.json"))
@@ -79,12 +80,14 @@ def scene():
 
 
 def timed(fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` and the milliseconds it took."""
     t0 = time.perf_counter()
     out = fn(*args, **kwargs)
     return out, 1e3 * (time.perf_counter() - t0)
 
 
 def main() -> None:
+    """Run the benchmark and write its results."""
     image, contour, frames, study_frames = scene()
     results = {"size_px": SIZE, "frames": len(frames), "spacing_px": DEFAULT_SPACING_PX,
                "max_part_px": MAX_PART_PX, "cpus": os.cpu_count(), "styles": {}}

@@ -1,3 +1,5 @@
+"""``python -m sheetanim``: the ``sheetanim`` command."""
+
 import sys
 
 from sheetanim.cli import main

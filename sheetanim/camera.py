@@ -227,6 +227,7 @@ class Camera:
 
     @property
     def is_orthographic(self) -> bool:
+        """Whether the camera is orthographic (else perspective)."""
         return self.yfov is None
 
     @cached_property

@@ -1,3 +1,5 @@
+"""``python -m sheetanim_gui``: the desktop application."""
+
 import sys
 
 from sheetanim_gui.app import main

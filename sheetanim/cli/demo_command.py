@@ -18,6 +18,7 @@ _EXAMPLES = Path(sheetanim.__file__).resolve().parents[1] / "examples"
 
 
 def register(commands: argparse._SubParsersAction) -> None:
+    """Add the ``demo`` command (render the bundled example end to end) to ``commands``."""
     p = commands.add_parser("demo", help="register and animate the bundled example",
                             description="Register the bundled example sheet (examples/), render "
                             "its bone curves for the bundled motions and animate it walking "
@@ -49,6 +50,7 @@ def _example_sheet(renderer):
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``sheetanim demo`` with the parsed ``args``; the exit status."""
     from sheetanim.io.images import write_png
     from sheetanim.motion import DEFAULT_MOTIONS, default_motion
     from sheetanim.registration import register_sheet, registration_overlay, render_silhouette

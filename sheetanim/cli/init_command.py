@@ -12,6 +12,7 @@ from sheetanim.errors import InputError
 
 
 def register(commands: argparse._SubParsersAction) -> None:
+    """Add the ``init`` command (create a project from model-sheet images) to ``commands``."""
     p = commands.add_parser(
         "init", help="create a project from a model sheet",
         description="Trace the character's views on a model sheet (one image with the front and "
@@ -45,6 +46,7 @@ def _box(text: str) -> tuple[int, int, int, int]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``sheetanim init`` with the parsed ``args``; the exit status."""
     from sheetanim.io.project_file import PROJECT_SUFFIX, save_project
     from sheetanim.project import Project
     from sheetanim.sheet import trace_sheet_images

@@ -8,6 +8,7 @@ from pathlib import Path
 
 
 def register(commands: argparse._SubParsersAction) -> None:
+    """Add the ``motion`` command (a BVH file's joints mapped onto the skeleton)."""
     p = commands.add_parser(
         "motion", help="inspect and retarget a BVH motion",
         description="Read a BVH file, map its joints onto sheetanim's skeleton and retarget it.")
@@ -24,6 +25,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``sheetanim motion`` with the parsed ``args``; the exit status."""
     from sheetanim.io.bvh import read_bvh
     from sheetanim.io.joint_mapping import read_joint_mapping
     from sheetanim.motion import map_joint_names, retarget

@@ -8,6 +8,7 @@ from pathlib import Path
 
 
 def register(commands: argparse._SubParsersAction) -> None:
+    """Add the ``register`` command (the template mesh fitted to a project's sheet)."""
     p = commands.add_parser(
         "register", help="pose and shape the template like the drawn character",
         description="Run mesh-sketch registration on a project and store the result in it.")
@@ -22,6 +23,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``sheetanim register`` with the parsed ``args``; the exit status."""
     from sheetanim.io.images import write_png
     from sheetanim.io.project_file import load_project, save_project
     from sheetanim.registration import register_sheet, render_silhouette

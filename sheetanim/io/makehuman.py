@@ -70,6 +70,7 @@ class MhSkeleton:
 
     @cached_property
     def bone_names(self) -> tuple[str, ...]:
+        """The bones' names, in order."""
         return tuple(b.name for b in self.bones)
 
 
