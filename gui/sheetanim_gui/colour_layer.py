@@ -97,9 +97,11 @@ def apply_patch(layer: np.ndarray, patch: Patch, undo: bool = False) -> None:
 
 
 def composite(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8: the colour layer laid over the sheet ("normal" alpha blending), so a
-    painted area reads as the colour picked, not that colour multiplied by the sheet's own
-    fill. Fills stop at the lines (:func:`fill_patch`), so the lines stay visible around them.
+    """The colour layer laid over the sheet with normal alpha blending.
+
+    (H, W, 3) uint8: the colour layer laid over the sheet ("normal" alpha blending), so a painted
+    area reads as the colour picked, not that colour multiplied by the sheet's own fill. Fills stop
+    at the lines (:func:`fill_patch`), so the lines stay visible around them.
     """
     alpha = layer[..., 3:4].astype(np.float32) / 255.0
     out = layer[..., :3].astype(np.float32) * alpha + sheet[..., :3].astype(np.float32) \
@@ -108,8 +110,10 @@ def composite(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
 
 
 def painted_sheet(sheet: np.ndarray, layer: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8: the sheet over white with the colour layer laid over it, exactly as the
-    canvas shows it (what an export takes its colours from).
+    """The sheet over white with the colour layer over it, as the canvas shows it.
+
+    (H, W, 3) uint8: the sheet over white with the colour layer laid over it, exactly as the canvas
+    shows it (what an export takes its colours from).
     """
     if sheet.shape[-1] == 4:
         alpha = sheet[..., 3:4].astype(np.float32) / 255.0

@@ -265,8 +265,10 @@ class Document(QObject):
         return None if self.motion_state is None else self.motion_state.retargeted(self.mesh())
 
     def motion(self) -> Motion | None:
-        """:meth:`base_motion` with the pose corrections applied (what preview and export
-        draw); cached until the motion or the corrections change.
+        """The base motion with the pose corrections applied.
+
+        :meth:`base_motion` with the pose corrections applied (what preview and export draw); cached
+        until the motion or the corrections change.
         """
         base = self.base_motion()
         if base is None or not self.edits:
@@ -356,8 +358,10 @@ class Document(QObject):
             self._apply_edits, self.edits, self.edits + (edit,)))
 
     def add_frame_drawing(self, item: FrameRedraw | FrameDetail) -> None:
-        """Strokes redrawn (a :class:`FrameRedraw`) or a detail drawn (a :class:`FrameDetail`)
-        over a generated frame: one undoable action.
+        """Strokes or a detail drawn over a generated frame: one undoable action.
+
+        Strokes redrawn (a :class:`FrameRedraw`) or a detail drawn (a :class:`FrameDetail`) over a
+        generated frame: one undoable action.
         """
         d = self.frame_drawings
         if isinstance(item, FrameRedraw):

@@ -1,5 +1,6 @@
-"""Exporting the animation to files through the library's pipeline (no Qt; runs on a worker
-thread).
+"""Exporting the animation to files through the library's pipeline.
+
+(no Qt; runs on a worker thread).
 
 The frames come out of the very pipeline ``sheetanim render`` uses:
 :func:`sheetanim.animation.job_from_project` (registered mesh, the sheet's colours, the
@@ -96,9 +97,10 @@ class ExportSource:
 
 
 def document_source(doc) -> ExportSource:
-    """What a :class:`~sheetanim_gui.document.Document` renders from (taken on the GUI
-    thread): a snapshot, the corrected motion and the front sheet with its painted colours.
-    The preview and the export both draw from it.
+    """What a :class:`~sheetanim_gui.document.Document` renders from.
+
+    (taken on the GUI thread): a snapshot, the corrected motion and the front sheet with its painted
+    colours. The preview and the export both draw from it.
     """
     from sheetanim_gui.colour_layer import painted_sheet
 
@@ -126,9 +128,10 @@ def check_settings(settings: ExportSettings, frames: int) -> None:
 
 
 def sheet_views_only(project: Project, views: tuple[str, ...]) -> Project:
-    """``project`` keeping only ``views`` (and what is drawn on them): the colour transfer
-    reads one sheet image, so a project drawn on several images exports the front image's
-    views.
+    """``project`` keeping only ``views`` and what is drawn on them.
+
+    ``project`` keeping only ``views`` (and what is drawn on them): the colour transfer reads one
+    sheet image, so a project drawn on several images exports the front image's views.
     """
     layers = project.layers
     kept = {name: {v: d for v, d in getattr(layers, name).items() if v in views}

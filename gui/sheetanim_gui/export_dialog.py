@@ -1,5 +1,6 @@
-"""The export dialog: frame range, size, formats and folder; runs in the background with a
-progress bar and a cancel button.
+"""The export dialog: frame range, size, formats and folder.
+
+Runs in the background with a progress bar and a cancel button.
 """
 
 from __future__ import annotations

@@ -1,5 +1,7 @@
-"""The preview's frame widget: the latest frame fitted and centred, drags to orbit, joint
-handles for pose corrections and strokes drawn over the frame.
+"""The preview's frame widget.
+
+The latest frame fitted and centred, drags to orbit, joint handles for pose corrections and strokes
+drawn over the frame.
 """
 
 from __future__ import annotations

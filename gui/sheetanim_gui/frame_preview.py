@@ -81,8 +81,10 @@ class FrameView:
 
 def preview_path(scene: PreviewScene, view: FrameView, frame: int,
                  size: int | None = None) -> CameraPath:
-    """The preview's camera path at ``frame``: ``view``'s angles, centred on the root (so a
-    pose correction does not move the camera), the figure ~80% of the image height.
+    """The preview's camera path at ``frame``.
+
+    ``view``'s angles, centred on the root (so a pose correction does not move the camera), the
+    figure ~80% of the image height.
     """
     size = view.size if size is None else size
     root = scene.motion.root_positions[frame]
@@ -98,8 +100,10 @@ def frame_vertices(scene: PreviewScene, frame: int) -> np.ndarray:
 
 def frame_camera(scene: PreviewScene, frame: int, view: FrameView, size: int | None = None,
                  vertices: np.ndarray | None = None):
-    """The :class:`~sheetanim.camera.Camera` of ``frame`` on :func:`preview_path` (following
-    the figure), given the frame's (V, 3) posed ``vertices`` when they are at hand.
+    """The camera of ``frame`` on :func:`preview_path`.
+
+    The :class:`~sheetanim.camera.Camera` of ``frame`` on :func:`preview_path` (following the
+    figure), given the frame's (V, 3) posed ``vertices`` when they are at hand.
     """
     size = view.size if size is None else size
     vertices = frame_vertices(scene, frame) if vertices is None else vertices
@@ -108,7 +112,8 @@ def frame_camera(scene: PreviewScene, frame: int, view: FrameView, size: int | N
 
 def frame_curves(scene: PreviewScene, frame: int, view: FrameView, renderer: FrameRenderer,
                  size: int | None = None) -> FrameCurves:
-    """One frame's bone curves seen through the preview camera
+    """One frame's bone curves seen through the preview camera.
+
     (:func:`sheetanim.render.frame_geometry`).
     """
     return frame_geometry(scene.mesh, scene.motion, frame,
@@ -215,9 +220,10 @@ def preview_job(source, scene: PreviewScene, view: FrameView, renderer: FrameRen
 
 def job_frame(job: AnimationJob, scene: PreviewScene, frame: int, view: FrameView,
               renderer: FrameRenderer, cancelled=None) -> FrameLayers:
-    """Frame ``frame`` of ``job`` seen from ``view`` (the job's colours, details and redraws
-    do not depend on the camera, so one job serves every angle); ``cancelled()`` True stops
-    it with :class:`sheetanim.animation.FrameCancelled`.
+    """Frame ``frame`` of ``job`` seen from ``view``.
+
+    (the job's colours, details and redraws do not depend on the camera, so one job serves every
+    angle); ``cancelled()`` True stops it with :class:`sheetanim.animation.FrameCancelled`.
     """
     path = preview_path(scene, view, frame)
     if job.camera != path:
@@ -227,10 +233,12 @@ def job_frame(job: AnimationJob, scene: PreviewScene, frame: int, view: FrameVie
 
 
 def over_white(layer: np.ndarray) -> np.ndarray:
-    """(H, W, 3) uint8: a straight-alpha RGBA layer over white paper,
-    ``255 - round((255 - rgb) * alpha / 255)`` (OpenCV's saturating uint8 multiply, 4x faster
-    than in float32, same pixels), worked out only inside the box of drawn pixels (a figure
-    covers a fraction of the frame): ~0.7 ms at 512 px instead of ~1.7.
+    """A straight-alpha RGBA layer over white paper.
+
+    (H, W, 3) uint8: a straight-alpha RGBA layer over white paper, ``255 - round((255 - rgb) * alpha
+    / 255)`` (OpenCV's saturating uint8 multiply, 4x faster than in float32, same pixels), worked
+    out only inside the box of drawn pixels (a figure covers a fraction of the frame): ~0.7 ms at
+    512 px instead of ~1.7.
     """
     import cv2
 

@@ -1,5 +1,7 @@
-"""Long work off the GUI thread: a :class:`Job` runs a function on the global QThreadPool and
-reports its result, failure or progress back through Qt signals (delivered on the GUI thread).
+"""Long work off the GUI thread.
+
+A :class:`Job` runs a function on the global QThreadPool and reports its result, failure or progress
+back through Qt signals (delivered on the GUI thread).
 
 A job that renders makes its own :class:`~sheetanim.render.FrameRenderer` inside its
 function, on the worker thread, and closes it there: a renderer's EGL context is bound to the

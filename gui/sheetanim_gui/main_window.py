@@ -1,5 +1,7 @@
-"""The main window: menus, toolbars, the sheet canvas beside the preview, the Layers and
-Motion panels, the timeline and the status bar. Every error ends in a dialog.
+"""The main window.
+
+Menus, toolbars, the sheet canvas beside the preview, the Layers and Motion panels, the timeline and
+the status bar. Every error ends in a dialog.
 """
 
 from __future__ import annotations
@@ -210,8 +212,9 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         return job
 
     def export_source(self) -> ExportSource:
-        """The document's state for an export: a snapshot, the corrected motion and the sheet
-        with its painted colours.
+        """The document's state for an export.
+
+        A snapshot, the corrected motion and the sheet with its painted colours.
         """
         return document_source(self.doc)
 

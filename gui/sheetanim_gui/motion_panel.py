@@ -1,5 +1,7 @@
-"""The Motion panel: the loaded BVH, how its joints map onto the sheet's skeleton, and a
-combo box per canonical joint to fix the mapping.
+"""The Motion panel: the loaded BVH and how its joints map onto the skeleton.
+
+The Motion panel: the loaded BVH, how its joints map onto the sheet's skeleton, and a combo box per
+canonical joint to fix the mapping.
 """
 
 from __future__ import annotations

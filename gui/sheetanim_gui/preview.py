@@ -148,8 +148,10 @@ class PreviewPanel(QWidget):
         return self._style
 
     def source(self):
-        """What a registered document's frames are drawn from (an ExportSource), or None
-        before registration; taken once per change of the document.
+        """What a registered document's frames are drawn from, or None.
+
+        What a registered document's frames are drawn from (an ExportSource), or None before
+        registration; taken once per change of the document.
         """
         doc = self.doc
         if self._source is None and doc.is_open and doc.registration is not None \
@@ -219,9 +221,10 @@ class PreviewPanel(QWidget):
         self.refresh()
 
     def draw_on_frame(self, tool: str, points: np.ndarray, pressure: np.ndarray) -> None:
-        """A stroke drawn over the current frame (frame pixels): the pen redraws the lines of
-        the bone it runs along at this frame, the detail pen adds a detail (both undoable);
-        bound to the mesh on the preview thread.
+        """A stroke drawn over the current frame (frame pixels).
+
+        The pen redraws the lines of the bone it runs along at this frame, the detail pen adds a
+        detail (both undoable); bound to the mesh on the preview thread.
         """
         from sheetanim.animation import bind_frame_detail, bind_frame_redraw
 

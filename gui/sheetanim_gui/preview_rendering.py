@@ -1,5 +1,6 @@
-"""The preview's render threads: a quick draft of each requested frame first, its styled
-frame after, both cached.
+"""The preview's render threads.
+
+A quick draft of each requested frame first, its styled frame after, both cached.
 
 Progressive display, as 3D viewports do. :class:`PreviewRenderer` (a QThread with its own
 FrameRenderer) draws the requested frame's *draft*: the same animation job without its stroke
@@ -58,8 +59,10 @@ QUIET_S = 0.25
 
 @dataclass(frozen=True, eq=False)
 class PreviewRequest:
-    """A frame to draw. ``requested`` is ``time.perf_counter()`` at the request; ``serial``
-    counts requests (-1: rendered ahead, cached, not shown).
+    """A frame to draw.
+
+    ``requested`` is ``time.perf_counter()`` at the request; ``serial`` counts requests (-1:
+    rendered ahead, cached, not shown).
 
     ``source`` (an :class:`~sheetanim_gui.export.ExportSource`) is set once the character is
     registered: the frame then comes out of the animation pipeline (colours, details,
@@ -78,9 +81,11 @@ class PreviewRequest:
 
 @dataclass(frozen=True, eq=False)
 class PreviewResult:
-    """A drawn frame: (size, size, 3) uint8 RGB ``image``; ``styled`` when drawn in strokes;
-    ``draft`` when it stands in for a styled frame still being drawn; ``layers``
-    (FrameLayers) when it came out of the animation pipeline.
+    """A drawn frame.
+
+    (size, size, 3) uint8 RGB ``image``; ``styled`` when drawn in strokes; ``draft`` when it stands
+    in for a styled frame still being drawn; ``layers`` (FrameLayers) when it came out of the
+    animation pipeline.
     """
 
     request: PreviewRequest
@@ -92,9 +97,10 @@ class PreviewResult:
 
 
 class FrameCache:
-    """Pipeline frames of one document state, shared by both threads (locked): up to
-    ``capacity`` drafts and as many styled frames, least recently used out. Keys are
-    ``(frame, view, styled job)``; the source object itself (not its id) names the state.
+    """Pipeline frames of one document state, shared by both threads (locked).
+
+    Up to ``capacity`` drafts and as many styled frames, least recently used out. Keys are ``(frame,
+    view, styled job)``; the source object itself (not its id) names the state.
     """
 
     def __init__(self, capacity: int = CACHED_FRAMES) -> None:
@@ -128,8 +134,9 @@ class FrameCache:
             return source is self._source and key in self._frames[styled]
 
     def put(self, source, key: tuple, styled: bool, result: PreviewResult) -> None:
-        """Keep ``result`` (dropped when ``source`` is stale); a styled frame replaces its
-        draft.
+        """Keep ``result`` (dropped when ``source`` is stale).
+
+        A styled frame replaces its draft.
         """
         with self._lock:
             if source is not self._source:
@@ -143,9 +150,10 @@ class FrameCache:
 
 
 class PreviewJobs:
-    """The animation jobs of the current document state (styled or plain lines), built once
-    by whichever thread asks first (~0.6 s: colour projection), plain data both threads draw
-    from.
+    """The animation jobs of the current document state, built once.
+
+    The animation jobs of the current document state (styled or plain lines), built once by
+    whichever thread asks first (~0.6 s: colour projection), plain data both threads draw from.
     """
 
     def __init__(self) -> None:
@@ -213,10 +221,11 @@ class _RenderThread(QThread):
 
 
 def near_frames(request: PreviewRequest, stride: int = 0) -> list[int]:
-    """The frames to render ahead around ``request``'s, in order, inside the motion: its
-    own, then the frames ``stride`` and twice ``stride`` on (where the user steps next when
-    stepping by ``stride``: the last step's size), then those within ±PREFETCH_FRAMES,
-    nearest first, the side ``stride`` points to first.
+    """The frames to render ahead around ``request``'s, in order, inside the motion.
+
+    Its own, then the frames ``stride`` and twice ``stride`` on (where the user steps next when
+    stepping by ``stride``: the last step's size), then those within ±PREFETCH_FRAMES, nearest
+    first, the side ``stride`` points to first.
     """
     frames = request.scene.motion.frames
     frame = request.frame
@@ -235,10 +244,11 @@ class _Ahead:
 
 
 class PreviewRenderer(_RenderThread):
-    """Drafts the newest requested frame at once (or shows its cached styled frame) and hands
-    it to :attr:`strokes` for the styled frame; emits ``frameReady(PreviewResult)`` for both
-    (the stroke thread's is forwarded; its ``failed`` is its own). ``start``/``stop`` run
-    both threads.
+    """The draft thread: the newest requested frame drafted at once.
+
+    Drafts the newest requested frame at once (or shows its cached styled frame) and hands it to
+    :attr:`strokes` for the styled frame; emits ``frameReady(PreviewResult)`` for both (the stroke
+    thread's is forwarded; its ``failed`` is its own). ``start``/``stop`` run both threads.
     """
 
     taskDone = Signal(object)  # (done callable, result, error message or None)
@@ -276,8 +286,9 @@ class PreviewRenderer(_RenderThread):
         return request.serial == self.latest
 
     def submit(self, function, done) -> None:
-        """Run ``function(renderer)`` on this thread before the next frame; ``done(result)``
-        runs on the GUI thread through ``taskDone``.
+        """Run ``function(renderer)`` on this thread before the next frame.
+
+        ``done(result)`` runs on the GUI thread through ``taskDone``.
         """
         with self._wake:
             self._tasks.append((function, done))
@@ -301,8 +312,10 @@ class PreviewRenderer(_RenderThread):
             return request
 
     def cached(self, request: PreviewRequest) -> PreviewResult | None:
-        """The frame ``request`` would show at once, from the cache (its styled frame, else
-        its draft, flagged ``draft``), or None; safe to call on the GUI thread.
+        """The frame ``request`` would show at once, from the cache, or None.
+
+        The frame ``request`` would show at once, from the cache (its styled frame, else its draft,
+        flagged ``draft``), or None; safe to call on the GUI thread.
         """
         if request.source is None:
             return None
@@ -320,10 +333,12 @@ class PreviewRenderer(_RenderThread):
             return self._pending is not None or self._stopping or bool(self._tasks)
 
     def _draft_ahead(self) -> _Ahead | None:
-        """The first frame of :func:`near_frames` around the last request with no cached
-        draft or styled frame, to draft ahead, or None. Here rather than on the stroke thread: a
-        request then waits at most for the stage under way (the draft ahead stops at its
-        next stage), instead of sharing the interpreter with a whole draft ahead.
+        """The next frame to draft ahead, or None.
+
+        The first frame of :func:`near_frames` around the last request with no cached draft or
+        styled frame, to draft ahead, or None. Here rather than on the stroke thread: a request then
+        waits at most for the stage under way (the draft ahead stops at its next stage), instead of
+        sharing the interpreter with a whole draft ahead.
         """
         last = self.last
         if last is None or last.source is None or last.serial != self.latest:
@@ -362,8 +377,10 @@ class PreviewRenderer(_RenderThread):
             self.strokes.request(draft)
 
     def _draw_job(self, request: PreviewRequest, renderer, start: float) -> None:
-        """The frame through the animation pipeline: its cached styled frame, else its draft
-        and then, unless a newer request waits, the styled frame on the stroke thread.
+        """The frame through the animation pipeline.
+
+        Its cached styled frame, else its draft and then, unless a newer request waits, the styled
+        frame on the stroke thread.
         """
         last = self.last
         self.stride = (request.frame - last.frame if last is not None
@@ -386,11 +403,12 @@ class PreviewRenderer(_RenderThread):
 
 def pipeline_frame(request: PreviewRequest, jobs: PreviewJobs, cache: FrameCache, renderer,
                    styled: bool, cancelled=None) -> PreviewResult:
-    """``request``'s frame from the cache, else drawn and cached: styled, or its draft (the
-    job without its style: plain bone-curve lines, no synthesis); ``cancelled`` as in
-    :func:`sheetanim.animation.iter_animation_frames`. A styled frame whose draft is cached
-    starts from the draft's geometry (the same frame, camera and fill): no second render
-    and curve tracing, ~10 ms less of work that could not be stopped.
+    """``request``'s frame from the cache, else drawn and cached.
+
+    Styled, or its draft (the job without its style: plain bone-curve lines, no synthesis);
+    ``cancelled`` as in :func:`sheetanim.animation.iter_animation_frames`. A styled frame whose
+    draft is cached starts from the draft's geometry (the same frame, camera and fill): no second
+    render and curve tracing, ~10 ms less of work that could not be stopped.
     """
     key = FrameCache.key(request)
     result = cache.get(request.source, key, styled)
@@ -410,9 +428,11 @@ def pipeline_frame(request: PreviewRequest, jobs: PreviewJobs, cache: FrameCache
 
 
 class StrokeRenderer(_RenderThread):
-    """The styled frames: draws the newest draft handed over in strokes, and replaces it
-    (emits ``frameReady``) if its request is still the newest. After a quiet moment without
-    requests, renders styled frames ahead.
+    """The styled frames' thread.
+
+    The styled frames: draws the newest draft handed over in strokes, and replaces it (emits
+    ``frameReady``) if its request is still the newest. After a quiet moment without requests,
+    renders styled frames ahead.
     """
 
     def __init__(self, drafts: PreviewRenderer, wake: threading.Condition,
@@ -440,9 +460,11 @@ class StrokeRenderer(_RenderThread):
             return draft
 
     def _ahead(self) -> tuple[PreviewRequest | None, float | None]:
-        """A styled frame to render ahead near the draft thread's last request, ``(request,
-        None)``, after a quiet moment and only while the draft thread serves no
-        request (it drafts ahead itself). Else ``(None, seconds to wait or None)``.
+        """A styled frame to render ahead, or how long to wait for one.
+
+        A styled frame to render ahead near the draft thread's last request, ``(request, None)``,
+        after a quiet moment and only while the draft thread serves no request (it drafts ahead
+        itself). Else ``(None, seconds to wait or None)``.
         """
         drafts = self._drafts
         last, cache = drafts.last, drafts.cache
@@ -490,8 +512,10 @@ class StrokeRenderer(_RenderThread):
                                          seconds=time.perf_counter() - start))
 
     def _draw_scene(self, draft: PreviewResult, renderer) -> PreviewResult:
-        """Before registration: the template's curves redrawn with the style's strokes (the
-        draft shown as final when the style has nothing to draw with).
+        """Before registration: the template's curves redrawn in the style's strokes.
+
+        Before registration: the template's curves redrawn with the style's strokes (the draft shown
+        as final when the style has nothing to draw with).
         """
         request = draft.request
         if self._styles is None or self._styles[0] is not request.style:

@@ -58,8 +58,9 @@ class LayerItem(QGraphicsItem):
 
 
 class ColourLayerItem(QGraphicsPixmapItem):
-    """A colour layer laid over the sheet with normal alpha blending (as
-    :func:`~sheetanim_gui.colour_layer.painted_sheet` composes it for the colour transfer), so
+    """A colour layer laid over the sheet with normal alpha blending.
+
+    (as :func:`~sheetanim_gui.colour_layer.painted_sheet` composes it for the colour transfer), so
     painted areas show the colour picked.
     """
 
@@ -100,8 +101,10 @@ class JointItem(QGraphicsEllipseItem):
 
 
 class SheetCanvas(QGraphicsView):
-    """The sheet with its layers; zoom with the wheel, pan with the middle button or
-    space + drag; the current tool acts on left-button drags.
+    """The sheet with its layers.
+
+    Zoom with the wheel, pan with the middle button or space + drag; the current tool acts on
+    left-button drags.
     """
 
     colourPicked = Signal(QColor)

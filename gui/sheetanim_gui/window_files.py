@@ -1,6 +1,7 @@
-"""The main window's file handling: new, open, save, recent files, loading motions,
-autosave and crash recovery, unsaved-changes questions and drag and drop (a mixin of
-:class:`~sheetanim_gui.main_window.MainWindow`).
+"""The main window's file handling.
+
+New, open, save, recent files, loading motions, autosave and crash recovery, unsaved-changes
+questions and drag and drop (a mixin of :class:`~sheetanim_gui.main_window.MainWindow`).
 """
 
 from __future__ import annotations
@@ -19,8 +20,9 @@ MAX_RECENT = 8
 
 
 class FileActions:
-    """File actions of the window; mixed into MainWindow (uses its doc, recovery, settings,
-    run_job, guarded and status bar).
+    """File actions of the window.
+
+    Mixed into MainWindow (uses its doc, recovery, settings, run_job, guarded and status bar).
     """
 
     # ------------------------------------------------------------------ files

@@ -1,5 +1,7 @@
-"""The main window's layout: its actions, menus, toolbars, docks and status bar, and the tool
-and paint controls (a mixin of :class:`~sheetanim_gui.main_window.MainWindow`).
+"""The main window's layout.
+
+Its actions, menus, toolbars, docks and status bar, and the tool and paint controls (a mixin of
+:class:`~sheetanim_gui.main_window.MainWindow`).
 """
 
 from __future__ import annotations
@@ -43,8 +45,9 @@ LAYER_LABELS = {"sheet": "Sheet", "colours": "Colours", "strokes": "Strokes",
 
 
 class WindowLayout:
-    """Builds the window's controls; mixed into MainWindow (uses its canvas, preview, doc,
-    timeline and motion panel).
+    """Builds the window's controls.
+
+    Mixed into MainWindow (uses its canvas, preview, doc, timeline and motion panel).
     """
 
     # ------------------------------------------------------------------ building
