@@ -59,6 +59,7 @@ def make_application(argv: list[str] | None = None):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the application (or, with ``--screenshot``, save one); the exit status."""
     args = _parser().parse_args(argv)
     if args.screenshot is not None:
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")

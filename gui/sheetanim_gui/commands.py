@@ -27,9 +27,11 @@ class MoveJoint(QUndoCommand):
         self.old, self.new = np.array(old, float), np.array(new, float)
 
     def redo(self) -> None:
+        """Move the joint to ``new``."""
         self.doc._apply_joint(self.view, self.name, self.new)
 
     def undo(self) -> None:
+        """Move the joint back to ``old``."""
         self.doc._apply_joint(self.view, self.name, self.old)
 
 
@@ -41,9 +43,11 @@ class AddStroke(QUndoCommand):
         self.doc, self.layer, self.view, self.stroke = doc, layer, view, stroke
 
     def redo(self) -> None:
+        """Add the stroke."""
         self.doc._apply_insert_stroke(self.layer, self.view, None, self.stroke)
 
     def undo(self) -> None:
+        """Remove the stroke."""
         self.doc._apply_remove_stroke(self.layer, self.view, self.stroke)
 
 
@@ -56,12 +60,14 @@ class Erase(QUndoCommand):
         self.doc, self.removed, self.patches = doc, removed, patches
 
     def redo(self) -> None:
+        """Remove the strokes and clear the colour."""
         for layer, view, _, stroke in self.removed:
             self.doc._apply_remove_stroke(layer, view, stroke)
         for key, patch in self.patches:
             self.doc._apply_patch(key, patch, undo=False)
 
     def undo(self) -> None:
+        """Put the colour and the strokes back."""
         for key, patch in reversed(self.patches):
             self.doc._apply_patch(key, patch, undo=True)
         for layer, view, index, stroke in sorted(self.removed, key=lambda r: r[2]):
@@ -76,9 +82,11 @@ class Paint(QUndoCommand):
         self.doc, self.key, self.patch = doc, key, patch
 
     def redo(self) -> None:
+        """Apply the paint."""
         self.doc._apply_patch(self.key, self.patch, undo=False)
 
     def undo(self) -> None:
+        """Restore the colour under the paint."""
         self.doc._apply_patch(self.key, self.patch, undo=True)
 
 
@@ -90,17 +98,21 @@ class SetValue(QUndoCommand):
         self.apply, self.old, self.new = apply, old, new
 
     def redo(self) -> None:
+        """Set the new value."""
         self.apply(self.new)
 
     def undo(self) -> None:
+        """Set the old value back."""
         self.apply(self.old)
 
 
 def set_registration(doc: Document, old: RegistrationState | None,
                      new: RegistrationState | None) -> SetValue:
+    """The undoable change of the registration from ``old`` to ``new``."""
     return SetValue("Register", doc._apply_registration, old, new)
 
 
 def set_motion(doc: Document, text: str, old: MotionState | None,
                new: MotionState | None) -> SetValue:
+    """The undoable change of the motion from ``old`` to ``new``, named ``text``."""
     return SetValue(text, doc._apply_motion, old, new)

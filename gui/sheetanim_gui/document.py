@@ -58,10 +58,12 @@ class SheetImage:
 
     @property
     def width(self) -> int:
+        """Width of the sheet image, pixels."""
         return int(self.pixels.shape[1])
 
     @property
     def height(self) -> int:
+        """Height of the sheet image, pixels."""
         return int(self.pixels.shape[0])
 
 
@@ -78,6 +80,7 @@ class RegistrationState:
     outlines: dict[str, list[np.ndarray]] | None = None
 
     def iou(self) -> dict[str, float]:
+        """Silhouette IoU of the registered mesh per view."""
         return {k: float(v) for k, v in self.record.get("iou", {}).items()}
 
 
@@ -99,6 +102,7 @@ class MotionState:
 
     @cached_property
     def mapping(self):
+        """The BVH joints mapped onto the canonical skeleton, the overrides applied."""
         from sheetanim.motion import map_joint_names
 
         return map_joint_names(self.bvh.names, self.bvh.parents, self.overrides or None,
@@ -236,18 +240,22 @@ class Document(QObject):
 
     @property
     def is_open(self) -> bool:
+        """Whether a project is open."""
         return self.project is not None
 
     @property
     def modified(self) -> bool:
+        """Whether the project changed since it was saved."""
         return not self.undo_stack.isClean()
 
     # ------------------------------------------------------------------ derived values
 
     def sheet_of(self, view: str) -> SheetImage:
+        """The sheet image ``view`` was traced from."""
         return next(s for s in self.sheets if view in s.views)
 
     def sheet_by_key(self, key: str) -> SheetImage:
+        """The sheet image stored under ``key``."""
         return next(s for s in self.sheets if s.key == key)
 
     def mesh(self) -> RiggedMesh:
@@ -280,10 +288,12 @@ class Document(QObject):
         return cached[2]
 
     def frame_count(self) -> int:
+        """Frames of the corrected motion, 0 without one."""
         motion = self.motion()
         return 0 if motion is None else motion.frames
 
     def view_strokes(self, layer: str, view: str) -> list[Stroke]:
+        """The strokes of ``layer`` drawn on ``view``."""
         return list(self.layers[layer].get(view, ()))
 
     # ------------------------------------------------------------------ user actions
@@ -320,6 +330,7 @@ class Document(QObject):
                                                    self.style, name))
 
     def set_registration(self, state: RegistrationState) -> None:
+        """Store a registration, undoably."""
         self.undo_stack.push(commands.set_registration(self, self.registration, state))
 
     def set_outlines(self, outlines: dict[str, list[np.ndarray]]) -> None:

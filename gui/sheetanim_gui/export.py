@@ -115,6 +115,7 @@ def document_source(doc) -> ExportSource:
 
 
 def check_settings(settings: ExportSettings, frames: int) -> None:
+    """Refuse settings an export of ``frames`` frames cannot run with (InputError)."""
     if not 0 <= settings.first <= settings.last < frames:
         raise InputError(f"expected a frame range within 1..{frames}, got "
                          f"{settings.first + 1}..{settings.last + 1}", argument="frames")

@@ -121,6 +121,7 @@ class ExportDialog(QDialog):
         self.resize(520, self.sizeHint().height())
 
     def settings(self) -> ExportSettings:
+        """The export settings the dialog shows."""
         return ExportSettings(
             folder=Path(self.folder.text()).expanduser(), first=self.first.value() - 1,
             last=self.last.value() - 1, size=self.size.value(),
@@ -135,6 +136,7 @@ class ExportDialog(QDialog):
 
     @property
     def running(self) -> bool:
+        """Whether an export is under way."""
         return self.job is not None
 
     def start(self) -> None:

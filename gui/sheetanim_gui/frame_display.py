@@ -55,6 +55,7 @@ class FrameDisplay(QWidget):
         self.setCursor(Qt.CursorShape.CrossCursor if drawing else Qt.CursorShape.SizeHorCursor)
 
     def set_correcting(self, on: bool) -> None:
+        """Show the joint handles for pose corrections (or hide them)."""
         self.correcting = bool(on)
         self.dragging = None
         self._update_cursor()
@@ -67,6 +68,7 @@ class FrameDisplay(QWidget):
         self._update_cursor()
 
     def target(self) -> QRectF:
+        """The square the frame is drawn into, widget pixels."""
         side = min(self.width(), self.height()) - 16
         return QRectF((self.width() - side) / 2, (self.height() - side) / 2, side, side)
 
@@ -77,11 +79,13 @@ class FrameDisplay(QWidget):
         return QPointF(t.left() + x * scale, t.top() + y * scale)
 
     def to_image(self, point: QPointF) -> tuple[float, float]:
+        """A widget point in frame pixels."""
         t = self.target()
         scale = self.image_size / t.width()
         return ((point.x() - t.left()) * scale, (point.y() - t.top()) * scale)
 
     def paintEvent(self, event) -> None:
+        """Draw the frame, the joint handles and the stroke being drawn."""
         painter = QPainter(self)
         painter.fillRect(self.rect(), QColor(74, 77, 82))
         target = self.target()
@@ -192,6 +196,7 @@ class FrameDisplay(QWidget):
         return best
 
     def mousePressEvent(self, event) -> None:
+        """Start a joint drag, a stroke or an orbit."""
         if self.correcting:
             name = self.joint_at(event.position())
             self.dragging = None if name is None else (name, event.position())
@@ -204,6 +209,7 @@ class FrameDisplay(QWidget):
         self._drag = event.position()
 
     def mouseMoveEvent(self, event) -> None:
+        """Extend the stroke, move the joint or orbit."""
         if self._gesture is not None:
             self._extend_stroke(event.position(), 1.0)
         elif self.dragging is not None:
@@ -215,6 +221,7 @@ class FrameDisplay(QWidget):
             self.orbit.emit(dx * 0.5)
 
     def mouseReleaseEvent(self, event) -> None:
+        """Finish the stroke, the joint correction or the orbit."""
         self._drag = None
         if self._gesture is not None:
             self._finish_stroke()

@@ -177,6 +177,7 @@ class StyleSpec:
 
     @property
     def height_px(self) -> float:
+        """Height of the style's contour, pixels."""
         return float(np.ptp(self.contour[:, 1]))
 
     def build(self) -> StrokeStyle | None:

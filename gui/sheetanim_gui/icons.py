@@ -142,6 +142,7 @@ def icon(name: str) -> QIcon:
 
 
 def colour_swatch(colour: QColor) -> QIcon:
+    """A round swatch of ``colour`` for the paint colour button."""
     pixmap = QPixmap(32, 32)
     pixmap.fill(Qt.GlobalColor.transparent)
     p = QPainter(pixmap)

@@ -25,6 +25,8 @@ class Cancelled(Exception):
 
 
 class JobSignals(QObject):
+    """The signals a :class:`Job` reports through, delivered on the GUI thread."""
+
     finished = Signal(object)   # the function's result
     failed = Signal(str)        # a message for the user
     cancelled = Signal()
@@ -39,13 +41,16 @@ class JobControl:
         self._cancel = threading.Event()
 
     def progress(self, done: int, total: int) -> None:
+        """Report ``done`` of ``total`` steps."""
         self._signals.progress.emit(done, total)
 
     def cancel(self) -> None:
+        """Ask the job to stop at its next check."""
         self._cancel.set()
 
     @property
     def is_cancelled(self) -> bool:
+        """Whether the job was asked to stop."""
         return self._cancel.is_set()
 
     def check(self) -> None:
@@ -72,6 +77,7 @@ class Job(QRunnable):
         self._function = function
 
     def run(self) -> None:
+        """Run the function on a pool thread and report how it ended."""
         try:
             result = self._function(self.control)
         except Cancelled:
@@ -84,5 +90,6 @@ class Job(QRunnable):
             self.signals.finished.emit(result)
 
     def start(self) -> Job:
+        """Queue the job on the global thread pool; the job."""
         QThreadPool.globalInstance().start(self)
         return self

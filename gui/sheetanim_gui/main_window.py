@@ -108,6 +108,7 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
 
     @property
     def is_modified(self) -> bool:
+        """Whether the open project holds unsaved changes (recovered ones included)."""
         return self.doc.is_open and (self.doc.modified or self._recovered)
 
     def _project_opened(self) -> None:
@@ -219,6 +220,7 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         return document_source(self.doc)
 
     def open_export(self) -> ExportDialog | None:
+        """Open the export dialog; None when there is nothing to export yet."""
         scene = self.preview.scene()
         if scene is None:
             self.show_error("Nothing to export", "Load a motion first (File > Load Motion).")
@@ -242,6 +244,7 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         return dialog
 
     def closeEvent(self, event) -> None:
+        """Close unless the user keeps unsaved changes; stop autosave and the preview."""
         if not self._may_discard():
             event.ignore()
             return

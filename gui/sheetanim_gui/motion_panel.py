@@ -71,6 +71,7 @@ class MotionPanel(QWidget):
         self.refresh()
 
     def refresh(self) -> None:
+        """Show the document's motion and joint mapping."""
         state = self.doc.motion_state
         self.table.setEnabled(state is not None)
         if state is None:

@@ -21,6 +21,8 @@ IMAGES = "Model sheet images (*.png *.jpg *.jpeg)"
 
 
 class NewProjectDialog(QDialog):
+    """Asks for the model sheet image(s) and an optional joints file."""
+
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
         self.setWindowTitle("New Project from Model Sheet")
@@ -69,6 +71,7 @@ class NewProjectDialog(QDialog):
             self.accept()
 
     def paths(self) -> tuple[Path, Path | None, Path | None]:
+        """The front image, the side image and the joints file chosen (None: not given)."""
         def opt(edit: QLineEdit) -> Path | None:
             return Path(edit.text().strip()) if edit.text().strip() else None
 

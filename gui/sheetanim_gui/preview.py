@@ -126,18 +126,22 @@ class PreviewPanel(QWidget):
         doc.editsChanged.connect(self._motion_changed)
 
     def set_azimuth(self, degrees: float) -> None:
+        """Turn the preview camera to ``degrees`` (wrapped to -180..180)."""
         wrapped = (degrees + 180.0) % 360.0 - 180.0
         self.azimuth.setValue(int(round(wrapped)))
 
     def frame_view(self) -> FrameView:
+        """The preview's viewpoint and size."""
         return FrameView(float(self.azimuth.value()), 5.0, self.size_px)
 
     def scene(self) -> PreviewScene | None:
+        """The mesh and motion to preview, or None before a motion is loaded."""
         if self._scene is None and self.doc.is_open and self.doc.motion_state is not None:
             self._scene = PreviewScene(self.doc.mesh(), self.doc.motion())
         return self._scene
 
     def style_spec(self) -> StyleSpec | None:
+        """The stroke style captured on the front view, or None without a project."""
         if self._style is None and self.doc.is_open:
             front = self.doc.project.views["front"]
             sheet = self.doc.sheet_of("front")
@@ -327,4 +331,5 @@ class PreviewPanel(QWidget):
         self.status.emit(f"Cannot draw this frame's strokes: {message}")
 
     def shutdown(self) -> None:
+        """Stop the render threads."""
         self.renderer.stop()

@@ -111,6 +111,7 @@ class FrameCache:
 
     @staticmethod
     def key(request: PreviewRequest, frame: int | None = None) -> tuple:
+        """The cache key of ``request`` (at ``frame`` when given)."""
         return (request.frame if frame is None else frame, request.view, request.styled)
 
     def use(self, source) -> None:
@@ -122,6 +123,7 @@ class FrameCache:
                     frames.clear()
 
     def get(self, source, key: tuple, styled: bool) -> PreviewResult | None:
+        """The cached frame of ``source`` under ``key``, or None."""
         with self._lock:
             frames = self._frames[styled]
             if source is not self._source or key not in frames:
@@ -130,6 +132,7 @@ class FrameCache:
             return frames[key]
 
     def has(self, source, key: tuple, styled: bool) -> bool:
+        """Whether a frame of ``source`` is cached under ``key``."""
         with self._lock:
             return source is self._source and key in self._frames[styled]
 
@@ -162,6 +165,7 @@ class PreviewJobs:
         self._jobs: dict[bool, object] = {}
 
     def job(self, request: PreviewRequest, renderer):
+        """The animation job ``request`` draws with, built on first use."""
         with self._lock:
             if request.source is not self._source:
                 self._source, self._jobs = request.source, {}
@@ -268,14 +272,17 @@ class PreviewRenderer(_RenderThread):
         self.strokes.frameReady.connect(self.frameReady)
 
     def start(self) -> None:
+        """Start the draft and the stroke threads."""
         super().start()
         self.strokes.start()
 
     def stop(self) -> None:
+        """Stop both threads."""
         super().stop()
         self.strokes.stop()
 
     def request(self, request: PreviewRequest) -> None:
+        """Draw ``request`` next, replacing any request not started yet."""
         with self._wake:
             self._pending = request
             self.latest = request.serial
@@ -283,6 +290,7 @@ class PreviewRenderer(_RenderThread):
             self._wake.notify_all()
 
     def is_current(self, request: PreviewRequest) -> bool:
+        """Whether ``request`` is the newest one."""
         return request.serial == self.latest
 
     def submit(self, function, done) -> None:
@@ -329,6 +337,7 @@ class PreviewRenderer(_RenderThread):
                                                   draft=request.styled)
 
     def superseded(self) -> bool:
+        """Whether a newer request, a task or a stop waits."""
         with self._wake:
             return self._pending is not None or self._stopping or bool(self._tasks)
 
@@ -443,6 +452,7 @@ class StrokeRenderer(_RenderThread):
         self._styles: tuple[object, object] | None = None  # (StyleSpec, its StrokeStyle)
 
     def request(self, draft: PreviewResult) -> None:
+        """Draw the styled frame of ``draft`` next, replacing any not started yet."""
         with self._wake:
             self._pending = draft
             self._wake.notify_all()

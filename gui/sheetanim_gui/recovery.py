@@ -46,6 +46,7 @@ class RecoveryEntry:
     saved_at: float
 
     def describe(self) -> str:
+        """When the autosave was written and of which project, for the user."""
         when = time.strftime("%Y-%m-%d %H:%M", time.localtime(self.saved_at))
         where = str(self.project) if self.project else "an unsaved project"
         return f"{self.name} ({where}), autosaved {when}"
@@ -97,6 +98,7 @@ class Recovery:
 
     @staticmethod
     def load(entry: RecoveryEntry) -> Project:
+        """The project saved in ``entry``'s autosave."""
         return load_project(entry.autosave)
 
     @staticmethod

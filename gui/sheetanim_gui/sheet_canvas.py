@@ -44,6 +44,7 @@ MESH_OUTLINE = QColor(255, 120, 0)
 
 
 def side_colour(name: str) -> QColor:
+    """The colour of a joint's handle: left, right or centre."""
     return LEFT if name.startswith("left_") else RIGHT if name.startswith("right_") else CENTRE
 
 
@@ -51,9 +52,11 @@ class LayerItem(QGraphicsItem):
     """An empty parent: hiding it hides one layer; its children get their own events."""
 
     def boundingRect(self) -> QRectF:
+        """Empty: the layer only groups its children."""
         return QRectF()
 
     def paint(self, painter, option, widget=None) -> None:
+        """Draw nothing: the children draw themselves."""
         pass
 
 
@@ -85,15 +88,18 @@ class JointItem(QGraphicsEllipseItem):
         self._press: QPointF | None = None
 
     def mousePressEvent(self, event) -> None:
+        """Remember where a drag of the joint starts."""
         self._press = self.pos()
         super().mousePressEvent(event)
 
     def itemChange(self, change, value):
+        """Redraw the bones when the joint moves."""
         if change == QGraphicsItem.GraphicsItemChange.ItemPositionHasChanged:
             self.canvas._update_bones(self.view)
         return super().itemChange(change, value)
 
     def mouseReleaseEvent(self, event) -> None:
+        """Report the joint's move, if it moved, as one undoable edit."""
         super().mouseReleaseEvent(event)
         start, self._press = self._press, None
         if start is not None and self.pos() != start:
@@ -182,6 +188,7 @@ class SheetCanvas(QGraphicsView):
                            Qt.AspectRatioMode.KeepAspectRatio)
 
     def set_layer_visible(self, name: str, visible: bool) -> None:
+        """Show or hide the layer ``name``."""
         self.layers[name].setVisible(visible)
 
     def _offset(self, view: str) -> float:
@@ -271,6 +278,7 @@ class SheetCanvas(QGraphicsView):
     # ------------------------------------------------------------------ where things are
 
     def sheet_at(self, scene_point: QPointF) -> SheetImage | None:
+        """The sheet image under ``scene_point``, or None."""
         for sheet in self.doc.sheets:
             if sheet.offset <= scene_point.x() < sheet.offset + sheet.width \
                     and 0 <= scene_point.y() < sheet.height:
@@ -291,24 +299,28 @@ class SheetCanvas(QGraphicsView):
     # ------------------------------------------------------------------ mouse and tablet
 
     def wheelEvent(self, event) -> None:
+        """Zoom about the cursor."""
         factor = 1.0015 ** event.angleDelta().y()
         scale = self.transform().m11() * factor
         if 0.02 < scale < 40:
             self.scale(factor, factor)
 
     def keyPressEvent(self, event) -> None:
+        """Space held: pan with the left button."""
         if event.key() == Qt.Key.Key_Space and not event.isAutoRepeat():
             self._space = True
             self.viewport().setCursor(Qt.CursorShape.OpenHandCursor)
         super().keyPressEvent(event)
 
     def keyReleaseEvent(self, event) -> None:
+        """Space released: the current tool again."""
         if event.key() == Qt.Key.Key_Space and not event.isAutoRepeat():
             self._space = False
             self.viewport().unsetCursor()
         super().keyReleaseEvent(event)
 
     def mousePressEvent(self, event) -> None:
+        """Start panning (middle button, space or the pan tool) or the current tool's drag."""
         pan = event.button() == Qt.MouseButton.MiddleButton or (
             event.button() == Qt.MouseButton.LeftButton and (self._space or self.tool == "pan"))
         if pan:
@@ -321,6 +333,7 @@ class SheetCanvas(QGraphicsView):
         super().mousePressEvent(event)
 
     def mouseMoveEvent(self, event) -> None:
+        """Pan, extend the drag, or show the pixel under the cursor."""
         if self._pan is not None:
             delta = event.position() - self._pan
             self._pan = event.position()
@@ -337,6 +350,7 @@ class SheetCanvas(QGraphicsView):
         super().mouseMoveEvent(event)
 
     def mouseReleaseEvent(self, event) -> None:
+        """Finish panning or the current tool's drag."""
         if self._pan is not None and event.button() in (Qt.MouseButton.MiddleButton,
                                                         Qt.MouseButton.LeftButton):
             self._pan = None

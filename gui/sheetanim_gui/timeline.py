@@ -44,6 +44,7 @@ class Timeline(QWidget):
         self.refresh()
 
     def refresh(self) -> None:
+        """Show the document's frame range."""
         count = self.doc.frame_count() if self.doc.is_open else 0
         self.setEnabled(count > 0)
         self.slider.blockSignals(True)

@@ -28,6 +28,7 @@ class FileActions:
     # ------------------------------------------------------------------ files
 
     def choose_new(self) -> None:
+        """Create a project from model-sheet images the user picks."""
         if not self._may_discard():
             return
         dialog = NewProjectDialog(self)
@@ -51,6 +52,7 @@ class FileActions:
         return self.run_job("Tracing the sheet", work, done, "Cannot open the sheet")
 
     def choose_open(self) -> None:
+        """Open a project folder the user picks."""
         if not self._may_discard():
             return
         folder = QFileDialog.getExistingDirectory(self, "Open project (NAME.sheetanim)")
@@ -84,6 +86,7 @@ class FileActions:
         self._revision = self._autosaved_revision = 0
 
     def save(self) -> bool:
+        """Save the project where it was loaded from (else ask where); whether it was saved."""
         if not self.doc.is_open:
             return False
         if self.doc.path is None:
@@ -91,6 +94,7 @@ class FileActions:
         return self.save_as(self.doc.path)
 
     def choose_save_as(self) -> bool:
+        """Save the project to a folder the user picks; whether it was saved."""
         if not self.doc.is_open:
             return False
         start = str(self.doc.path or Path.cwd() / f"{self.doc.project.name}.sheetanim")
@@ -116,6 +120,7 @@ class FileActions:
         self.settings.setValue("recent", recent[:MAX_RECENT])
 
     def recent(self) -> list[str]:
+        """Recently opened project folders, newest first."""
         value = self.settings.value("recent", [])
         return [value] if isinstance(value, str) else list(value or [])
 
@@ -129,6 +134,7 @@ class FileActions:
             self.recent_menu.addAction("No recent projects").setEnabled(False)
 
     def choose_motion(self) -> None:
+        """Load a BVH motion the user picks."""
         if not self.doc.is_open:
             return
         path, _ = QFileDialog.getOpenFileName(self, "Load motion", str(Path.cwd()),
@@ -222,10 +228,12 @@ class FileActions:
         return choice == "discard" or (choice == "save" and self.save())
 
     def dragEnterEvent(self, event) -> None:
+        """Accept drags of sheet images, projects and BVH files."""
         if any(_dropped_kind(u.toLocalFile()) for u in event.mimeData().urls()):
             event.acceptProposedAction()
 
     def dropEvent(self, event) -> None:
+        """Open what was dropped: a motion, a project or sheet images."""
         for url in event.mimeData().urls():
             path = url.toLocalFile()
             kind = _dropped_kind(path)

@@ -241,12 +241,14 @@ class WindowLayout:
             self.style_box.setCurrentIndex(index)
 
     def set_tool(self, name: str) -> None:
+        """Make ``name`` the current tool on the sheet and the preview."""
         self.canvas.tool = name
         self.preview.set_tool(name)
         self.actions[f"tool_{name}"].setChecked(True)
         self.statusBar().showMessage(TOOL_LABELS[name][2], 4000)
 
     def set_paint_colour(self, colour: QColor) -> None:
+        """Paint with ``colour`` from now on."""
         self.canvas.paint_colour = QColor(colour)
         self.colour_button.setIcon(colour_swatch(colour))
 

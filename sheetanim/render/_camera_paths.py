@@ -164,9 +164,7 @@ class CameraPath:
 
     @classmethod
     def still(cls, camera: Camera) -> CameraPath:
-        """Every frame seen through the orthographic ``camera`` as it is (no follow, no
-        fitting).
-        """
+        """Every frame seen through the orthographic ``camera`` as it is (no follow, no fit)."""
         return cls("still", still_camera=camera, follow=False)
 
     @classmethod
