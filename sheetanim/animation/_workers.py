@@ -10,7 +10,10 @@ them before it loads and registers anything) and reused by several exports;
 :func:`sheetanim.animation.export_animation` makes a short-lived set when given a
 count instead.
 
-Chunks restart the smoothing, so which process renders a chunk changes nothing in it.
+Chunks restart the smoothing, so which process renders a chunk changes nothing in it. A worker
+ends itself within :data:`PARENT_POLL_S` seconds of its parent's death (kill -9 or SIGTERM of the
+``render`` command, which run no clean-up), so no orphan goes on writing into the folder a rerun
+resumes in.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import queue
+import threading
+import time
 import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -28,6 +33,9 @@ from sheetanim.animation._frames import AnimationJob, FrameLayers, iter_animatio
 from sheetanim.errors import InputError, SheetanimError
 from sheetanim.io.frame_writers import frame_path, write_frame_layers, write_frame_svg
 from sheetanim.render import FrameRenderer
+
+PARENT_POLL_S = 0.25
+"""How often a worker checks that the process that started it still runs, seconds."""
 
 
 def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int]) -> None:
@@ -82,12 +90,28 @@ def one_thread_per_library() -> Iterator[None]:
         numba.set_num_threads(threads[1])
 
 
-def _worker_main(inbox, tasks, results) -> None:
+def _watch_parent(parent: int) -> None:
+    """End this process (at once, no clean-up) when ``parent`` is no longer its parent.
+
+    An orphan is re-parented (to init or a subreaper), so its parent id changes; polling it
+    works whatever the worker's main thread is blocked in (a queue, GL, numba).
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(3)
+
+    threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
+
+
+def _worker_main(inbox, tasks, results, parent: int) -> None:
     """A worker process: a renderer, then chunks of every export it is sent.
 
     A worker process: a renderer, then for every export sent to ``inbox`` chunks from ``tasks``
-    until a None; a None in ``inbox`` ends it.
+    until a None; a None in ``inbox`` ends it, and so does the death of ``parent`` (a pid).
     """
+    _watch_parent(parent)
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     # Mesa's rasteriser threads too (read when Mesa loads, after this).
     os.environ.setdefault("LP_NUM_THREADS", "1")
@@ -130,7 +154,8 @@ class RenderWorkers:
         self._tasks, self._results = context.Queue(), context.Queue()
         self._inboxes = [context.Queue() for _ in range(self.count)]
         self._procs = [context.Process(target=_worker_main,
-                                       args=(inbox, self._tasks, self._results), daemon=True)
+                                       args=(inbox, self._tasks, self._results, os.getpid()),
+                                       daemon=True)
                        for inbox in self._inboxes]
         for p in self._procs:
             p.start()
