@@ -13,6 +13,9 @@ SVGs on request, then MP4, GIF and a sprite sheet assembled from the PNGs.
   fingerprint skips complete chunks and rewrites no complete frame; an interrupted chunk is
   rendered again from its start (its smoothing state must be rebuilt) and only its missing
   frames are written. Every file is written then renamed, so no half-written frame appears.
+* **One export at a time.** The folder is locked while an export uses it
+  (:mod:`sheetanim.io.folder_lock`): a second one is refused, naming the process that holds
+  it; the lock of a process that died is taken over.
 * **Memory.** Frames stream: a worker holds one frame at a time, the parent only messages.
 """
 
@@ -32,6 +35,7 @@ from sheetanim._timing import timed
 from sheetanim.animation._frames import AnimationJob
 from sheetanim.animation._workers import RenderWorkers, render_chunk
 from sheetanim.errors import InputError
+from sheetanim.io.folder_lock import folder_lock
 from sheetanim.io.frame_writers import (
     FORMATS,
     check_video_fps,
@@ -203,6 +207,16 @@ def export_animation(job: AnimationJob, folder: str | os.PathLike,
     if folder.exists() and not folder.is_dir():
         raise InputError("exists and is not a folder", path=folder)
     folder.mkdir(parents=True, exist_ok=True)
+    with folder_lock(folder):  # a second export into it is refused, naming this process
+        return _export_held(job, folder, options, workers, pool, progress, renderer,
+                            start_time)
+
+
+def _export_held(job: AnimationJob, folder: Path, options: ExportOptions,
+                 workers: int | RenderWorkers, pool: int | None,
+                 progress: Callable[[int, int], None] | None, renderer: FrameRenderer | None,
+                 start_time: float) -> ExportReport:
+    """:func:`export_animation` once the folder is held (``pool``: processes, None for one)."""
     remove_stale_temporaries(folder)
     fingerprint = job_fingerprint(job, options)
     manifest = read_manifest(folder)

@@ -1,9 +1,12 @@
 """Export: what the report says was written, and only verified outputs."""
 
+import os
+
 import pytest
 
 from sheetanim.animation._export import ExportOptions, export_animation
 from sheetanim.errors import InputError
+from sheetanim.io.folder_lock import folder_lock
 from sheetanim.io.frame_writers import read_manifest
 from tests.animation_fixtures import walk_job
 
@@ -38,3 +41,11 @@ def test_the_manifest_lists_only_the_outputs_written_and_verified(example, tmp_p
 def test_a_video_frame_rate_outside_1_to_240_is_refused_at_entry(fps):
     with pytest.raises(InputError, match="--fps"):
         ExportOptions(formats=("mp4",), fps=fps)
+
+
+def test_a_second_export_into_a_held_folder_names_the_holder(example, tmp_path):
+    job = walk_job(example, frames=(0, 2))
+    with folder_lock(tmp_path), pytest.raises(InputError, match=f"process {os.getpid()}"):
+        export_animation(job, tmp_path, ExportOptions(), renderer=example[2])
+    assert not (tmp_path / "frames").exists()  # refused before rendering anything
+    assert export_animation(job, tmp_path, ExportOptions(), renderer=example[2]).rendered == 2
