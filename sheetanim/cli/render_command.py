@@ -37,6 +37,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--camera", default="front", metavar="VIEW",
                    help="front, side, back, an azimuth in degrees, orbit or orbit:FROM:TO, "
                         "optionally @ELEVATION")
+    p.add_argument("--framing", choices=("shot", "follow"), default="shot",
+                   help="shot: one locked framing containing every frame of the range (the "
+                        "character moves within it; default); follow: the camera follows the "
+                        "character horizontally. Either way the scale fits every frame")
     p.add_argument("--style", default=None, metavar="NAME",
                    help="bundled stroke style (long, short, sketchy, line_art); default the "
                         "project's own strokes, else the sheet's own lines where they "
@@ -49,8 +53,12 @@ def register(commands: argparse._SubParsersAction) -> None:
                    help="temporal smoothing's joint-angle threshold (default 5)")
     p.add_argument("--layers", action="store_true",
                    help="also write DIR/lines/, DIR/colour/, DIR/details/ PNG sequences")
-    p.add_argument("--fps", type=float, default=None, help="video frame rate (default the "
-                   "motion's)")
+    p.add_argument("--fps", type=float, default=None,
+                   help="output frame rate: the motion is resampled to it (rotations slerped, "
+                        "same duration); default the BVH's rate rounded to 24, 25, 30 or 60")
+    p.add_argument("--on-twos", action="store_true",
+                   help="animate on twos: a drawing every other frame, each held two frames "
+                        "(the motion resampled to half --fps)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true",
                    help='print {"frames", "seconds", "fps", "stages"} as the last line')
@@ -104,7 +112,7 @@ def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
     from sheetanim.animation import job_from_project, parse_frame_range, registered_poses
     from sheetanim.io.bvh import read_bvh
     from sheetanim.io.project_file import load_project
-    from sheetanim.motion import retarget
+    from sheetanim.motion import resample, retarget
     from sheetanim.render import FrameRenderer, parse_camera_spec
     from sheetanim.strokes import SmoothingOptions
 
@@ -119,6 +127,7 @@ def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
         from sheetanim.motion import apply_skeleton_edits
 
         motion = apply_skeleton_edits(motion, project.layers.edits)
+    motion = resample(motion, _output_rate(args, motion.fps) / (2 if args.on_twos else 1))
     frames = parse_frame_range(args.frames, motion.frames)
     smoothing = None
     if not args.no_smoothing:
@@ -127,8 +136,16 @@ def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
     with FrameRenderer() as renderer:
         job = job_from_project(project, motion, size=(args.size, args.size), frames=frames,
                                camera=camera, style=args.style, smoothing=smoothing,
-                               sheet_image=_sheet_image(project), renderer=renderer)
+                               sheet_image=_sheet_image(project), renderer=renderer,
+                               framing=args.framing)
         return _export(args, job, formats, workers, renderer, started)
+
+
+def _output_rate(args: argparse.Namespace, motion_fps: float) -> float:
+    """``--fps``, else the motion's rate rounded to a common one (120 -> 60, 29.99997 -> 30)."""
+    from sheetanim.motion import common_rate
+
+    return args.fps if args.fps is not None else common_rate(motion_fps)
 
 
 def _sheet_image(project):
@@ -160,7 +177,9 @@ def _export(args: argparse.Namespace, job, formats, workers, renderer, started: 
 
     setup = time.perf_counter() - started
     progress = None if args.no_progress else _ProgressBar()
-    report = export_animation(job, args.out, ExportOptions(formats, args.layers, args.fps),
+    hold = 2 if args.on_twos else 1
+    options = ExportOptions(formats, args.layers, job.motion.fps * hold, hold)
+    report = export_animation(job, args.out, options,
                               workers=workers, progress=progress, renderer=renderer)
     stages = {"setup": round(setup, 4), **report.stages}
     summary = {"frames": report.frames, "seconds": round(report.seconds, 4),

@@ -1,0 +1,81 @@
+import numpy as np
+import pytest
+
+from sheetanim.animation import iter_animation_frames, job_from_project
+from sheetanim.errors import InputError
+from sheetanim.motion import Motion, retarget
+from sheetanim.render import CameraPath, skin
+
+
+def _raised_arm(skeleton, frames=24):
+    """The T-pose raising the left arm straight over the head in the middle frames (+z at
+    the shoulder lifts it), the figure stepping 0.4 m to its left: a synthetic dab."""
+    from scipy.spatial.transform import Rotation
+
+    rotations = np.zeros((frames, len(skeleton), 4))
+    rotations[..., 3] = 1.0
+    angle = 100.0 * np.sin(np.linspace(0.0, np.pi, frames))
+    rotations[:, skeleton.index("left_shoulder")] = Rotation.from_euler(
+        "z", angle[:, None], degrees=True).as_quat()
+    root = np.zeros((frames, 3))
+    root[:, 0] = np.linspace(0.0, 0.4, frames)
+    motion = Motion(skeleton, rotations, root, 30.0)
+    top = motion.positions[:, skeleton.index("left_wrist"), 1]
+    assert top[frames // 2] > motion.positions[0, skeleton.index("head_top"), 1] > top[0]
+    return motion
+
+
+def _margins(job):
+    """Per frame of the job, the smallest distance of a projected vertex to the image edge."""
+    width, height = job.size
+    out = []
+    for f in range(*job.frame_range):
+        vertices = skin(job.mesh, job.motion.rotations[f], job.motion.root_positions[f])
+        px = job.camera_at(f, vertices).project(vertices)
+        out.append(min(px[:, 0].min(), width - px[:, 0].max(), px[:, 1].min(),
+                       height - px[:, 1].max()))
+    return np.array(out)
+
+
+def _job(example, motion, frames=None, **options):
+    project, image, renderer = example
+    return job_from_project(project, motion, size=(96, 96), frames=frames,
+                            camera=CameraPath.fixed(0.0), sheet_image=image, lines=False,
+                            renderer=renderer, **options)
+
+
+@pytest.mark.parametrize("framing", ["shot", "follow"])
+def test_no_frame_of_a_raised_arm_touches_the_edge(example, framing):
+    motion = _raised_arm(example[0].registered_mesh.skeleton)
+    job = _job(example, motion, framing=framing)
+    margins = _margins(job)
+    assert margins.min() >= 2.0, margins
+    # The camera fitted to the first frame alone (the old framing) cuts the hand off.
+    first = CameraPath.fixed(0.0).fitted(
+        skin(job.mesh, motion.rotations[0], motion.root_positions[0]), 96)
+    middle = len(margins) // 2
+    vertices = skin(job.mesh, motion.rotations[middle], motion.root_positions[middle])
+    from sheetanim.render import camera_for_frame
+
+    assert camera_for_frame(first, middle, len(margins), vertices, 96, 96).project(
+        vertices)[:, 1].min() < 0
+    # And the rendered frame at the top of the raise is clear of the edge.
+    project, image, renderer = example
+    layers = next(iter_animation_frames(job, range(middle, middle + 1), renderer=renderer))
+    alpha = layers.composite[..., 3]
+    assert alpha.any() and not (alpha[0].any() or alpha[-1].any() or alpha[:, 0].any()
+                                or alpha[:, -1].any())
+
+
+def test_unknown_framing_is_refused(example):
+    with pytest.raises(InputError, match="framing"):
+        _job(example, _raised_arm(example[0].registered_mesh.skeleton, 4), framing="tight")
+
+
+def test_dab_stays_inside_the_front_camera(example, shared_data):
+    from sheetanim.io.bvh import read_bvh
+
+    dab = read_bvh(shared_data / "bvh" / "animateddrawings" / "fair1_dab.bvh")
+    motion = retarget(dab, example[0].registered_mesh.skeleton).motion
+    margins = _margins(_job(example, motion))
+    assert margins.min() >= 2.0, (int(np.argmin(margins)), margins.min())
