@@ -8,8 +8,11 @@ import os
 import sys
 import tempfile
 import traceback
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
+
+import numpy as np
 
 from sheetanim import __version__
 from sheetanim.errors import SheetanimError
@@ -40,6 +43,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     parser = build_parser()
     args = parser.parse_args(argv)
+    with warnings.catch_warnings(), np.printoptions(legacy="1.25"):
+        # Numbers in messages as numbers (1e9, not np.float64(1000000000.0)); each warning as
+        # one line, like an error (not Python's file, line and source text).
+        warnings.showwarning = _warning_line
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The subcommand, every failure one line on stderr and an exit status."""
     try:
         return int(args.run(args) or 0)
     except SheetanimError as exc:
@@ -56,6 +68,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"sheetanim: internal error: {type(exc).__name__}: {exc}"[:300]
               + f" (details in {log}; please report it)", file=sys.stderr)
         return 1
+
+
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """``warnings.showwarning`` for the command line: ``sheetanim: warning: ...``."""
+    text = " ".join(str(message).split())
+    print(f"sheetanim: warning: {text}", file=file or sys.stderr)
 
 
 def _os_error_line(exc: OSError) -> str:

@@ -114,7 +114,7 @@ def validate_joints(joints: ViewJoints, view: SheetView) -> list[str]:
     p = joints.positions
     outside = placed & ((p[:, 0] < 0) | (p[:, 0] > w) | (p[:, 1] < 0) | (p[:, 1] > h))
     if np.any(outside):
-        names = [f"{n} {tuple(np.round(q, 1))}" for n, q, o in
+        names = [f"{n} ({q[0]:.1f}, {q[1]:.1f})" for n, q, o in
                  zip(joints.names, p, outside, strict=True) if o]
         raise InputError(f"joints outside the {w}x{h} image of view {view.name!r}: "
                          f"{', '.join(names)}", argument="joints", path=where)

@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import numpy as np
 from PIL import Image
@@ -7,6 +8,8 @@ from sheetanim.cli import main
 from sheetanim.io.project_file import load_project
 from tests.sheet.test_from_images import FRONT_JOINTS, front_side_sheet
 from tests.sheet.test_tracing import blank_sheet, draw_figure
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _save(path, image):
@@ -90,3 +93,35 @@ def test_existing_project_is_kept_without_force_and_on_errors(tmp_path, capsys):
 
     assert main(["init", blank, "-o", str(tmp_path / "wrong_name")]) == 2
     assert "NAME.sheetanim" in capsys.readouterr().err
+
+
+def _hero_joints(tmp_path, change):
+    """The bundled example's joints file, ``change(front)`` applied to its front view."""
+    joints = json.loads((EXAMPLES / "hero_joints.json").read_text())
+    joints["front"] = change(joints["front"])
+    path = tmp_path / "joints.json"
+    path.write_text(json.dumps(joints))
+    return str(path)
+
+
+def test_numbers_in_messages_print_as_numbers(tmp_path, capsys):
+    joints = _hero_joints(tmp_path, lambda front: {**front, "pelvis": [1e9, 1e9]})
+    assert main(["init", str(EXAMPLES / "hero_sheet.png"), "-o", str(tmp_path / "p.sheetanim"),
+                 "--joints", joints]) == 2
+    err = capsys.readouterr().err
+    assert "pelvis (1000000000.0, 1000000000.0)" in err and "np." not in err
+
+
+def test_swapped_joints_are_one_warning_line(tmp_path, capsys):
+    def swapped(front):
+        other = {"left": "right", "right": "left"}
+        return {"_".join([other.get(k.split("_")[0], k.split("_")[0]), *k.split("_")[1:]]): v
+                for k, v in front.items()}
+
+    joints = _hero_joints(tmp_path, swapped)
+    assert main(["init", str(EXAMPLES / "hero_sheet.png"), "-o", str(tmp_path / "p.sheetanim"),
+                 "--joints", joints]) == 0
+    err = capsys.readouterr().err.splitlines()
+    warned = [line for line in err if "left and right look swapped" in line]
+    assert warned and all(line.startswith("sheetanim: warning: ") for line in warned)
+    assert not [line for line in err if "Warning:" in line or "read_joints_file(" in line]
