@@ -91,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``sheetanim render`` with the parsed ``args``; the exit status."""
     from sheetanim.animation import RenderWorkers, formats_from_text
     from sheetanim.errors import InputError
+    from sheetanim.io.frame_writers import check_video_fps
 
     started = time.perf_counter()
     if args.pose is None and args.motion is None:
@@ -101,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"expected at least one worker, got {args.workers}",
                          argument="--workers")
     formats = formats_from_text(args.format)
+    if args.fps is not None:  # before the motion is resampled to it (1e300: no memory left)
+        check_video_fps(args.fps, "--fps")
     if args.workers == 1:
         return _render(args, formats, 1, started)
     # Worker processes take seconds to start: they do while the project loads and registers.

@@ -48,8 +48,10 @@ def test_render_writes_every_format_and_json_last(project, shared_data, tmp_path
     assert "4/4 frames" in captured.err  # the progress bar
     for sub in ("frames", "lines", "colour", "svg"):
         assert len(list((out / sub).iterdir())) == 4, sub
-    for name in ("animation.mp4", "animation.gif", "sprite_sheet.png"):
+    for name in ("animation.mp4", "animation.gif", "sprite_sheet.png", "sprite_sheet.json"):
         assert (out / name).stat().st_size > 0
+    atlas = json.loads((out / "sprite_sheet.json").read_text())
+    assert [f["frame"]["w"] for f in atlas["frames"].values()] == [96] * 4  # the asked size
     assert read_manifest(out)["done"] == {0, 1, 2, 3}
 
 
@@ -69,6 +71,10 @@ def test_bad_arguments_are_input_errors(project, shared_data, tmp_path, capsys):
                   ["--style", "crayon"], ["--size", "4"]):
         assert main(base + extra) == 2, extra
     assert "--format" in capsys.readouterr().err
+    for fps in ("1e300", "1e-300", "nan", "0", "241"):  # 1e300 wrote an empty video, exit 0
+        assert main([*base, "--format", "mp4", "--fps", fps]) == 2, fps
+        assert "--fps: expected a video frame rate of 1 to 240" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
 
 
 def _command(folder, bvh, out, *extra):
