@@ -68,7 +68,8 @@ class BoneCurve:
     bezier_error_px: float = 1.0
 
     def __post_init__(self) -> None:
-        p = array_of_shape(frozen_array(self.points), ("n", 2), "points", finite=True,
+        # Traced anew for every curve of every frame: made read-only, not copied.
+        p = array_of_shape(frozen_array(self.points, copy=False), ("n", 2), "points", finite=True,
                            min_len=2, what="points")
         if self.kind not in CURVE_KINDS:
             raise InputError(f"expected one of {CURVE_KINDS}, got {self.kind!r}",
@@ -101,7 +102,7 @@ class BoneCurve:
         import igl  # only for vector output; export workers start faster without it
 
         segments = igl.fit_cubic_bezier(np.ascontiguousarray(p), self.bezier_error_px ** 2)
-        return frozen_array(segments).reshape(-1, 4, 2)
+        return frozen_array(segments, copy=False).reshape(-1, 4, 2)
 
 
 @dataclass(frozen=True, eq=False)

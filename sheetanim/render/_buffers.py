@@ -49,15 +49,17 @@ class FrameBuffers:
     colour: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        depth = frozen_array(self.depth, np.float32)
-        ids = frozen_array(self.bone_ids, np.int16)
+        # A render pass's buffers, handed over every frame: made read-only, not copied.
+        depth = frozen_array(self.depth, np.float32, copy=False)
+        ids = frozen_array(self.bone_ids, np.int16, copy=False)
         if depth.ndim != 2 or ids.shape != depth.shape:
             raise InputError(f"expected equal (H, W) buffers, got {depth.shape} and {ids.shape}",
                              argument="depth/bone_ids")
         object.__setattr__(self, "depth", depth)
         object.__setattr__(self, "bone_ids", ids)
         if self.colour is not None:
-            colour = array_of_shape(frozen_array(self.colour, np.uint8), (*depth.shape, 4),
+            colour = array_of_shape(frozen_array(self.colour, np.uint8, copy=False),
+                                    (*depth.shape, 4),
                                     "colour", dtype=np.uint8, what="colour buffer")
             object.__setattr__(self, "colour", colour)
 
