@@ -32,6 +32,7 @@ import numpy as np
 
 from sheetanim import __version__
 from sheetanim._timing import timed
+from sheetanim.animation._exchange import assemble_exchange
 from sheetanim.animation._frames import AnimationJob
 from sheetanim.animation._workers import RenderWorkers, render_chunk
 from sheetanim.errors import InputError
@@ -43,9 +44,7 @@ from sheetanim.io.frame_writers import (
     read_frames,
     read_manifest,
     remove_stale_temporaries,
-    sprite_sheet,
     write_manifest,
-    write_verified_png,
     write_video,
 )
 from sheetanim.render import FrameRenderer
@@ -289,10 +288,8 @@ def _assemble(job: AnimationJob, folder: Path, options: ExportOptions, timings: 
                 write_video(folder / f"animation.{kind}", read_frames(paths), fps,
                             hold=options.hold)
                 outputs.append(f"animation.{kind}")
-        if "sprite" in options.formats:
-            write_verified_png(folder / "sprite_sheet.png",
-                               sprite_sheet(read_frames(paths), len(paths)))
-            outputs.append("sprite_sheet.png")
+        assemble_exchange(range(*job.frame_range), folder, options.formats, fps,
+                          options.hold, outputs)
 
 
 def parse_frame_range(text: str | None, frames: int) -> tuple[int, int]:

@@ -367,9 +367,10 @@ def sprite_sheet(frames: Iterable[np.ndarray], count: int, *, columns: int | Non
         ``count`` images of one size.
     count : int
     columns : int, optional
-        Default: about square.
+        Default: about square, at most as many as fit in ``max_side`` pixels.
     max_side : int
-        Cells shrink (``cv2.INTER_AREA``) so the sheet stays within this many pixels a side.
+        Widest sheet, pixels: cells keep the frames' size (more rows, never smaller cells;
+        :mod:`sheetanim.io.sprite_atlas` pages an export's sheet instead).
     labels : sequence of str, optional
         Drawn in each cell's top-left corner (e.g. frame numbers).
 
@@ -381,7 +382,6 @@ def sprite_sheet(frames: Iterable[np.ndarray], count: int, *, columns: int | Non
     if count < 1:
         raise InputError("expected at least one frame", argument="count")
     columns = int(columns or int(np.ceil(np.sqrt(count))))
-    rows = int(np.ceil(count / columns))
     sheet = None
     cell = None
     n = 0
@@ -392,15 +392,16 @@ def sprite_sheet(frames: Iterable[np.ndarray], count: int, *, columns: int | Non
         if image.ndim == 3 and image.shape[2] == 3:
             image = np.concatenate([image, np.full((*image.shape[:2], 1), 255, np.uint8)], 2)
         if sheet is None:
-            h, w = image.shape[:2]
-            scale = min(1.0, max_side / (columns * w), max_side / (rows * h))
-            cell = (max(1, int(w * scale)), max(1, int(h * scale)))
+            cell = image.shape[1::-1]
+            columns = max(1, min(columns, max_side // cell[0]))
+            rows = int(np.ceil(count / columns))
             sheet = np.zeros((rows * cell[1], columns * cell[0], 4), np.uint8)
-        tile = image if image.shape[1::-1] == cell else cv2.resize(
-            image, cell, interpolation=cv2.INTER_AREA)
+        if image.shape[1::-1] != cell:
+            raise InputError(f"expected frames of one size {cell}, frame {n} is "
+                             f"{image.shape[1::-1]}", argument="frames")
         r, c = divmod(n, columns)
         y, x = r * cell[1], c * cell[0]
-        sheet[y:y + cell[1], x:x + cell[0]] = tile
+        sheet[y:y + cell[1], x:x + cell[0]] = image
         if labels is not None and n < len(labels):
             cv2.putText(sheet, str(labels[n]), (x + 4, y + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
                         (60, 60, 60, 255), 1, cv2.LINE_AA)

@@ -115,7 +115,7 @@ def test_sprite_sheet_tiles_in_rows():
     assert sheet.shape == (30, 40, 4)
     assert sheet[15, 25, 0] == 3 and sheet[25, 5, 0] == 4 and sheet[25, 25, 3] == 0
     small = sprite_sheet(frames, 5, columns=5, max_side=50)
-    assert small.shape[1] <= 50
+    assert small.shape == (30, 40, 4)  # two 20 px columns fit: cells keep their size
 
 
 def test_manifest_round_trip_and_stale_temporaries(tmp_path):
