@@ -15,7 +15,8 @@ from sheetanim_gui.colour_layer import Patch
 
 if TYPE_CHECKING:
     from sheetanim.strokes import Stroke
-    from sheetanim_gui.document import Document, MotionState, RegistrationState
+    from sheetanim_gui.document import Document
+    from sheetanim_gui.document_state import MotionState, RegistrationState
 
 
 class MoveJoint(QUndoCommand):

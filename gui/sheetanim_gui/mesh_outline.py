@@ -9,7 +9,7 @@ import numpy as np
 from sheetanim.registration import register_sheet, registered_outlines
 from sheetanim.render import FrameRenderer
 from sheetanim.sheet import SheetView, ViewJoints
-from sheetanim_gui.document import RegistrationState
+from sheetanim_gui.document_state import RegistrationState
 
 
 def register_views(views: Mapping[str, SheetView],

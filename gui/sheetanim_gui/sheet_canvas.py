@@ -31,7 +31,8 @@ from PySide6.QtWidgets import (
 from sheetanim.skeleton import canonical_skeleton
 from sheetanim.strokes import Stroke, stroke_outline
 from sheetanim_gui.colour_layer import brush_patch, fill_patch
-from sheetanim_gui.document import Document, SheetImage
+from sheetanim_gui.document import Document
+from sheetanim_gui.document_state import SheetImage
 from sheetanim_gui.qt_images import qimage
 
 #: Layers from bottom to top, as the Layers panel lists them.

@@ -11,7 +11,7 @@ from pathlib import Path
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
 from sheetanim.errors import SheetanimError
-from sheetanim_gui.document import new_project, read_sheets
+from sheetanim_gui.document_state import new_project, read_sheets
 from sheetanim_gui.jobs import Job
 from sheetanim_gui.new_project_dialog import NewProjectDialog
 from sheetanim_gui.recovery import RecoveryEntry

@@ -23,7 +23,7 @@ from PySide6.QtWidgets import (
 )
 
 from sheetanim.strokes import STYLE_NAMES
-from sheetanim_gui.document import DRAWN_STYLE
+from sheetanim_gui.document_state import DRAWN_STYLE
 from sheetanim_gui.icons import colour_swatch, icon
 from sheetanim_gui.sheet_canvas import LAYERS
 
