@@ -16,6 +16,7 @@ from types import MappingProxyType
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.frozen_array import frozen_array
 from sheetanim.io.sheet_image import read_sheet_image
 from sheetanim.sheet._joint_placement import place_joints, validate_joints
 from sheetanim.sheet._tracing import trace_views
@@ -56,7 +57,7 @@ class SourceImage:
     path : str
         The file, resolved.
     pixels : (H, W, 4) uint8
-        RGBA, as :func:`sheetanim.io.sheet_image.read_sheet_image` reads it.
+        RGBA, as :func:`sheetanim.io.sheet_image.read_sheet_image` reads it (read-only).
     views : tuple of str
         Names of the views it holds, in view order.
     """
@@ -64,6 +65,10 @@ class SourceImage:
     path: str
     pixels: np.ndarray
     views: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        # Read for this image and handed over: made read-only, not copied.
+        object.__setattr__(self, "pixels", frozen_array(self.pixels, np.uint8, copy=False))
 
 
 def trace_sheet_images(front: str | os.PathLike, side: str | os.PathLike | None = None, *,

@@ -76,6 +76,7 @@ def test_two_images_with_a_box_each_view_from_its_own_image(tmp_path):
     assert [i.views for i in images] == [("front",), ("side",)]
     assert [i.path for i in images] == [str(f.resolve()), str(s.resolve())]
     assert np.array_equal(images[1].pixels, read_sheet_image(s))
+    assert not images[1].pixels.flags.writeable
 
 
 def test_read_source_images_reads_a_shared_file_once_and_falls_back_to_the_view_source(
