@@ -58,7 +58,8 @@ class ExportOptions:
     ----------
     formats : tuple of str
         Among ``png`` (the composited sequence, always written), ``svg``, ``mp4``, ``gif``,
-        ``sprite``.
+        ``sprite`` (sheet and atlas JSON), ``ora`` (each frame's layers as OpenRaster),
+        ``xdts`` (the PNG cells' exposure sheet): :mod:`sheetanim.animation._exchange`.
     layers : bool
         Also write ``lines/``, ``colour/``, ``details/`` PNG sequences.
     fps : float, optional

@@ -32,6 +32,7 @@ from sheetanim._timing import timed
 from sheetanim.animation._frames import AnimationJob, FrameLayers, iter_animation_frames
 from sheetanim.errors import InputError, SheetanimError
 from sheetanim.io.frame_writers import frame_path, write_frame_layers, write_frame_svg
+from sheetanim.io.openraster import write_openraster
 from sheetanim.render import FrameRenderer
 
 PARENT_POLL_S = 0.25
@@ -47,6 +48,12 @@ def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int
     if "svg" in options.formats:
         write_frame_svg(frame_path(folder, "svg", layers.frame),
                         layers.detail_strokes + layers.strokes, size, layers.colour)
+    if "ora" in options.formats:
+        # Top first, as OpenRaster's stack lists them: lines over details over colour.
+        stack = [(name, layers.layers()[name]) for name in ("lines", "details", "colour")]
+        write_openraster(frame_path(folder, "ora", layers.frame),
+                         [(name, image) for name, image in stack if image is not None],
+                         layers.composite)
     extra = {k: v for k, v in layers.layers().items() if v is not None} if options.layers else {}
     write_frame_layers(folder, layers.frame, layers.composite, extra)
 

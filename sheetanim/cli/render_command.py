@@ -33,7 +33,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--size", type=int, default=512, metavar="PX",
                    help="frame width and height, pixels (default 512)")
     p.add_argument("--format", default="png", metavar="LIST",
-                   help="comma-separated: png, svg, mp4, gif, sprite (default png)")
+                   help="comma-separated: png, svg, mp4, gif, sprite (sheet + atlas JSON), "
+                        "ora (OpenRaster layers per frame, for Krita/GIMP), xdts (exposure "
+                        "sheet of the PNG cells, for OpenToonz/Tahoma2D/Clip Studio); "
+                        "default png")
     p.add_argument("--camera", default="front", metavar="VIEW",
                    help="front, side, back, an azimuth in degrees, orbit or orbit:FROM:TO, "
                         "optionally @ELEVATION")

@@ -9,7 +9,8 @@ Layout of an export folder ``DIR``::
     DIR/lines/frame_000012.png     each layer on its own, RGBA (``--layers``)
     DIR/colour/...  DIR/details/...
     DIR/svg/frame_000012.svg       colour regions as filled paths under the strokes as paths
-    DIR/animation.mp4, DIR/animation.gif, DIR/sprite_sheet.png
+    DIR/ora/frame_000012.ora       the layers in one OpenRaster file (``--format ora``)
+    DIR/animation.mp4, DIR/animation.gif, DIR/sprite_sheet.png + .json, DIR/animation.xdts
     DIR/manifest.json              what the export is and which frames are complete
 
 Every file is written to a hidden temporary beside its target and renamed into place
@@ -39,10 +40,10 @@ from sheetanim.io.svg_writer import format_strokes_svg
 from sheetanim.strokes import Stroke
 
 FRAME_FOLDERS = {"composite": "frames", "lines": "lines", "colour": "colour",
-                 "details": "details", "svg": "svg"}
+                 "details": "details", "svg": "svg", "ora": "ora"}
 MANIFEST = "manifest.json"
 VIDEO_FORMATS = ("mp4", "gif")
-FORMATS = ("png", "svg", "mp4", "gif", "sprite")
+FORMATS = ("png", "svg", "mp4", "gif", "sprite", "ora", "xdts")
 MANIFEST_VERSION = 1
 VIDEO_FPS_RANGE: tuple[float, float] = (1.0, 240.0)
 #: Shortest GIF frame delay browsers play as written, hundredths of a second.
@@ -56,7 +57,7 @@ def frame_path(folder: str | os.PathLike, layer: str, frame: int) -> Path:
     if layer not in FRAME_FOLDERS:
         raise InputError(f"expected one of {sorted(FRAME_FOLDERS)}, got {layer!r}",
                          argument="layer")
-    suffix = ".svg" if layer == "svg" else ".png"
+    suffix = {"svg": ".svg", "ora": ".ora"}.get(layer, ".png")
     return Path(folder) / FRAME_FOLDERS[layer] / f"frame_{int(frame):06d}{suffix}"
 
 

@@ -260,3 +260,38 @@ def _mp4_rate_and_frames(path):
     reader = imageio_ffmpeg.read_frames(str(path))
     meta = next(reader)
     return meta["fps"], sum(1 for _ in reader)
+
+
+def test_layered_ora_frames_and_an_xdts_sheet_of_the_cells(project, tmp_path):
+    import zipfile
+
+    import imageio.v3 as iio
+    import numpy as np
+
+    from sheetanim.io.xdts import read_xdts
+
+    folder, _ = project
+    out = tmp_path / "layered"
+    assert main(["render", str(folder), "--motion", str(_motion_file(tmp_path, fps=30.0)),
+                 "--out", str(out), "--frames", "0:3", "--size", "64", "--format", "ora,xdts",
+                 "--layers", "--on-twos", "--no-progress"]) == 0
+    oras = sorted((out / "ora").iterdir())
+    assert [p.name for p in oras] == [f"frame_{f:06d}.ora" for f in range(3)]
+    with zipfile.ZipFile(oras[1]) as ora:
+        assert ora.infolist()[0].filename == "mimetype"
+        assert ora.read("mimetype") == b"image/openraster"
+        names = set(ora.namelist())
+        assert {"stack.xml", "mergedimage.png", "Thumbnails/thumbnail.png",
+                "data/lines.png", "data/colour.png"} <= names
+        merged = iio.imread(ora.read("mergedimage.png"))
+    assert np.array_equal(merged, iio.imread(out / "frames" / "frame_000001.png"))
+    sheet = read_xdts(out / "animation.xdts")
+    table = sheet["timeTables"][0]
+    assert table["duration"] == 6  # three drawings on twos
+    names = table["timeTableHeaders"][0]["names"]
+    assert names[0] == "colour" and names[-1] == "lines"
+    for name, track in zip(names, table["fields"][0]["tracks"], strict=True):
+        cells = [(f["frame"], f["data"][0]["values"][0]) for f in track["frames"]]
+        assert cells == [(0, "0"), (2, "1"), (4, "2"), (6, "SYMBOL_NULL_CELL")]
+        for _, cell in cells[:-1]:  # every cell is a PNG of that column's folder
+            assert (out / name / f"frame_{int(cell):06d}.png").is_file()
