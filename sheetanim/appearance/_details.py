@@ -118,6 +118,7 @@ class BoundDetails:
     def __len__(self) -> int:
         return len(self.faces)
 
+
 def pixels_per_metre(camera: Camera, point: np.ndarray) -> float:
     """Image pixels per metre of a plane facing the camera through ``point`` (3,)."""
     if camera.is_orthographic:

@@ -46,15 +46,13 @@ class FrameRedraw:
     bound: BoundDetails
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "frame", frame_number(self.frame))
-        if not isinstance(self.bound, BoundDetails):
-            raise InputError(f"expected BoundDetails, got {type(self.bound).__name__}",
-                             argument="bound")
+        _check_frame_and_bound(self)
         bones = frozen_array(self.bones, np.int64).reshape(-1)
         if len(bones) != len(self.bound.widths) or (len(bones) and bones.min() < 0):
             raise InputError(f"expected one bone index >= 0 per stroke "
                              f"({len(self.bound.widths)}), got {len(bones)}", argument="bones")
         object.__setattr__(self, "bones", bones)
+
 
 @dataclass(frozen=True, eq=False)
 class FrameDetail:
@@ -71,10 +69,16 @@ class FrameDetail:
     bound: BoundDetails
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "frame", frame_number(self.frame))
-        if not isinstance(self.bound, BoundDetails):
-            raise InputError(f"expected BoundDetails, got {type(self.bound).__name__}",
-                             argument="bound")
+        _check_frame_and_bound(self)
+
+
+def _check_frame_and_bound(item: FrameRedraw | FrameDetail) -> None:
+    """Check ``item``'s frame number (kept as an int) and that it holds BoundDetails."""
+    object.__setattr__(item, "frame", frame_number(item.frame))
+    if not isinstance(item.bound, BoundDetails):
+        raise InputError(f"expected BoundDetails, got {type(item.bound).__name__}",
+                         argument="bound")
+
 
 @dataclass(frozen=True, eq=False)
 class FrameDrawings:
