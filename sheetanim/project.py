@@ -1,8 +1,9 @@
 """A sheetanim project: the model sheet's views, their joints, and what later steps add.
 
 Plain data; :mod:`sheetanim.io.project_file` saves and loads it as a ``NAME.sheetanim/``
-folder. A project sits above the stages: it holds what each of them produces (the sheet's
-views, the registration, and in :class:`ProjectLayers` what the animator drew and chose).
+folder. It holds what the stages up to ``appearance`` produce (the sheet's views, the
+registration, and in :class:`ProjectLayers` what the animator drew, painted and chose), so it
+imports them; ``animation`` makes frames from a project.
 """
 
 from __future__ import annotations
