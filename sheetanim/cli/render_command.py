@@ -69,25 +69,29 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 class _ProgressBar:
-    """A one-line text bar on stderr, redrawn at most every 0.1 s."""
+    """A tqdm bar on stderr: frames done of the range, the rate and time left (ETA).
 
-    def __init__(self, stream=None, width: int = 30) -> None:
-        self.stream, self.width = stream or sys.stderr, width
-        self.start = time.perf_counter()
-        self.last = 0.0
+    A resumed render starts the bar at the frames already complete (``initial``), so the
+    rate and the ETA count only the frames rendered now (it once read 21660 frames/s).
+    """
+
+    FORMAT = "{l_bar}{bar}| {n_fmt}/{total_fmt} frames [{elapsed}<{remaining}, {rate_fmt}]"
+
+    def __init__(self, stream=None) -> None:
+        self.stream = stream or sys.stderr
+        self.bar = None
 
     def __call__(self, done: int, total: int) -> None:
-        now = time.perf_counter()
-        if done < total and now - self.last < 0.1:
-            return
-        self.last = now
-        filled = int(self.width * done / max(total, 1))
-        rate = done / max(now - self.start, 1e-9)
-        self.stream.write(f"\r[{'#' * filled}{'.' * (self.width - filled)}] {done}/{total} "
-                          f"frames {rate:5.1f}/s")
+        from tqdm import tqdm
+
+        if self.bar is None:
+            self.bar = tqdm(total=total, initial=done, file=self.stream, unit="frame",
+                            bar_format=self.FORMAT, mininterval=0.1, smoothing=0.1,
+                            dynamic_ncols=True)
+        else:
+            self.bar.update(done - self.bar.n)
         if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
+            self.bar.close()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -188,10 +192,15 @@ def _export(args: argparse.Namespace, job, formats, workers, renderer, started: 
     report = export_animation(job, args.out, options,
                               workers=workers, progress=progress, renderer=renderer)
     stages = {"setup": round(setup, 4), **report.stages}
-    summary = {"frames": report.frames, "seconds": round(report.seconds, 4),
-               "fps": round(report.fps, 3), "stages": stages}
+    # No rate when nothing was rendered (all complete already): 0.0 would read as stuck.
+    fps = round(report.fps, 3) if report.rendered else None
+    summary = {"frames": report.frames, "seconds": round(report.seconds, 4), "fps": fps,
+               "stages": stages}
     if args.json:
         print(json.dumps(summary))
+        return 0
+    if not report.rendered:
+        print(f"all {report.frames} frames were complete already; wrote {args.out}")
         return 0
     note = "" if report.rendered == report.frames else (
         f" ({report.frames - report.rendered} already complete)")

@@ -295,3 +295,36 @@ def test_layered_ora_frames_and_an_xdts_sheet_of_the_cells(project, tmp_path):
         assert cells == [(0, "0"), (2, "1"), (4, "2"), (6, "SYMBOL_NULL_CELL")]
         for _, cell in cells[:-1]:  # every cell is a PNG of that column's folder
             assert (out / name / f"frame_{int(cell):06d}.png").is_file()
+
+
+def test_the_progress_bar_counts_only_frames_rendered_now_and_shows_the_time_left():
+    import io
+    import re
+
+    from sheetanim.cli.render_command import _ProgressBar
+
+    stream = io.StringIO()
+    bar = _ProgressBar(stream)
+    bar(30, 40)  # a resumed render: 30 frames were complete already
+    for done in range(31, 41):
+        time.sleep(0.02)
+        bar(done, 40)
+    text = stream.getvalue()
+    assert "40/40 frames" in text
+    rates = [float(r) for r in re.findall(r"([0-9.]+)frame/s", text)]
+    # Ten frames in about 0.2 s: tens a second, not (30 + n) / elapsed (hundreds).
+    assert rates and max(rates) < 80, rates
+    assert re.search(r"\[00:00<00:0\d", text)  # elapsed < remaining
+
+
+def test_a_complete_render_run_again_reports_no_rate(project, tmp_path, capsys):
+    folder, _ = project
+    bvh = _motion_file(tmp_path, fps=30.0)
+    command = ["render", str(folder), "--motion", str(bvh), "--out", str(tmp_path / "again"),
+               "--frames", "0:2", "--size", "48", "--no-progress"]
+    assert main(command) == 0
+    capsys.readouterr()
+    assert main([*command, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out.splitlines()[-1])["fps"] is None
+    assert main(command) == 0
+    assert "all 2 frames were complete already" in capsys.readouterr().out
