@@ -1,4 +1,4 @@
-"""``sheetanim-gui [PATH] [--screenshot OUT.png [--project P] [--frame N]]``."""
+"""``sheetanim-gui [PATH] [--screenshot OUT.png [--project P] [--frame N]] [--version]``."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ import tempfile
 import time
 import traceback
 from pathlib import Path
+
+from sheetanim import __version__
 
 STYLE_SHEET = """
 QMainWindow { background: #eceef1; }
@@ -33,6 +35,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--motion", type=Path, help="BVH motion to load after opening")
     p.add_argument("--screenshot", type=Path, metavar="OUT.png",
                    help="open the window offscreen, save a screenshot of it and exit")
+    p.add_argument("--version", action="version", version=f"sheetanim-gui {__version__}")
     return p
 
 
