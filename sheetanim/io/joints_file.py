@@ -53,19 +53,37 @@ ANIMATED_DRAWINGS_JOINTS: dict[str, str] = {
 }
 
 
+MAX_COORDINATE_PX = 1e6
+"""Largest joint coordinate taken, pixels (sheets are at most some thousand pixels a side)."""
+
+
 class SwappedJointsWarning(UserWarning):
     """Left and right joints look swapped in a front view."""
+
+
+def _coordinate(value: object) -> float | None:
+    """A number within :data:`MAX_COORDINATE_PX` as a float, else None.
+
+    None also for an integer too large for a float, and for NaN.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if abs(number) <= MAX_COORDINATE_PX else None  # also refuses NaN
 
 
 def _position(value: object, where: str, path: str) -> list[float]:
     if value is None:
         return [np.nan, np.nan]
-    if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-            or not all(np.isfinite(value))):
-        raise InputError(f"{where}: expected [x, y] pixel coordinates, got {value!r}",
-                         argument="path", path=path)
-    return [float(value[0]), float(value[1])]
+    xy = [_coordinate(v) for v in value] if isinstance(value, (list, tuple)) else []
+    if len(xy) != 2 or None in xy:
+        raise InputError(f"{where}: expected [x, y] pixel coordinates within "
+                         f"{MAX_COORDINATE_PX:g} px, got {str(value)[:80]}", argument="path",
+                         path=path)
+    return xy
 
 
 def _view_joints(view: str, table: Mapping[str, list[float]], path: str) -> ViewJoints:

@@ -37,7 +37,13 @@ from sheetanim.strokes import Stroke
 
 #: Largest SVG file read, bytes.
 MAX_FILE_BYTES = 64 * 1024 * 1024
+#: Largest magnitude of a coordinate, length or transform argument read, user units (more is a
+#: typo or an attack: squares of such numbers overflow in the curve and arc arithmetic).
+MAX_VALUE = 1e7
 _MAX_DEPTH = 200
+# Radii below this are zero (a straight line, as SVG says of a zero radius): dividing by them
+# overflows.
+_MIN_RADIUS = 1e-9
 
 _SVG_NS = "http://www.w3.org/2000/svg"
 _SHAPES = {"path", "polyline", "polygon", "line", "rect", "circle", "ellipse"}
@@ -179,6 +185,23 @@ def _properties(element) -> dict[str, str]:
     return props
 
 
+def _number(text: str) -> float:
+    """``text`` as a float within :data:`MAX_VALUE`; ValueError otherwise (NaN included)."""
+    value = float(text)
+    if not abs(value) <= MAX_VALUE:
+        raise ValueError(f"{text[:20]} is not a number within {MAX_VALUE:g}")
+    return value
+
+
+def _count(span: float, chord: float, low: int, high: int) -> int:
+    """Chords to flatten ``span`` into: ``span / chord`` within [low, high].
+
+    ``high`` when the ratio is not finite.
+    """
+    ratio = span / chord if chord > 0 else math.inf
+    return int(min(max(math.ceil(ratio), low), high)) if math.isfinite(ratio) else high
+
+
 def _float(text: str | None, default: float) -> float:
     try:
         return default if text is None else float(text)
@@ -193,14 +216,17 @@ def _length(text: str | None, default: float | None) -> float | None:
     if not match or match.group(2) not in _UNITS:
         return default
     value = float(match.group(1)) * _UNITS[match.group(2)]
-    return value if math.isfinite(value) else default
+    return value if abs(value) <= MAX_VALUE else default
 
 
 def _view_box(text: str | None) -> np.ndarray | None:
     if not text:
         return None
-    values = [float(v) for v in _NUMBERS.findall(text)]
-    return np.array(values) if len(values) == 4 and np.all(np.isfinite(values)) else None
+    try:
+        values = [_number(v) for v in _NUMBERS.findall(text)]
+    except ValueError:
+        return None
+    return np.array(values) if len(values) == 4 else None
 
 
 def _colour(text: str) -> tuple[float, float, float] | None:
@@ -242,7 +268,10 @@ def _transform(text: str | None) -> np.ndarray:
             raise _SkipElement(f"transform {text!r} is not understood")
         pos = match.end()
         name = match.group(1)
-        args = [float(v) for v in _NUMBERS.findall(match.group(2))]
+        try:
+            args = [_number(v) for v in _NUMBERS.findall(match.group(2))]
+        except ValueError as why:
+            raise _SkipElement(f"transform {name}: {why}") from None
         step = np.eye(3)
         if name == "matrix" and len(args) == 6:
             step[:2] = np.array(args).reshape(3, 2).T
@@ -378,7 +407,10 @@ class _Reader:
             text = get("points") or ""
             if re.sub(rf"{_NUMBER}|[\s,]", "", text):
                 raise _SkipElement("points are not a list of numbers")
-            values = [float(v) for v in _NUMBERS.findall(text)]
+            try:
+                values = [_number(v) for v in _NUMBERS.findall(text)]
+            except ValueError as why:
+                raise _SkipElement(f"points: {why}") from None
             if len(values) % 2:
                 raise _SkipElement("points hold an odd count of numbers")
             points = np.array(values, dtype=np.float64).reshape(-1, 2)
@@ -402,7 +434,7 @@ class _Reader:
                                                                       numbers["ry"])
         if not (rx > 0 and ry > 0):
             raise _SkipElement(f"{tag} without a positive radius")
-        count = int(min(max(math.ceil(2 * math.pi * max(rx, ry) / chord), 16), 4096))
+        count = _count(2 * math.pi * max(rx, ry), chord, 16, 4096)
         t = np.linspace(0.0, 2 * math.pi, count + 1)
         return [np.column_stack([cx + rx * np.cos(t), cy + ry * np.sin(t)])]
 
@@ -416,17 +448,17 @@ def _tokens(d: str) -> list[str | float]:
         if command is not None:
             out.append(command)
         elif number is not None:
-            value = float(number)
-            if not math.isfinite(value):
-                raise _SkipElement("path data holds a number that is not finite")
-            out.append(value)
+            try:
+                out.append(_number(number))
+            except ValueError as why:
+                raise _SkipElement(f"path data: {why}") from None
     return out
 
 
 def _bezier(control: np.ndarray, chord: float) -> np.ndarray:
     """Points along a quadratic or cubic Bezier after its first control point."""
     length = float(np.linalg.norm(np.diff(control, axis=0), axis=1).sum())
-    count = int(min(max(math.ceil(length / chord), 2), 512))
+    count = _count(length, chord, 2, 512)
     t = np.linspace(0.0, 1.0, count + 1)[1:, None]
     if len(control) == 3:
         p0, p1, p2 = control
@@ -440,7 +472,7 @@ def _arc(start: np.ndarray, rx: float, ry: float, angle: float, large: bool, swe
          end: np.ndarray, chord: float) -> np.ndarray:
     """Points along an elliptical arc after its start (SVG 1.1 F.6.5 and F.6.6)."""
     rx, ry = abs(rx), abs(ry)
-    if rx == 0 or ry == 0 or np.allclose(start, end):
+    if rx < _MIN_RADIUS or ry < _MIN_RADIUS or np.allclose(start, end):
         return end[None, :]
     phi = math.radians(angle)
     c, s = math.cos(phi), math.sin(phi)
@@ -462,7 +494,7 @@ def _arc(start: np.ndarray, rx: float, ry: float, angle: float, large: bool, swe
         delta += 2 * math.pi
     elif not sweep and delta > 0:
         delta -= 2 * math.pi
-    count = int(min(max(math.ceil(abs(delta) * max(rx, ry) / chord), 2), 1024))
+    count = _count(abs(delta) * max(rx, ry), chord, 2, 1024)
     t = theta + delta * np.linspace(0.0, 1.0, count + 1)[1:]
     ex, ey = rx * np.cos(t), ry * np.sin(t)
     points = np.column_stack([c * ex - s * ey, s * ex + c * ey]) + centre

@@ -75,6 +75,17 @@ def test_malformed_position_and_broken_json(tmp_path):
     assert info.value.line == 3
 
 
+@pytest.mark.parametrize("value", ["9" * 400, "1e308", "-2e6"])
+def test_coordinates_beyond_a_million_pixels_are_refused(tmp_path, value):
+    # A 400-digit integer was a TypeError from np.isfinite; 1e308 was taken.
+    table = _front_table()
+    table["pelvis"] = ["X", 60.0]
+    path = tmp_path / "far.json"
+    path.write_text(json.dumps(table).replace('"X"', value))
+    with pytest.raises(InputError, match=r"pelvis.*within 1e\+06 px"):
+        read_joints_file(path)
+
+
 def test_swapped_left_right_warns_or_is_fixed(tmp_path):
     table = _front_table()
     for part in ("shoulder", "elbow"):

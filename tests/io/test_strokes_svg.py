@@ -164,3 +164,20 @@ def test_inkscape_namespaces_and_doctype_are_accepted():
     assert len(result.strokes) == 1 and not result.warnings
     np.testing.assert_allclose(result.strokes[0].points[-1], [20, 20])
     assert result.strokes[0].width == pytest.approx(2.5)
+
+
+@pytest.mark.parametrize("body", ['<path d="m 20 150 a 1e308 25 0 1 0 50 0"/>',
+                                  '<path d="M 1 1 C 1 1 1e308 3 4 4"/>',
+                                  '<circle cx="3" cy="5" r="1e308"/>',
+                                  '<polyline points="1,1 1e200,3"/>',
+                                  '<g transform="rotate(1e400)"><path d="M 1 1 L 5 5"/></g>'])
+def test_numbers_beyond_1e7_skip_their_element_with_a_warning(body):
+    # 1e308 in path data overflowed (OverflowError) where the curve was flattened.
+    result = parse_strokes_svg(svg(body + '<path d="M 0 0 L 9 9"/>'))
+    assert len(result.strokes) == 1 and len(result.warnings) == 1
+
+
+def test_a_subnormal_arc_radius_is_a_straight_line():
+    # 1e-320 made the arc's centre NaN (ValueError when counting its chords).
+    stroke = one('<path d="M 20 150 a 1e-320 25 0 1 0 50 0"/>')
+    assert np.allclose(stroke.points, [[20, 150], [70, 150]])
