@@ -13,11 +13,13 @@ def register(commands: argparse._SubParsersAction) -> None:
         "register", help="pose and shape the template like the drawn character",
         description="Run mesh-sketch registration on a project and store the result in it.")
     p.add_argument("project", type=Path, metavar="NAME.sheetanim")
-    p.add_argument("--json", action="store_true", help="print IoU, joint errors and time as JSON")
+    p.add_argument("--json", action="store_true",
+                   help="print IoU, joint errors, the binding check, warnings and time as JSON")
     p.add_argument("--masks", type=Path, metavar="DIR",
                    help="write front.png/side.png: the registered silhouette in each source image")
     p.add_argument("--overlay", type=Path, metavar="DIR",
-                   help="write the silhouette and skeleton drawn over each view")
+                   help="write the silhouette and skeleton drawn over each view, with the binding "
+                        "check above")
     p.add_argument("--iterations", type=int, default=3, help="shape-fitting rounds")
     p.set_defaults(run=run)
 
@@ -45,10 +47,11 @@ def run(args: argparse.Namespace) -> int:
 
         for name, pose in reg.poses.items():
             image = read_sheet_image(project.source_images[name])
-            write_png(args.overlay / f"{name}.png",
-                      registration_overlay(image, project.views[name], pose, silhouettes[name],
-                                           reg.joints[name]))
-    summary = {"iou": reg.iou, "joint_error_px": reg.joint_error_px, "seconds": reg.seconds}
+            overlay = registration_overlay(image, project.views[name], pose, silhouettes[name],
+                                           reg.joints[name])
+            write_png(args.overlay / f"{name}.png", reg.binding.banner(overlay))
+    summary = {"iou": reg.iou, "joint_error_px": reg.joint_error_px, "seconds": reg.seconds,
+               "binding": reg.binding.to_record(), "warnings": list(reg.warnings)}
     if args.json:
         print(json.dumps(summary))
         return 0

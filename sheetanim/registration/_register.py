@@ -17,6 +17,7 @@ import numpy as np
 from sheetanim._timing import timed
 from sheetanim.errors import InputError
 from sheetanim.io.camera_record import camera_from_record, camera_record
+from sheetanim.registration._binding import BindingCheck, check_binding
 from sheetanim.registration._pose_matching import match_pose
 from sheetanim.registration._shape_fitting import fit_shape
 from sheetanim.registration._view_pose import ViewPose
@@ -47,6 +48,9 @@ class Registration:
     separate_poses : bool
         The side view was drawn in another pose than the front and was fitted on its own.
     warnings : tuple of str
+        Pose matching's notes and one line per body part that does not follow its bone.
+    binding : BindingCheck
+        How well each body part of ``mesh`` lies along its bone (:func:`check_binding`).
     seconds : float
         Wall time of the registration.
     stages : dict of str to float
@@ -61,6 +65,7 @@ class Registration:
     joint_error_px: dict[str, float]
     separate_poses: bool
     warnings: tuple[str, ...]
+    binding: BindingCheck
     seconds: float
     stages: dict[str, float]
 
@@ -73,6 +78,7 @@ class Registration:
             "seconds": round(self.seconds, 3),
             "stages": {k: round(v, 3) for k, v in self.stages.items()},
             "warnings": list(self.warnings),
+            "binding": self.binding.to_record(),
             "body_shape": [float(v) for v in self.body_shape.parameters],
             "poses": {name: _pose_record(p) for name, p in self.poses.items()},
         }
@@ -164,7 +170,9 @@ def register_sheet(
             renderer.close()
     errors = {name: joint_reprojection_error(match.views[name], complete[name])
               for name in views}
+    binding = check_binding(fit.mesh, fit.body_shape)
     return Registration(
         mesh=fit.mesh, body_shape=fit.body_shape, poses=dict(match.views), joints=complete,
         iou=dict(fit.iou), joint_error_px=errors, separate_poses=match.separate_poses,
-        warnings=tuple(match.warnings), seconds=time.perf_counter() - start, stages=stages)
+        warnings=tuple(match.warnings) + binding.warnings, binding=binding,
+        seconds=time.perf_counter() - start, stages=stages)

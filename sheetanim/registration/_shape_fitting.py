@@ -10,6 +10,10 @@
    on the
    outline behind their partner limb (the far leg in a side view) share its targets.
 4. Steps 2-3 repeat a few times, since silhouettes slide over the surface as it deforms.
+5. Before the last round, where a vertex ended up off the bone whose weights it carries, its
+   skin weights are rebuilt for the fitted shape
+   (:func:`sheetanim.registration._binding.rebind`); the last round fits with them, and
+   what it carries off is rebound once more.
 
 The result stays in the rest pose (T-pose) of the drawing's skeleton, so any motion drives it.
 """
@@ -25,6 +29,7 @@ import numpy as np
 
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
+from sheetanim.registration._binding import rebind
 from sheetanim.registration._body_shape_fitting import fit_body_shape
 from sheetanim.registration._mesh_deformation import (
     LaplacianDeformer,
@@ -44,6 +49,10 @@ from sheetanim.render import FrameRenderer, bone_transforms
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import VIEW_NAMES, SheetView
 from sheetanim.template import BodyShape
+
+#: Contour samples farther than this beyond their vertex's bone's capsule than beyond the
+#: nearest bone's (after the slack), as a share of the figure height, belong to another part.
+_PART_EXCESS = 0.03
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,17 +186,41 @@ def fit_shape(template: RiggedMesh, views: Mapping[str, tuple[SheetView, ViewPos
         edges = MeshEdges(start.faces)
         transforms = {name: blended_transforms(start, pose) for name, (_, pose) in views.items()}
         mesh = start
-        for _ in range(int(iterations)):
-            parts = [_view_constraints(mesh, sheet, pose, transforms[name], edges, renderer)
+        radii = _bone_radii(shape)
+        for round_ in range(int(iterations)):
+            if round_ == max(int(iterations) - 1, 1):
+                mesh, transforms = _rebound(mesh, shape, start, views)
+            parts = [_view_constraints(mesh, sheet, pose, transforms[name], edges, renderer,
+                                       radii)
                      for name, (sheet, pose) in views.items()]
             # Each round builds on the last: a limb pulled in stays in when the round after
             # matches the one that now shows behind it.
             mesh = mesh.with_vertices(deformer.solve(LinearConstraints.concatenate(parts),
                                                      base=mesh.vertices))
+        if int(iterations) >= 1:
+            # The last round may carry a few vertices off again (to a cape's outline).
+            mesh, _ = _rebound(mesh, shape, start, views)
         iou = {name: silhouette_iou(mesh, sheet, pose, renderer)
                for name, (sheet, pose) in views.items()}
     flipped = flipped_faces(start.vertices, mesh.vertices, mesh.faces)
     return ShapeFit(mesh, shape, iou, flipped, time.perf_counter() - began)
+
+
+def _rebound(mesh: RiggedMesh, shape: BodyShape, start: RiggedMesh, views
+             ) -> tuple[RiggedMesh, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """``mesh`` rebound (:func:`rebind`) and each view's skinning transforms with its weights.
+
+    Vertices carried off their bone follow the bone they now lie on. Done before the last
+    round, which then fits the drawing with those weights (so the mesh still poses onto it
+    in the sheet's pose), and after it for what that round carried off.
+    """
+    mesh = rebind(mesh, shape, reference=start)
+    return mesh, {name: blended_transforms(mesh, pose) for name, (_, pose) in views.items()}
+
+
+def _bone_radii(shape: BodyShape) -> np.ndarray:
+    """(J,) float64: each bone's larger mean girth radius, metres (seen from any side)."""
+    return np.maximum(shape.front_radii.mean(axis=1), shape.side_radii.mean(axis=1))
 
 
 def _mirror_bones(skeleton) -> np.ndarray:
@@ -203,8 +236,12 @@ def _mirror_bones(skeleton) -> np.ndarray:
 
 def _view_constraints(mesh: RiggedMesh, sheet: SheetView, pose: ViewPose,
                       transform: tuple[np.ndarray, np.ndarray], edges: MeshEdges,
-                      renderer: FrameRenderer) -> LinearConstraints:
-    """Image-plane constraints of one view from its contour matched to the mesh silhouette."""
+                      renderer: FrameRenderer, bone_radii: np.ndarray) -> LinearConstraints:
+    """Image-plane constraints of one view from its contour matched to the mesh silhouette.
+
+    ``bone_radii`` (J,) metres: each bone's girth; contour samples match vertices of a bone
+    whose capsule is near them, never a thin limb's to another part's far outline.
+    """
     camera = pose.camera
     linear, translation = transform
     posed = np.einsum("vab,vb->va", linear, mesh.vertices) + translation
@@ -229,7 +266,8 @@ def _view_constraints(mesh: RiggedMesh, sheet: SheetView, pose: ViewPose,
     segments = np.stack([joints, joints[child]], axis=1)
     match = match_contour(samples, silhouette, scaled, max_distance=0.1 * sheet.height_px,
                           vertex_bones=mesh.vertex_bones, bone_segments=segments,
-                          bone_slack=0.03 * sheet.height_px)
+                          bone_slack=0.03 * sheet.height_px, bone_radii=bone_radii * ppm,
+                          max_part_excess=_PART_EXCESS * sheet.height_px)
     vertices, targets = match.targets()
     partners, partner_targets = hidden_partner_targets(
         silhouette, match, scaled[:, :2], mesh.vertex_bones, _mirror_bones(skeleton),

@@ -282,7 +282,8 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
                   posed_pixels_3d: np.ndarray, *, candidates: int = 8,
                   max_distance: float = np.inf, smoothness: float = 1.0,
                   continuity: float = 1.0, vertex_bones: np.ndarray | None = None,
-                  bone_segments: np.ndarray | None = None, bone_slack: float = 0.0
+                  bone_segments: np.ndarray | None = None, bone_slack: float = 0.0,
+                  bone_radii: np.ndarray | None = None, max_part_excess: float = np.inf
                   ) -> ContourMatch:
     """Match ordered contour samples to silhouette vertices by dynamic programming.
 
@@ -296,8 +297,9 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
     * continuity: squared backward step along the rendered outline, so the vertex sequence
       runs around the outline the same way as the contour;
     * (optional) part consistency: a sample should take a vertex of a bone whose projected
-      segment is about as near to it as the nearest bone's, so a drawn limb whose mesh limb is
-      misplaced does not drag the torso's silhouette out into a web.
+      capsule (segment grown by the bone's radius) is about as near to it as the nearest
+      bone's, so a drawn limb whose mesh limb is misplaced does not drag the torso's
+      silhouette out into a web, and a thin arm is not pulled up onto a big head's outline.
 
     Parameters
     ----------
@@ -321,6 +323,11 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
     bone_slack : float
         Pixels by which a sample's distance to its vertex's bone may exceed its distance to
         the nearest bone before the part term costs anything.
+    bone_radii : (J,) float64, optional
+        Each bone's projected radius, pixels: distances are to its capsule, not its segment.
+    max_part_excess : float
+        Samples whose vertex's bone is farther than this, pixels, beyond the nearest bone
+        (after the slack) are dropped: they belong to another part.
 
     Returns
     -------
@@ -335,8 +342,11 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
     dist, cand = cKDTree(silhouette.pixels).query(samples, k=k)
     dist, cand = dist.reshape(len(samples), k), cand.reshape(len(samples), k)
     unary = (dist / spacing) ** 2
+    excess = np.zeros_like(dist)
     if vertex_bones is not None and bone_segments is not None:
         to_bone = _segment_distances(samples, bone_segments)  # (n, J)
+        if bone_radii is not None:
+            to_bone = np.maximum(to_bone - np.asarray(bone_radii, dtype=np.float64), 0.0)
         own = np.take_along_axis(to_bone, vertex_bones[silhouette.indices[cand]], axis=1)
         excess = np.maximum(own - to_bone.min(axis=1, keepdims=True) - bone_slack, 0.0)
         unary = unary + (excess / spacing) ** 2
@@ -362,7 +372,7 @@ def match_contour(samples: np.ndarray, silhouette: SilhouetteVertices,
         state[i] = back[i, state[i + 1]]
     rows = np.arange(n)
     chosen_dist = dist[rows, state]
-    keep = chosen_dist <= max_distance
+    keep = (chosen_dist <= max_distance) & (excess[rows, state] <= max_part_excess)
     return ContourMatch(samples[keep], silhouette.indices[cand[rows, state]][keep],
                         chosen_dist[keep])
 

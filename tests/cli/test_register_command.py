@@ -26,7 +26,9 @@ def test_register_json_masks_and_overlays(registered, capsys):
     assert main(["register", str(project), "--json", "--masks", str(tmp / "masks"),
                  "--overlay", str(tmp / "overlay")]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert set(out) == {"iou", "joint_error_px", "seconds"}
+    assert set(out) == {"iou", "joint_error_px", "seconds", "binding", "warnings"}
+    assert out["binding"]["passed"] and not out["binding"]["bad"]
+    assert out["binding"]["parts"]["right_elbow"]["span"] >= 0.8
     assert out["iou"]["front"] >= 0.95 and out["iou"]["side"] >= 0.9
     assert set(out["joint_error_px"]) == {"front", "side"}
     sheet = iio.imread(EXAMPLES / "hero_sheet.png")
@@ -43,6 +45,9 @@ def test_register_json_masks_and_overlays(registered, capsys):
         assert overlay.ndim == 3 and overlay.shape[0] > 200
         magenta = (overlay[..., 0] > 200) & (overlay[..., 1] < 80) & (overlay[..., 2] > 150)
         assert magenta.sum() > 500  # the registered outline is drawn
+        # The binding check's banner above it, in green when the binding passed.
+        green = (overlay[:40, :, 1] > 100) & (overlay[:40, :, 0] < 90) & (overlay[:40, :, 2] < 90)
+        assert green.sum() > 50
     stored = load_project(project)
     assert stored.registration["iou"]["front"] == pytest.approx(out["iou"]["front"], abs=1e-4)
     assert stored.registered_mesh is not None
