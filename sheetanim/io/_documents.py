@@ -22,6 +22,7 @@ from sheetanim.errors import InputError
 MAX_NESTING = 64
 #: Largest document read, in bytes (a project's contours are the biggest: a few MB).
 MAX_BYTES = 256 * 1024 * 1024
+_NESTING_CHUNK = 1 << 22
 
 
 def read_text(path: str | os.PathLike, what: str) -> str:
@@ -91,8 +92,18 @@ def _check_nesting(text: str, path: str | os.PathLike | None, what: str) -> None
 
     Brackets inside strings count too: a real file never has 64 open ones in a row.
     """
-    codes = np.frombuffer(text.encode("utf-32-le"), dtype=np.uint32)
-    step = np.isin(codes, (ord("["), ord("{"))).astype(np.int64)
-    step -= np.isin(codes, (ord("]"), ord("}")))
-    if len(step) and np.cumsum(step).max() > MAX_NESTING:
-        raise InputError(f"the {what} nests brackets more than {MAX_NESTING} deep", path=path)
+    # UTF-8 bytes (brackets are ASCII, and no other character's bytes are), in chunks: a
+    # 100 MB document took 10 s and 2 GB as one UTF-32 array.
+    data = text.encode("utf-8")
+    depth = 0
+    for start in range(0, len(data), _NESTING_CHUNK):
+        codes = np.frombuffer(data, np.uint8, min(_NESTING_CHUNK, len(data) - start), start)
+        step = (codes == ord("[")).astype(np.int32)
+        step += codes == ord("{")
+        step -= codes == ord("]")
+        step -= codes == ord("}")
+        running = np.cumsum(step, dtype=np.int64)
+        if depth + running.max() > MAX_NESTING:
+            raise InputError(f"the {what} nests brackets more than {MAX_NESTING} deep",
+                             path=path)
+        depth += int(running[-1])

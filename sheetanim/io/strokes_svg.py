@@ -68,6 +68,9 @@ _UNITS = {"": 1.0, "px": 1.0, "pt": 96 / 72, "pc": 16.0, "mm": 96 / 25.4, "cm": 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _PATH_TOKEN = re.compile(rf"\s*,?\s*(?:([MmLlHhVvCcSsQqTtAaZz])|({_NUMBER})|(\S))")
 _NUMBERS = re.compile(_NUMBER)
+# Encodings whose name a UTF-8 file may declare (ASCII is a subset).
+_UTF8_NAMES = (b"utf-8", b"utf8", b"us-ascii", b"ascii")
+_ENCODING = re.compile(rb"(?:\xef\xbb\xbf)?\s*<\?xml[^>]*?\bencoding\s*=\s*[\"']([^\"']*)[\"']")
 _TRANSFORM = re.compile(r"\s*,?\s*(matrix|translate|scale|rotate|skewX|skewY)\s*\(([^)]*)\)")
 _ARGS = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
 
@@ -132,11 +135,14 @@ def parse_strokes_svg(data: bytes, *, source: str | None = None,
                          argument="chord_px")
     if not data.strip():
         raise InputError("the SVG is empty", path=source)
+    _check_utf8(data, source)
     try:
         root = SafeElementTree.fromstring(data, forbid_dtd=False, forbid_entities=True,
                                           forbid_external=True)
     except defusedxml.DefusedXmlException as error:
         raise InputError(f"refused unsafe XML ({error})", path=source) from error
+    except (LookupError, ValueError) as error:  # an encoding expat cannot use
+        raise InputError(f"expected UTF-8 XML: {error}", path=source) from None
     except ElementTree.ParseError as error:
         line = error.position[0] if getattr(error, "position", None) else None
         raise InputError(f"expected well-formed XML: {error}", path=source,
@@ -153,6 +159,24 @@ def parse_strokes_svg(data: bytes, *, source: str | None = None,
     width, height = (_length(root.get(k), None) for k in ("width", "height"))
     size = None if width is None or height is None else np.array([width, height])
     return SvgStrokes(tuple(reader.strokes), tuple(reader.warnings), view_box, size)
+
+
+def _check_utf8(data: bytes, source: str | None) -> None:
+    """Refuse SVG that is not UTF-8 (a byte-order mark allowed) or declares another encoding.
+
+    Python's XML parser would try any codec the declaration names (rot13, zlib...).
+    """
+    try:
+        data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        line = data[:error.start].count(b"\n") + 1
+        raise InputError(f"expected UTF-8 text (byte {error.start} is not)", path=source,
+                         line=line) from None
+    declared = _ENCODING.match(data)
+    if declared and declared.group(1).lower().replace(b"_", b"-") not in _UTF8_NAMES:
+        name = declared.group(1)[:20].decode("ascii", "replace")
+        raise InputError(f"the XML declaration names the encoding {name!r}; expected UTF-8",
+                         path=source, line=1)
 
 
 @dataclass(frozen=True)

@@ -34,3 +34,13 @@ def test_text_must_be_utf8_and_a_bom_is_dropped(tmp_path):
     assert caught.value.line == 2
     with pytest.raises(InputError, match="cannot read"):
         read_text(tmp_path / "missing.json", "test file")
+
+
+def test_nesting_is_counted_across_the_whole_document():
+    # Counted in chunks of 4 MB: the depth reached in one carries into the next.
+    filler = '"' + "x" * (5 << 20) + '"'
+    deep = "[" * 40 + filler + "," + "[" * (MAX_NESTING - 39)
+    with pytest.raises(InputError, match="nests brackets"):
+        parse_json(deep, "deep.json", "file")
+    shallow = "[" * 40 + filler + "," + "[" * 20 + "]" * 60
+    assert isinstance(parse_json(shallow, "ok.json", "file"), list)

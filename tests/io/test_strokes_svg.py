@@ -181,3 +181,20 @@ def test_a_subnormal_arc_radius_is_a_straight_line():
     # 1e-320 made the arc's centre NaN (ValueError when counting its chords).
     stroke = one('<path d="M 20 150 a 1e-320 25 0 1 0 50 0"/>')
     assert np.allclose(stroke.points, [[20, 150], [70, 150]])
+
+
+@pytest.mark.parametrize("encoding", ["UTF0x10", "rot13", "utf-16", "latin-1", "punycode"])
+def test_an_encoding_other_than_utf8_is_refused_in_one_line(encoding):
+    # Python's XML parser looked the name up as a codec: LookupError, ValueError, UnicodeError.
+    doc = svg('<path d="M 0 0 L 9 9"/>').replace(b'version="1.0"',
+                                                 f'version="1.0" encoding="{encoding}"'.encode())
+    with pytest.raises(InputError, match=f"encoding '{encoding}'; expected UTF-8"):
+        parse_strokes_svg(doc)
+
+
+def test_bytes_that_are_not_utf8_are_refused_with_their_line_and_a_bom_is_read():
+    doc = svg('\n<path d="M 0 0 L 9 9" stroke="#000"/><desc>caf\xe9</desc>')
+    with pytest.raises(InputError, match="expected UTF-8") as info:
+        parse_strokes_svg(doc.replace("é".encode(), b"\xe9"))
+    assert info.value.line == 3
+    assert len(parse_strokes_svg(b"\xef\xbb\xbf" + doc).strokes) == 1
