@@ -11,6 +11,7 @@ from sheetanim.sheet._joint_placement import (
     left_right_swaps,
     place_joints,
     swap_left_right,
+    unsure_joints,
     validate_joints,
 )
 from sheetanim.sheet._tracing import trace_views
@@ -19,5 +20,5 @@ from sheetanim.sheet._views import VIEW_NAMES, SheetView, ViewJoints
 __all__ = [
     "left_right_swaps", "place_joints", "read_source_images", "REQUIRED_SHEET_JOINTS",
     "SheetView", "SourceImage", "swap_left_right", "trace_sheet_images", "trace_views",
-    "TracedSheet", "validate_joints", "VIEW_NAMES", "ViewJoints",
+    "TracedSheet", "unsure_joints", "validate_joints", "VIEW_NAMES", "ViewJoints",
 ]

@@ -136,8 +136,10 @@ def _placed_joints(views: Mapping[str, SheetView], path: str | os.PathLike | Non
             raise InputError(f"has joints for the {', '.join(extra)} view, which the sheet does "
                              f"not have (views: {', '.join(views)})", path=path)
     placed, warnings = {}, []
-    for name, view in views.items():
-        placed[name] = place_joints(view, known=given.get(name))
+    # The front first: a side view takes the heights of joints it is unsure of from it.
+    for name in sorted(views, key=lambda n: n != "front"):
+        view = views[name]
+        placed[name] = place_joints(view, known=given.get(name), front=placed.get("front"))
         warnings += [f"{name} view: {w}" for w in validate_joints(placed[name], view)]
     return placed, warnings
 

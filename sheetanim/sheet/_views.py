@@ -96,11 +96,15 @@ class ViewJoints:
         Joint names (canonical), ``J`` of them.
     positions : (J, 2) float64
         Pixel positions in the source image; NaN rows for joints not placed.
+    confidence : (J,) float64, optional
+        How sure automatic placement is of each joint, 0 to 1 (1 for joints given by a user or
+        a file); None when not known.
     """
 
     view: str
     names: tuple[str, ...]
     positions: np.ndarray
+    confidence: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         names = tuple(self.names)
@@ -108,6 +112,12 @@ class ViewJoints:
                              what="positions")
         object.__setattr__(self, "positions", pos)
         object.__setattr__(self, "names", names)
+        if self.confidence is not None:
+            conf = frozen_array(self.confidence)
+            if conf.shape != (len(names),) or not np.all((conf >= 0) & (conf <= 1)):
+                raise InputError(f"expected {len(names)} confidences in [0, 1], got shape "
+                                 f"{conf.shape}", argument="confidence")
+            object.__setattr__(self, "confidence", conf)
 
     def get(self, name: str) -> np.ndarray | None:
         """(2,) position of joint ``name``, or None when it is not placed."""

@@ -55,9 +55,9 @@ def test_one_image_traces_both_views_and_places_every_joint(tmp_path):
         assert np.isfinite(sheet.joints[name].positions).all()
     assert sheet.source_images == {"front": str(path), "side": str(path)}
     assert sheet.joints["front"].get("left_wrist").tolist() == [380.0, 150.0]  # the file's
-    # The side view, absent from the file, is placed from its mask alone.
+    # The side view, absent from the file, is placed from its mask and the front's joints.
     assert np.array_equal(sheet.joints["side"].positions,
-                          place_joints(sheet.views["side"]).positions)
+                          place_joints(sheet.views["side"], front=sheet.joints["front"]).positions)
     assert all(w.startswith(("front view: ", "side view: ")) for w in sheet.warnings)
 
 

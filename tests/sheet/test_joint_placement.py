@@ -12,6 +12,7 @@ from sheetanim.sheet._joint_placement import (
     left_right_swaps,
     place_joints,
     swap_left_right,
+    unsure_joints,
     validate_joints,
 )
 from sheetanim.sheet._views import SheetView, ViewJoints
@@ -128,6 +129,93 @@ def test_validate_joints_outside_image_and_swaps():
     with pytest.raises(InputError, match="empty mask"):
         place_joints(SheetView("front", (10, 10), (0, 0, 5, 5), np.zeros((5, 5), bool),
                                np.array([[0.0, 0], [1, 0], [1, 1]])))
+
+
+def test_confidence_known_joints_and_arms_against_the_body():
+    mask, truth = _stick_figure()
+    view = _view(mask)
+    placed = place_joints(view)
+    assert placed.confidence.shape == (len(CANONICAL_JOINTS),)
+    # Limbs and crotch are clear (its head floats free of the body: no neck to find).
+    limbs = [n for n in REQUIRED_SHEET_JOINTS if n.startswith(("left_", "right_"))]
+    assert not set(unsure_joints(placed)) & {*limbs, "pelvis"}
+    pos = np.full((len(CANONICAL_JOINTS), 2), np.nan)
+    pos[CANONICAL_JOINTS.index("left_wrist")] = truth["left_wrist"]
+    known = place_joints(view, known=ViewJoints("front", CANONICAL_JOINTS, pos))
+    assert known.confidence[CANONICAL_JOINTS.index("left_wrist")] == 1.0
+    np.testing.assert_array_equal(known.get("left_wrist"), truth["left_wrist"])
+    # A figure with its arms drawn against the body: the arms are a guess, and say so.
+    img = np.zeros((500, 300), np.uint8)
+    cv2.circle(img, (150, 60), 40, 255, -1)
+    cv2.ellipse(img, (150, 210), (60, 110), 0, 0, 360, 255, -1)
+    cv2.rectangle(img, (105, 300), (140, 480), 255, -1)
+    cv2.rectangle(img, (160, 300), (195, 480), 255, -1)
+    unsure = unsure_joints(place_joints(_view(img > 0)))
+    assert {"left_elbow", "right_elbow", "left_wrist", "right_wrist"} <= set(unsure)
+    assert not {"left_knee", "right_knee", "left_ankle", "right_ankle"} & set(unsure)
+
+
+# Generated figures of other builds (400 px figure): (preset, mean, worst) reached on the front
+# view and on the side view placed with the front's joints. The pelvis and shoulders of the
+# heavy build are the weakest (thick thighs and arms).
+GENERATED = (("chibi", 0.04, 0.06), ("lanky", 0.025, 0.05), ("heavy", 0.055, 0.11),
+             ("hero", 0.03, 0.075))
+
+
+@pytest.mark.parametrize(("preset", "mean", "worst"), GENERATED)
+def test_generated_builds(renderer, preset, mean, worst):
+    from sheetanim.examples import generate_model_sheet
+    from sheetanim.examples.character_design import CharacterDesign
+    from tests.joint_truth import generated_cases
+
+    sheet = generate_model_sheet(CharacterDesign.preset(preset), height_px=400,
+                                 side_pose="front", renderer=renderer)
+    front = None
+    for case in generated_cases(preset, sheet.image, sheet.joints):
+        placed = place_joints(case.view, front=front)
+        front = placed if case.view.name == "front" else front
+        errors = case.errors(placed)
+        assert np.mean(list(errors.values())) <= mean, (case.view.name, errors)
+        assert max(errors.values()) <= worst, (case.view.name, errors)
+        assert left_right_swaps(placed) == []
+
+
+# The shared data's humanoid sheets: (mean, worst) reached per (sheet, view). Front views meet
+# the goal (mean <= 3%, worst <= 8%) where listed at or under it; side views are placed
+# with their front view's joints, as sheetanim init does. The robot is not a human build.
+SHARED = {("kaykit_knight", "front"): (0.045, 0.085), ("kaykit_knight", "side"): (0.025, 0.055),
+          ("kaykit_mage", "front"): (0.025, 0.075), ("kaykit_mage", "side"): (0.055, 0.14),
+          ("kaykit_barbarian", "front"): (0.035, 0.085),
+          ("kaykit_barbarian", "side"): (0.03, 0.155),
+          ("quaternius_robot", "front"): (0.065, 0.14), ("quaternius_robot", "side"): (0.04, 0.06),
+          ("char1", "front"): (0.045, 0.08), ("char2", "front"): (0.045, 0.12),
+          ("char3", "front"): (0.025, 0.055), ("char4", "front"): (0.03, 0.045)}
+
+
+@pytest.mark.parametrize(("sheet", "view"), list(SHARED), ids="-".join)
+def test_shared_sheets_auto_vs_truth(shared_data, sheet, view):
+    from tests.joint_truth import shared_cases
+
+    cases = {(c.sheet, c.view.name): c for c in shared_cases(shared_data) if c.sheet == sheet}
+    front = place_joints(cases[(sheet, "front")].view)
+    case = cases[(sheet, view)]
+    placed = front if view == "front" else place_joints(case.view, front=front)
+    errors = case.errors(placed)
+    mean, worst = SHARED[(sheet, view)]
+    assert np.mean(list(errors.values())) <= mean, errors
+    assert max(errors.values()) <= worst, errors
+    assert left_right_swaps(placed) == []
+
+
+def test_the_bundled_example_meets_the_goal():
+    from pathlib import Path
+
+    from tests.joint_truth import example_cases
+
+    front = example_cases(Path(__file__).resolve().parents[2])[0]
+    errors = front.errors(place_joints(front.view))
+    assert np.mean(list(errors.values())) <= 0.03, errors
+    assert max(errors.values()) <= 0.08, errors
 
 
 @pytest.mark.parametrize("char", ["char1", "char2", "char3", "char4"])
