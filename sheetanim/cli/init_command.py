@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``sheetanim init`` with the parsed ``args``; the exit status."""
     from sheetanim.io.project_file import PROJECT_SUFFIX, save_project
     from sheetanim.project import Project
-    from sheetanim.sheet import trace_sheet_images
+    from sheetanim.sheet import trace_sheet_images, unsure_joints
 
     out: Path = args.output
     if out.suffix != PROJECT_SUFFIX or not out.stem:
@@ -76,4 +76,8 @@ def run(args: argparse.Namespace) -> int:
         x0, y0, x1, y1 = (int(v) for v in view.box)
         print(f"  {name:<5}  box {x0},{y0},{x1},{y1}  contour {len(view.contour)} points  "
               f"height {view.height_px:.0f} px  joints {placed}/{len(joints[name].names)}")
+        unsure = unsure_joints(joints[name])
+        if unsure:
+            # Placed automatically from unclear cues: the ones to check and move first.
+            print(f"         unsure, check first: {', '.join(unsure)}")
     return 0

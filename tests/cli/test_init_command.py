@@ -125,3 +125,23 @@ def test_swapped_joints_are_one_warning_line(tmp_path, capsys):
     warned = [line for line in err if "left and right look swapped" in line]
     assert warned and all(line.startswith("sheetanim: warning: ") for line in warned)
     assert not [line for line in err if "Warning:" in line or "read_joints_file(" in line]
+
+
+def test_init_names_the_joints_it_placed_unsure_of(tmp_path, capsys):
+    import cv2
+
+    from sheetanim.sheet import trace_sheet_images, unsure_joints
+
+    # A figure with its arms drawn against the body: the arms' joints are a guess.
+    image = np.full((500, 300, 3), 255, np.uint8)
+    cv2.circle(image, (150, 60), 40, (0, 0, 0), -1)
+    cv2.ellipse(image, (150, 210), (60, 110), 0, 0, 360, (0, 0, 0), -1)
+    cv2.rectangle(image, (105, 300), (140, 480), (0, 0, 0), -1)
+    cv2.rectangle(image, (160, 300), (195, 480), (0, 0, 0), -1)
+    path = _save(tmp_path / "armless.png", image)
+    assert main(["init", path, "-o", str(tmp_path / "u.sheetanim")]) == 0
+    lines = [line.strip() for line in capsys.readouterr().out.splitlines()
+             if "unsure, check first:" in line]
+    unsure = unsure_joints(trace_sheet_images(path).joints["front"])
+    assert {"left_wrist", "right_wrist"} <= set(unsure)
+    assert lines == [f"unsure, check first: {', '.join(unsure)}"]
