@@ -151,6 +151,8 @@ def job_fingerprint(job: AnimationJob, options: ExportOptions) -> str:
                 s.segment_start, s.segment_length, s.sample_indices, s.sample_positions)
     if job.colours is not None:
         add(job.colours.colours)
+    if job.texture is not None:
+        add(job.texture.coordinates, job.texture.weights, *job.texture.images)
     if job.details is not None:
         add(job.details.faces, job.details.barycentric, job.details.offsets,
             job.details.widths, job.details.colours)

@@ -14,8 +14,9 @@ Stages are plain functions of the frame's geometry, each optional:
   temporal smoothing (:mod:`sheetanim.strokes._temporal_smoothing`), or without a style the bone
   curves
   themselves as plain strokes;
-* colour: the posed figure filled from the vertex colours (smoothed on the mesh at set-up,
-  :func:`sheetanim.appearance.smooth_vertex_colours`), the render pass's colour buffer;
+* colour: the posed figure filled from the drawing itself, projected onto the mesh as its
+  texture at set-up (:func:`sheetanim.appearance.project_texture`) and sampled per pixel in
+  the render pass (or from per-vertex colours), the pass's colour buffer;
 * details: bound detail strokes placed and depth-tested
   (:func:`sheetanim.appearance.place_details`).
 
@@ -44,6 +45,7 @@ from sheetanim.render import (  # noqa: F401  (FrameCancelled re-exported)
     FrameCancelled,
     FrameGeometry,
     FrameRenderer,
+    SurfaceTexture,
     camera_for_frame,
     composite_layers,
     iter_frame_geometry,
@@ -114,7 +116,10 @@ class AnimationJob:
     smoothing : SmoothingOptions, optional
         None turns temporal smoothing off.
     colours : VertexColours, optional
-        None: no colour layer.
+        Per-vertex colours for the colour layer.
+    texture : SurfaceTexture, optional
+        The colour layer sampled per pixel from the sheet's views instead (no colours
+        beside it). Neither: no colour layer.
     details : BoundDetails, optional
         None: no details layer.
     redraws : FrameDrawings, optional
@@ -137,6 +142,7 @@ class AnimationJob:
     style: StrokeStyle | None = None
     smoothing: SmoothingOptions | None = field(default_factory=SmoothingOptions)
     colours: VertexColours | None = None
+    texture: SurfaceTexture | None = None
     details: BoundDetails | None = None
     redraws: FrameDrawings | None = None
     line_width: float = 2.0
@@ -169,8 +175,17 @@ class AnimationJob:
                              argument="chunk_frames")
         if self.colours is not None and len(self.colours.colours) != len(self.mesh.vertices):
             raise InputError("expected one colour per mesh vertex", argument="colours")
+        if self.texture is not None and (self.colours is not None
+                                         or self.texture.vertex_count != len(self.mesh.vertices)):
+            raise InputError("expected texture coordinates for every mesh vertex and no vertex "
+                             "colours beside them", argument="texture")
         object.__setattr__(self, "size", (width, height))
         object.__setattr__(self, "frame_range", (start, stop))
+
+    @property
+    def has_colour(self) -> bool:
+        """The job makes a colour layer (from vertex colours or the texture)."""
+        return self.colours is not None or self.texture is not None
 
     @property
     def frame_count(self) -> int:
@@ -299,6 +314,7 @@ def iter_animation_frames(job: AnimationJob, frames: range, *,
         fill = None if job.colours is None else job.colours.colours.astype(np.float32)
         stream = iter_frame_geometry(job.mesh, job.motion, job.camera_at, frames=frames,
                                      renderer=renderer, vertex_colours=fill,
+                                     texture=job.texture,
                                      pipelined=len(frames) > 1 if pipelined is None
                                      else bool(pipelined), cancelled=cancelled)
         while True:
@@ -366,7 +382,7 @@ def _frame_layers(job: AnimationJob, geometry: FrameGeometry, state, synthesize,
     with timed(timings, "colour"):
         stop_if_cancelled(cancelled)
         # The fill is the bone pass's colour buffer: smoothed on the mesh at set-up.
-        colour = geometry.buffers.colour if job.colours is not None else None
+        colour = geometry.buffers.colour if job.has_colour else None
     with timed(timings, "details"):
         detail_strokes: tuple[Stroke, ...] = ()
         if job.details is not None:

@@ -5,8 +5,9 @@ in the sheet's pixels) when there are any, else a bundled style
 (:mod:`sheetanim.strokes._styles`) laid on the front view's contour. Either is captured at the
 sheet's scale and then moved to the frames' pixel scale (:func:`~sheetanim.animation._frames.
 scaled_style`): the camera path fixes metres per pixel, so a stroke keeps its size relative to
-the body. Colours come from the sheet's own fills; details from ``project.layers.details``
-(strokes per view), the style's detail strokes and any given here, plus the details drawn
+the body. Colours come from the sheet's own fills, projected onto the mesh as its texture;
+details from ``project.layers.details`` (strokes per view), the style's detail strokes and
+any given here, plus the details drawn
 over generated frames (``project.layers.frame_drawings``, already bound to the mesh);
 the strokes redrawn over generated frames go to the job as its ``redraws``
 (:mod:`sheetanim.animation._redraws`).
@@ -24,9 +25,8 @@ from sheetanim.appearance import (
     BoundDetails,
     FrameDrawings,
     bind_details,
-    colour_from_sheet,
-    project_vertex_colours,
-    smooth_vertex_colours,
+    fill_image,
+    project_texture,
 )
 from sheetanim.errors import InputError
 from sheetanim.motion import Motion
@@ -161,11 +161,12 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
     factor = sheet_metres_per_px / path.metres_per_pixel
     style_at_sheet = sheet_style(project, style, sheet_image) if lines else None
     job_style = scaled_style(style_at_sheet, factor) if style_at_sheet is not None else None
-    colours = None
+    texture = None
     if colour and sheet_image is not None:
-        layers = colour_from_sheet(sheet_image, project.views)
-        colours = smooth_vertex_colours(project_vertex_colours(mesh, poses, layers, renderer),
-                                        mesh)
+        # The drawing itself on the surface, sampled per pixel (no per-vertex blur).
+        fills = {name: fill_image(sheet_image, view) for name, view in project.views.items()
+                 if name in poses}
+        texture = project_texture(mesh, poses, fills, project.views, renderer)
     detail_sets = list(project.layers.details.items()) + list(details)
     if style_at_sheet is not None and style_at_sheet.details:
         detail_sets.append(("front", list(style_at_sheet.details)))
@@ -177,7 +178,7 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
     bound = _bind_all(detail_sets, poses, mesh, renderer,
                       [d.bound for d in drawings.details])
     return AnimationJob(mesh, motion, path, (int(width), int(height)), (int(start), int(stop)),
-                        style=job_style, smoothing=smoothing, colours=colours, details=bound,
+                        style=job_style, smoothing=smoothing, texture=texture, details=bound,
                         redraws=FrameDrawings(drawings.redraws) if drawings.redraws else None,
                         chunk_frames=chunk_frames)
 

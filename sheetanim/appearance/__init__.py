@@ -26,11 +26,12 @@ from sheetanim.appearance._frame_drawings import (
     FrameRedraw,
     frame_number,
 )
+from sheetanim.appearance._texture import fill_image, project_texture
 
 __all__ = [
     "bind_details", "bind_details_to_surface", "BoundDetails", "colour_from_sheet",
     "FrameDetail", "FrameDrawings", "frame_number", "FrameRedraw", "place_details",
     "project_vertex_colours", "smooth_vertex_colours", "unproject", "VertexColours",
     "COLOUR_DELTA_E", "fidelity_picture", "palette_share", "round_trip_fidelity",
-    "RoundTripFidelity",
+    "RoundTripFidelity", "fill_image", "project_texture",
 ]

@@ -203,6 +203,17 @@ def _paper_fringe(rgb: np.ndarray, inside: np.ndarray, figure_height_px: float) 
     return near_paper & (band | small[labels])
 
 
+def view_fill(crop: np.ndarray, view: SheetView) -> np.ndarray:
+    """(h, w) bool: the view's fill pixels, inside its mask off the ink lines and paper.
+
+    ``crop`` is the view's box of the sheet, RGB over white.
+    """
+    inside = view.mask
+    line_width = line_width_px(crop, view.height_px, inside)
+    return (inside & ~line_mask(crop, view.height_px, width_px=line_width)
+            & ~_paper_fringe(crop, inside, view.height_px))
+
+
 def colour_from_sheet(image: np.ndarray,
                       views: Mapping[str, SheetView]) -> dict[str, np.ndarray]:
     """The sheet's own fills as each view's colour layer, with the ink lines removed.
@@ -232,9 +243,7 @@ def colour_from_sheet(image: np.ndarray,
         x0, y0, x1, y1 = (int(v) for v in view.box)
         crop = rgb[y0:y1, x0:x1]
         inside = view.mask
-        line_width = line_width_px(crop, view.height_px, inside)
-        fill = (inside & ~line_mask(crop, view.height_px, width_px=line_width)
-                & ~_paper_fringe(crop, inside, view.height_px))
+        fill = view_fill(crop, view)
         layer = np.zeros((height, width, 4), np.uint8)
         if fill.any():
             # Nearest-fill "inpainting": flat cel colours keep crisp boundaries between

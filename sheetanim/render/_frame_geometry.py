@@ -21,6 +21,7 @@ from sheetanim.motion import Motion
 from sheetanim.render._bone_curves import FrameCurves, extract_bone_curves
 from sheetanim.render._renderer import FrameBuffers, FrameRenderer
 from sheetanim.render._skinning import skin
+from sheetanim.render._texture import SurfaceTexture
 from sheetanim.rigged_mesh import RiggedMesh
 
 
@@ -71,6 +72,7 @@ def iter_frame_geometry(
     pipelined: bool = True,
     batch: int = 32,
     vertex_colours: np.ndarray | None = None,
+    texture: SurfaceTexture | None = None,
     cancelled: Callable[[], bool] | None = None,
     **curve_options,
 ) -> Iterator[FrameGeometry]:
@@ -94,6 +96,9 @@ def iter_frame_geometry(
     vertex_colours : (V, 4) float32, optional
         Straight RGBA per vertex: each frame's ``buffers.colour`` is filled in the same
         render pass (see :meth:`~sheetanim.render.FrameRenderer.render`).
+    texture : SurfaceTexture, optional
+        Instead of ``vertex_colours``: ``buffers.colour`` sampled from it per pixel, in the
+        same pass.
     cancelled : callable, optional
         Asked between a frame's render and its curve tracing (not pipelined): True raises
         :class:`FrameCancelled`, so an interactive preview drops a frame nobody waits for
@@ -124,7 +129,7 @@ def iter_frame_geometry(
             for frame, v in zip(chunk, verts, strict=True):
                 cam = camera(int(frame), v) if callable(camera) else camera
                 buffers = renderer.render(v, mesh.faces, mesh.face_bones, cam,
-                                          vertex_colours=vertex_colours)
+                                          vertex_colours=vertex_colours, texture=texture)
                 if pool is None:
                     stop_if_cancelled(cancelled, f"frame {int(frame)}")
                 traced = (pool.submit(extract_bone_curves, buffers, **curve_options) if pool

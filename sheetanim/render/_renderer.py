@@ -16,7 +16,9 @@ by ``gl_PrimitiveID``, so vertices stay shared and only positions are uploaded p
 
 Given per-vertex colours, :meth:`FrameRenderer.render` also interpolates them into a third
 target (``RGBA8``) in the same pass: an animation frame's colour fill costs no second
-rasterisation, which is most of a pass in software GL.
+rasterisation, which is most of a pass in software GL. Given a
+:class:`~sheetanim.render.SurfaceTexture` instead, it samples the texture's images there at
+the interpolated texture coordinates (images uploaded once per texture).
 
 A second program (:meth:`FrameRenderer.render_colours`, :meth:`FrameRenderer.render_surface`)
 draws the same way with the same depth test, interpolating per-vertex RGBA colours into an
@@ -48,8 +50,11 @@ from sheetanim.render._shaders import (
     FRAGMENT_SHADER,
     PAINTED_FRAGMENT_SHADER,
     PAINTED_VERTEX_SHADER,
+    TEXTURED_FRAGMENT_SHADER,
+    TEXTURED_VERTEX_SHADER,
     VERTEX_SHADER,
 )
+from sheetanim.render._texture import SurfaceTexture
 
 
 class RenderUnavailableError(SheetanimError):
@@ -98,6 +103,12 @@ class FrameRenderer:
         self._vao = GL.glGenVertexArrays(1)
         self._vbo, self._ebo, self._tbo, self._painted_cbo = GL.glGenBuffers(4)
         self._painted_program = None
+        # The textured bone pass: its program, the texture it last uploaded (kept so its id
+        # is not reused) with that upload's GL images and coordinate/weight buffers.
+        self._textured_program = None
+        self._texture: SurfaceTexture | None = None
+        self._texture_images: list[int] = []
+        self._texture_buffers = None
         self._painted_framebuffers: dict[tuple[int, int], tuple[int, ...]] = {}
         self._painted_cbo_vertices = 0
         self._bone_texture = GL.glGenTextures(1)
@@ -136,6 +147,11 @@ class FrameRenderer:
         self._painted_framebuffers.clear()
         if self._painted_program is not None:
             gl.glDeleteProgram(self._painted_program)
+        if self._textured_program is not None:
+            gl.glDeleteProgram(self._textured_program)
+            gl.glDeleteBuffers(2, list(self._texture_buffers))
+        if self._texture_images:
+            gl.glDeleteTextures(self._texture_images)
         for fbo, colour_rb, face_rb, depth_rb in self._colour_framebuffers.values():
             gl.glDeleteFramebuffers(1, [fbo])
             gl.glDeleteRenderbuffers(3, [colour_rb, face_rb, depth_rb])
@@ -283,6 +299,8 @@ class FrameRenderer:
         """Attach (or detach) per-vertex colours to the bone pass; returns its program."""
         gl = self._gl
         gl.glBindVertexArray(self._vao)
+        for location in (2, 3):  # the textured pass's
+            gl.glDisableVertexAttribArray(location)
         if colours is None:
             gl.glDisableVertexAttribArray(1)
             return self._program
@@ -297,6 +315,68 @@ class FrameRenderer:
         gl.glEnableVertexAttribArray(1)
         gl.glVertexAttribPointer(1, 4, gl.GL_FLOAT, gl.GL_FALSE, 16, ctypes.c_void_p(0))
         return self._painted_program
+
+    def _bind_texture(self, texture: SurfaceTexture) -> int:
+        """Attach a surface texture's coordinates, weights and images to the bone pass.
+
+        Returns its program; uploads only when the texture is another than last time.
+        """
+        gl = self._gl
+        gl.glBindVertexArray(self._vao)
+        gl.glDisableVertexAttribArray(1)
+        if self._textured_program is None:
+            self._textured_program = self._build_program(TEXTURED_VERTEX_SHADER,
+                                                         TEXTURED_FRAGMENT_SHADER)
+            program = self._textured_program
+            self._locations[program] = self._uniform_locations(program)
+            self._texture_buffers = tuple(int(b) for b in gl.glGenBuffers(2))
+        if texture is not self._texture:
+            self._upload_texture(texture)
+        for location, buffer, count in ((2, self._texture_buffers[0], 4),
+                                        (3, self._texture_buffers[1], 2)):
+            gl.glBindBuffer(gl.GL_ARRAY_BUFFER, buffer)
+            gl.glEnableVertexAttribArray(location)
+            gl.glVertexAttribPointer(location, count, gl.GL_FLOAT, gl.GL_FALSE, 4 * count,
+                                     ctypes.c_void_p(0))
+        return self._textured_program
+
+    def _upload_texture(self, texture: SurfaceTexture) -> None:
+        gl = self._gl
+        weights = np.array(texture.weights, np.float32)
+        weights[:, len(texture.images):] = 0.0  # one image: the second is never mixed in
+        for buffer, data in zip(self._texture_buffers, (texture.coordinates, weights),
+                                strict=True):
+            data = np.ascontiguousarray(data, dtype=np.float32)
+            gl.glBindBuffer(gl.GL_ARRAY_BUFFER, buffer)
+            gl.glBufferData(gl.GL_ARRAY_BUFFER, max(data.nbytes, 16), data, gl.GL_STATIC_DRAW)
+        if self._texture_images:
+            gl.glDeleteTextures(self._texture_images)
+        self._texture_images = [int(t) for t in np.atleast_1d(
+            gl.glGenTextures(len(texture.images)))]
+        gl.glPixelStorei(gl.GL_UNPACK_ALIGNMENT, 1)
+        for name, image in zip(self._texture_images, texture.images, strict=True):
+            gl.glBindTexture(gl.GL_TEXTURE_2D, name)
+            h, w = image.shape[:2]
+            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGB8, w, h, 0, gl.GL_RGB,
+                            gl.GL_UNSIGNED_BYTE, np.ascontiguousarray(image))
+            # Bilinear between texels: a fill boundary stays one texel wide at any zoom.
+            for key, value in ((gl.GL_TEXTURE_MIN_FILTER, gl.GL_LINEAR),
+                               (gl.GL_TEXTURE_MAG_FILTER, gl.GL_LINEAR),
+                               (gl.GL_TEXTURE_WRAP_S, gl.GL_CLAMP_TO_EDGE),
+                               (gl.GL_TEXTURE_WRAP_T, gl.GL_CLAMP_TO_EDGE)):
+                gl.glTexParameteri(gl.GL_TEXTURE_2D, key, value)
+        self._texture = texture
+
+    def _texture_uniforms(self, program: int) -> None:
+        """Images on texture units 1 and 2 (unit 0 holds the face bones)."""
+        gl = self._gl
+        images = self._texture_images + self._texture_images[:1]
+        for unit, (uniform, name) in enumerate(zip(("image0", "image1"), images[:2],
+                                                   strict=True), start=1):
+            gl.glActiveTexture(gl.GL_TEXTURE0 + unit)
+            gl.glBindTexture(gl.GL_TEXTURE_2D, name)
+            gl.glUniform1i(gl.glGetUniformLocation(program, uniform), unit)
+        gl.glActiveTexture(gl.GL_TEXTURE0)
 
     def _upload_topology(self, faces: np.ndarray, face_bones: np.ndarray, n_vertices: int,
                          topology: tuple):
@@ -327,7 +407,8 @@ class FrameRenderer:
     # ----------------------------------------------------------------- rendering
 
     def render(self, vertices: np.ndarray, faces: np.ndarray, face_bones: np.ndarray,
-               camera: Camera, vertex_colours: np.ndarray | None = None) -> FrameBuffers:
+               camera: Camera, vertex_colours: np.ndarray | None = None,
+               texture: SurfaceTexture | None = None) -> FrameBuffers:
         """Draw one posed mesh.
 
         Parameters
@@ -343,6 +424,9 @@ class FrameRenderer:
         vertex_colours : (V, 4) float32, optional
             Straight RGBA per vertex in [0, 1]: also fills :attr:`FrameBuffers.colour` in
             the same pass (as :meth:`render_colours` would).
+        texture : SurfaceTexture, optional
+            Instead of ``vertex_colours``: :attr:`FrameBuffers.colour` sampled from its
+            images per pixel, in the same pass (alpha 255 on the figure).
 
         Returns
         -------
@@ -357,16 +441,21 @@ class FrameRenderer:
         colours = None
         if vertex_colours is not None:
             colours = check_colours(vertex_colours, len(v))
+        if texture is not None and (colours is not None or not isinstance(
+                texture, SurfaceTexture) or texture.vertex_count != len(v)):
+            raise InputError(f"expected a SurfaceTexture for {len(v)} vertices and no vertex "
+                             f"colours beside it", argument="texture")
+        painted = colours is not None or texture is not None
         gl = self._gl
         self._platform.make_current()
         width, height = camera.width, camera.height
         topology = _topology_key(f, len(v))
         self._upload_topology(f, b, len(v), topology)
-        self._begin_pass(self._framebuffer(width, height, colours is not None), width, height,
+        self._begin_pass(self._framebuffer(width, height, painted), width, height,
                          topology, f, v, camera)
         depth = np.full((height, width), np.inf, dtype=np.float32)
         bone_ids = np.full((height, width), BACKGROUND_BONE, dtype=np.int16)
-        rgba = None if colours is None else np.zeros((height, width, 4), dtype=np.uint8)
+        rgba = np.zeros((height, width, 4), dtype=np.uint8) if painted else None
         x0, y0, x1, y1 = screen_box(v, camera)
         if x1 <= x0 or y1 <= y0 or not self._index_count:
             return FrameBuffers(depth, bone_ids, rgba)
@@ -376,13 +465,16 @@ class FrameRenderer:
         gl.glScissor(x0, y0, x1 - x0, y1 - y0)
         gl.glClearBufferfv(gl.GL_COLOR, 0, np.array([np.inf, 0, 0, 0], dtype=np.float32))
         gl.glClearBufferiv(gl.GL_COLOR, 1, np.array([BACKGROUND_BONE, 0, 0, 0], dtype=np.int32))
-        if colours is not None:
+        if painted:
             gl.glClearBufferfv(gl.GL_COLOR, 2, np.zeros(4, dtype=np.float32))
         gl.glClearBufferfv(gl.GL_DEPTH, 0, np.array([1.0], dtype=np.float32))
-        program = self._bind_vertex_colours(colours)
+        program = (self._bind_texture(texture) if texture is not None
+                   else self._bind_vertex_colours(colours))
         loc_view, loc_proj, loc_bones = self._locations[program]
         gl.glUseProgram(program)
         self._camera_uniforms(loc_view, loc_proj, camera)
+        if texture is not None:
+            self._texture_uniforms(program)
         gl.glActiveTexture(gl.GL_TEXTURE0)
         gl.glBindTexture(gl.GL_TEXTURE_BUFFER, self._bone_texture)
         gl.glUniform1i(loc_bones, 0)

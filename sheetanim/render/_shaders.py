@@ -2,7 +2,10 @@
 
 * The bone pass writes exact view depth (``R32F``) and the bone of the face under each pixel
   (``R16I``, looked up in a buffer texture by ``gl_PrimitiveID``); compiled with ``PAINTED``
-  defined it also interpolates per-vertex colours into a third target (``RGBA8``).
+  defined it also interpolates per-vertex colours into a third target (``RGBA8``), with
+  ``TEXTURED`` it samples a :class:`~sheetanim.render.SurfaceTexture` there instead: two
+  images at per-vertex texture coordinates (interpolated like any UV map), blended by
+  per-vertex weights.
 * The colour pass interpolates per-vertex colours and writes the face under each pixel
   (``R32I``).
 """
@@ -20,11 +23,21 @@ out float view_depth;
 layout(location = 1) in vec4 colour;
 out vec4 vertex_colour;
 #endif
+#ifdef TEXTURED
+layout(location = 2) in vec4 coordinates;
+layout(location = 3) in vec2 weights;
+out vec4 texture_coordinates;
+out vec2 image_weights;
+#endif
 void main() {
     vec4 cam = world_to_camera * vec4(position, 1.0);
     view_depth = -cam.z;
 #ifdef PAINTED
     vertex_colour = colour;
+#endif
+#ifdef TEXTURED
+    texture_coordinates = coordinates;
+    image_weights = weights;
 #endif
     gl_Position = projection * cam;
 }
@@ -41,19 +54,34 @@ layout(location = 1) out int bone_out;
 in vec4 vertex_colour;
 layout(location = 2) out vec4 colour_out;
 #endif
+#ifdef TEXTURED
+uniform sampler2D image0;
+uniform sampler2D image1;
+in vec4 texture_coordinates;
+in vec2 image_weights;
+layout(location = 2) out vec4 colour_out;
+#endif
 void main() {
     depth_out = view_depth;
     bone_out = texelFetch(face_bones, gl_PrimitiveID).r;
 #ifdef PAINTED
     colour_out = vertex_colour;
 #endif
+#ifdef TEXTURED
+    float total = max(image_weights.x + image_weights.y, 1e-6);
+    vec3 rgb = (image_weights.x * texture(image0, texture_coordinates.xy).rgb
+                + image_weights.y * texture(image1, texture_coordinates.zw).rgb) / total;
+    colour_out = vec4(rgb, 1.0);
+#endif
 }
 """
 
-VERTEX_SHADER, PAINTED_VERTEX_SHADER = (
-    BONE_VERTEX_SOURCE.replace("//DEFINES", d) for d in ("", "#define PAINTED"))
-FRAGMENT_SHADER, PAINTED_FRAGMENT_SHADER = (
-    BONE_FRAGMENT_SOURCE.replace("//DEFINES", d) for d in ("", "#define PAINTED"))
+VERTEX_SHADER, PAINTED_VERTEX_SHADER, TEXTURED_VERTEX_SHADER = (
+    BONE_VERTEX_SOURCE.replace("//DEFINES", d)
+    for d in ("", "#define PAINTED", "#define TEXTURED"))
+FRAGMENT_SHADER, PAINTED_FRAGMENT_SHADER, TEXTURED_FRAGMENT_SHADER = (
+    BONE_FRAGMENT_SOURCE.replace("//DEFINES", d)
+    for d in ("", "#define PAINTED", "#define TEXTURED"))
 
 
 COLOUR_VERTEX_SHADER = """
