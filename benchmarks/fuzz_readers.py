@@ -16,7 +16,9 @@ tested on their own), token replacement, splicing two seeds. Seeds:
   knows (arcs, transforms, shapes, styles);
 * joints JSON: ``examples/hero_joints.json`` and the bundled example's per-view joints; joints
   YAML: the AnimatedDrawings ``char_cfg.yaml`` files in ``../shared/data/drawings``;
-* joint mapping (JSON and YAML): the automatic mapping of each shared BVH, written out.
+* joint mapping (JSON and YAML): the automatic mapping of each shared BVH, written out;
+* project folders: one file (``project.json``, a contour, a mask, the sheet, the registration)
+  of the bundled example's registered project changed, the folder loaded.
 
 Each case is written to a file and read with the reader's path function. Outcomes: ``loaded``,
 ``InputError`` (the project's one-line error), ``unhandled`` (any other exception: a bug),
@@ -34,6 +36,7 @@ import argparse
 import json
 import random
 import re
+import shutil
 import signal
 import sys
 import tempfile
@@ -42,6 +45,7 @@ import traceback
 import warnings
 from collections import Counter
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -260,20 +264,65 @@ def _mapping_seeds() -> list[tuple[str, bytes]]:
     return seeds
 
 
-def _readers() -> dict[str, tuple[Callable, Callable, str, str]]:
-    """Name -> (read(path), seeds(), suffix, mutation kind)."""
+_PROJECT: list[Path] = []  # the seed project folder, made once
+
+
+def _project_folder() -> Path:
+    """The bundled example as a registered project folder (``sheetanim init`` + ``register``)."""
+    if not _PROJECT:
+        import contextlib
+        import io
+
+        from sheetanim.cli import main
+
+        folder = Path(tempfile.mkdtemp(prefix="fuzz-project-")) / "hero.sheetanim"
+        with contextlib.redirect_stdout(io.StringIO()):
+            for argv in (["init", str(ROOT / "examples" / "hero_sheet.png"), "-o", str(folder),
+                          "--joints", str(ROOT / "examples" / "hero_joints.json")],
+                         ["register", str(folder)]):
+                if main(argv) != 0:
+                    raise SystemExit(f"could not make the seed project: {argv[0]} failed")
+        _PROJECT.append(folder)
+    return _PROJECT[0]
+
+
+def _project_seeds() -> list[tuple[str, bytes]]:
+    folder = _project_folder()
+    return [(p.relative_to(folder).as_posix(), p.read_bytes())
+            for p in sorted(folder.rglob("*")) if p.is_file()]
+
+
+@dataclass(frozen=True)
+class _Reader:
+    """A reader under test: ``read(path)``, its seed files, how cases are named and mutated.
+
+    ``folder``: the seeds are the files of one folder (a project); a case changes one of them
+    in a copy of the folder and reads the folder.
+    """
+
+    read: Callable
+    seeds: Callable[[], list[tuple[str, bytes]]]
+    suffix: str
+    kind: str
+    folder: bool = False
+
+
+def _readers() -> dict[str, _Reader]:
+    """The readers by name."""
     from sheetanim.io.bvh import read_bvh
     from sheetanim.io.joint_mapping import read_joint_mapping
     from sheetanim.io.joints_file import read_joints_file
+    from sheetanim.io.project_file import load_project
     from sheetanim.io.strokes_json import read_strokes_json
     from sheetanim.io.strokes_svg import read_strokes_svg
 
-    return {"bvh": (read_bvh, _bvh_seeds, ".bvh", "bvh"),
-            "strokes_json": (read_strokes_json, _strokes_json_seeds, ".json", "json"),
-            "strokes_svg": (read_strokes_svg, _strokes_svg_seeds, ".svg", "svg"),
-            "joints_json": (read_joints_file, _joints_json_seeds, ".json", "json"),
-            "joints_yaml": (read_joints_file, _joints_yaml_seeds, ".yaml", "yaml"),
-            "joint_mapping": (read_joint_mapping, _mapping_seeds, "", "json")}
+    return {"bvh": _Reader(read_bvh, _bvh_seeds, ".bvh", "bvh"),
+            "strokes_json": _Reader(read_strokes_json, _strokes_json_seeds, ".json", "json"),
+            "strokes_svg": _Reader(read_strokes_svg, _strokes_svg_seeds, ".svg", "svg"),
+            "joints_json": _Reader(read_joints_file, _joints_json_seeds, ".json", "json"),
+            "joints_yaml": _Reader(read_joints_file, _joints_yaml_seeds, ".yaml", "yaml"),
+            "joint_mapping": _Reader(read_joint_mapping, _mapping_seeds, "", "json"),
+            "project": _Reader(load_project, _project_seeds, ".sheetanim", "json", True)}
 
 
 # ----------------------------------------------------------------------------- running
@@ -328,21 +377,29 @@ def run_case(read: Callable, path: Path) -> tuple[str, float, float, bool, str |
 
 def fuzz(name: str, cases: int, seed: int, tmp: Path) -> dict:
     """``cases`` mutated files for reader ``name``; the tally and the failures."""
-    read, make_seeds, suffix, kind = _readers()[name]
-    seeds = make_seeds()
+    reader = _readers()[name]
+    seeds = reader.seeds()
     if not seeds:
         return {"cases": 0, "note": "no seed files"}
+    if reader.folder:
+        case_folder = tmp / f"{name}{reader.suffix}"
+        shutil.copytree(_project_folder(), case_folder)
     rng = random.Random(f"{seed}:{name}")
     tally: Counter = Counter()
     failures, slowest, slowest_wall = [], 0.0, 0.0
     for n in range(cases):
         label, data = rng.choice(seeds)
-        mutated, how = mutate(rng, data, kind, [d for _, d in seeds])
-        if name == "joint_mapping":
-            suffix = ".yaml" if label.endswith("yaml") else ".json"
-        path = tmp / f"{name}_{n % 4}{suffix}"
-        path.write_bytes(mutated)
-        outcome, cpu, seconds, numpy_warned, detail = run_case(read, path)
+        mutated, how = mutate(rng, data, reader.kind, [d for _, d in seeds])
+        if reader.folder:
+            path = case_folder
+            (case_folder / label).write_bytes(mutated)
+        else:
+            suffix = reader.suffix or (".yaml" if label.endswith("yaml") else ".json")
+            path = tmp / f"{name}_{n % 4}{suffix}"
+            path.write_bytes(mutated)
+        outcome, cpu, seconds, numpy_warned, detail = run_case(reader.read, path)
+        if reader.folder:
+            (case_folder / label).write_bytes(data)
         tally[outcome] += 1
         tally["numpy"] += numpy_warned
         slowest, slowest_wall = max(slowest, cpu), max(slowest_wall, seconds)

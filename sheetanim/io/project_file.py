@@ -45,6 +45,7 @@ import numpy as np
 
 from sheetanim import __version__
 from sheetanim.errors import InputError
+from sheetanim.io._documents import parse_json, read_text
 from sheetanim.io.atomic import write_atomically
 from sheetanim.io.images import write_png
 from sheetanim.io.project_records import layers_from_extras, layers_from_record, layers_record
@@ -102,7 +103,7 @@ def load_project(folder: str | os.PathLike) -> Project:
     Raises
     ------
     InputError
-        Missing folder or files, broken JSON (with line and column), a schema newer than this
+        Missing folder or files, broken JSON or not UTF-8 (with the line), a schema newer than this
         sheetanim reads, or contents that are not what the schema says.
     """
     folder = Path(folder)
@@ -115,12 +116,7 @@ def load_project(folder: str | os.PathLike) -> Project:
                     f"interrupted save: rename it to {folder.name})")
         raise InputError(f"no {PROJECT_JSON}: expected a sheetanim project folder{hint}",
                          path=folder)
-    text = path.read_text(encoding="utf-8", errors="replace")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"broken JSON at column {exc.colno}: {exc.msg}", path=path,
-                         line=exc.lineno) from exc
+    data = parse_json(read_text(path, PROJECT_JSON), path, PROJECT_JSON)
     if not isinstance(data, dict):
         raise InputError("expected a JSON object", path=path)
     version = data.get("schema_version")
@@ -290,11 +286,7 @@ def _read_view(key: str, entry: Any, folder: Path, path: Path) -> tuple[SheetVie
         raise InputError(f"cannot read the mask ({exc}): expected a PNG", path=mask_path) from exc
     if mask.ndim == 3:
         mask = mask[..., 0]
-    try:
-        contour = json.loads(contour_path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise InputError(f"broken JSON at column {exc.colno}: {exc.msg}", path=contour_path,
-                         line=exc.lineno) from exc
+    contour = parse_json(read_text(contour_path, "contour"), contour_path, "contour")
     try:
         contour = np.asarray(contour, dtype=np.float64)
         view = SheetView(name=key, image_size=entry.get("image_size"), box=entry.get("box"),

@@ -10,6 +10,7 @@ float32, the skeleton as ``joint_names`` (J,) str, ``joint_parents`` (J,) int32,
 from __future__ import annotations
 
 import zipfile
+import zlib
 from collections.abc import Mapping
 from os import PathLike
 from pathlib import Path
@@ -61,8 +62,10 @@ def _load(path: str | PathLike) -> dict[str, np.ndarray]:
             data = {key: archive[key] for key in archive.files}
     except FileNotFoundError:
         raise InputError("file not found", path=path) from None
-    except (OSError, ValueError, zipfile.BadZipFile) as error:
-        raise InputError(f"expected a .npz archive ({error})", path=path) from None
+    except (OSError, ValueError, EOFError, RuntimeError, NotImplementedError, zlib.error,
+            zipfile.BadZipFile) as error:  # what damaged archives raise (an "encrypted" flag)
+        raise InputError(f"expected a .npz archive ({type(error).__name__}: {error})"[:300],
+                         path=path) from None
     missing = [key for key in _REQUIRED if key not in data]
     if missing:
         raise InputError(f"expected a rigged-mesh archive; missing {', '.join(missing)}",

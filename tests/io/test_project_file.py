@@ -134,7 +134,7 @@ def test_newer_broken_and_incomplete_projects_are_refused_without_changes(tmp_pa
     text = (folder / "project.json").read_text().splitlines()
     text[3] = text[3].rstrip(",")  # drop a comma on line 4
     (folder / "project.json").write_text("\n".join(text))
-    with pytest.raises(InputError, match="broken JSON at column") as err:
+    with pytest.raises(InputError, match=r"not valid JSON in the project\.json") as err:
         load_project(folder)
     assert err.value.line == 5 and "project.json, line 5" in str(err.value)
 
@@ -144,6 +144,20 @@ def test_newer_broken_and_incomplete_projects_are_refused_without_changes(tmp_pa
         load_project(folder)
     with pytest.raises(InputError, match=r"no project.json"):
         load_project(tmp_path / "absent.sheetanim")
+
+
+@pytest.mark.parametrize(("contour", "needle"), [
+    (b'[[1.0, 2.0],\n [3.0, \xb3]]', "expected UTF-8 text in the contour"),
+    (b"[" * 100_000, "nests brackets more than"),
+    (b"[[" + b"1" * 5000 + b", 2]]", "not valid JSON in the contour")])
+def test_a_broken_contour_file_is_one_input_error(tmp_path, contour, needle):
+    # Non-UTF-8 contours were a UnicodeDecodeError (138 of 3000 project fuzz cases), 100k
+    # brackets a RecursionError, 5000 digits a ValueError.
+    folder = save_project(_project(tmp_path), tmp_path / "hero.sheetanim")
+    (folder / "contours" / "front.json").write_bytes(contour)
+    with pytest.raises(InputError, match=needle) as err:
+        load_project(folder)
+    assert "front.json" in str(err.value)
 
 
 def test_an_interrupted_swap_is_explained(tmp_path):

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import struct
+import zipfile
+
 import numpy as np
 import pytest
 
@@ -67,4 +70,20 @@ def test_inconsistent_weights(tmp_path):
     data["weight_indptr"] = data["weight_indptr"][:-1]
     np.savez(path, **data)
     with pytest.raises(InputError, match="CSR"):
+        read_rigged_mesh_npz(path)
+
+
+def test_a_damaged_member_is_an_input_error(tmp_path):
+    # A corrupt deflate stream inside the archive was a zlib.error (found by
+    # benchmarks/fuzz_readers.py on project folders).
+    path = tmp_path / "m.npz"
+    write_rigged_mesh_npz(path, _tetra())
+    data = bytearray(path.read_bytes())
+    with zipfile.ZipFile(path) as archive:
+        offset = archive.getinfo("vertices.npy").header_offset
+    name, extra = struct.unpack("<HH", data[offset + 26:offset + 30])
+    start = offset + 30 + name + extra  # the member's compressed bytes
+    data[start:start + 4] = b"\xff" * 4
+    path.write_bytes(bytes(data))
+    with pytest.raises(InputError, match=r"expected a \.npz archive \(error"):
         read_rigged_mesh_npz(path)
