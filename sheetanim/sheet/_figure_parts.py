@@ -27,6 +27,9 @@ CONFIDENT = 0.5
 _FOOT_ZONE = 0.7
 # A branch sticking out of the trunk path by less than this share of the height is no arm.
 _ARM_MIN = 0.08
+# The shoulder where an arm branch, walking in from the tip, widens past this many times the
+# arm's radius (the joint sits inside the body's outline: 1.3-2 on the data).
+_SHOULDER_WIDENING = 1.6
 # Where the knee sits between the hip and the ankle, along the leg (0.49-0.61 on the data).
 _KNEE_ALONG = 0.54
 # Default fractions along an arm (shoulder to tip) and a leg (hip to sole) with no cue.
@@ -39,7 +42,7 @@ _FOOT_HEIGHT = 0.055
 _LEGS_PER_TORSO = 0.7
 # The hip joints above the top of the gap between the legs, in leg widths (the top of the
 # thigh: a rigged body's hip sits about one width up, drawings are annotated lower).
-_HIP_ABOVE_GAP = 0.7
+_HIP_ABOVE_GAP = 0.4
 
 
 def _ends(geo: MaskGeometry) -> np.ndarray:
@@ -153,7 +156,8 @@ def _neck(geo: MaskGeometry, path: np.ndarray, limit: float
 
     Walking down the medial axis from the head's end, the radius grows to the head's widest,
     falls to the neck and grows again into the body: the neck is the first such valley (at
-    most 0.8 of the radius above it, the body at least 1.25 times wider below). None where
+    most 0.8 of the radius above it and the body at least 1.15 times wider below, or at most
+    0.65 above and 1.1 below: a big head on a narrow body). None where
     there is no neck (a head that widens into the body). The head top lies straight above the
     widest point of the head.
     """
@@ -168,7 +172,8 @@ def _neck(geo: MaskGeometry, path: np.ndarray, limit: float
     peak = low = 0
     neck = None
     for i in range(len(r)):
-        if r[low] <= 0.8 * r[peak] and r[i] >= 1.25 * r[low]:
+        if (r[low] <= 0.8 * r[peak] and r[i] >= 1.15 * r[low]) or (
+                r[low] <= 0.65 * r[peak] and r[i] >= 1.1 * r[low]):
             neck = low
             break
         if r[i] >= r[peak]:
@@ -307,9 +312,8 @@ def _arm(geo: MaskGeometry, path: np.ndarray) -> tuple[dict[str, np.ndarray], fl
     """Shoulder, elbow and wrist along one arm path (trunk to tip), and the wrist's confidence.
 
     The shoulder is where, walking in from the tip, the branch widens into the body; the wrist
-    the middle of the hand where the arm ends in a blob wider than the forearm (where
-    AnimatedDrawings and rigged characters put it; more sure), otherwise a fixed share of the
-    way from the shoulder to the tip.
+    a little inside the middle of the hand where the arm ends in a blob wider than the forearm
+    (more sure), otherwise a fixed share of the way from the shoulder to the tip.
     """
     pts = geo.points[path]
     radii = uniform_filter1d(geo.dt[pts[:, 1].astype(int), pts[:, 0].astype(int)],
@@ -318,17 +322,19 @@ def _arm(geo: MaskGeometry, path: np.ndarray) -> tuple[dict[str, np.ndarray], fl
     total = max(seg[-1], 1e-9)
     middle = (seg > 0.4 * total) & (seg < 0.8 * total)
     arm_r = float(np.median(radii[middle])) if middle.any() else float(np.median(radii))
-    body = np.flatnonzero((radii > 1.4 * arm_r) & (seg < 0.7 * total))
-    s_at = seg[body[-1]] if body.size else 0.0
+    arm = np.flatnonzero(radii <= _SHOULDER_WIDENING * arm_r)
+    s_at = seg[arm[0]] if arm.size else 0.0
     shoulder = arc_point(pts, s_at)
     rel = (seg - s_at) / max(total - s_at, 1e-9)
     wrist_at, confidence = s_at + _WRIST_ALONG * (total - s_at), 0.6
-    outer = np.flatnonzero((rel > 0.55) & (seg < total - 0.5 * arm_r))
+    outer = np.flatnonzero((rel > 0.4) & (seg < total - 0.5 * arm_r))
     if outer.size:
         k = int(outer[np.argmax(radii[outer])])
         narrowest = radii[(rel > 0.3) & (seg < seg[k])].min(initial=radii[k])
         if radii[k] > 1.18 * narrowest and radii[k] > 1.1 * arm_r:
-            wrist_at, confidence = seg[k], 0.85
+            # Half the hand's radius in from its middle: rigs put the wrist at the middle of
+            # a mitten, drawings where the hand meets the arm.
+            wrist_at, confidence = max(seg[k] - 0.5 * radii[k], s_at), 0.85
     wrist = arc_point(pts, wrist_at)
     upper = np.vstack([shoulder, pts[(seg > s_at) & (seg < wrist_at)], wrist])
     return {"shoulder": shoulder, "elbow": along(upper, 0.5), "wrist": wrist}, confidence

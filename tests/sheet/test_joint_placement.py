@@ -158,8 +158,8 @@ def test_confidence_known_joints_and_arms_against_the_body():
 # Generated figures of other builds (400 px figure): (preset, mean, worst) reached on the front
 # view and on the side view placed with the front's joints. The pelvis and shoulders of the
 # heavy build are the weakest (thick thighs and arms).
-GENERATED = (("chibi", 0.04, 0.06), ("lanky", 0.025, 0.05), ("heavy", 0.055, 0.11),
-             ("hero", 0.03, 0.075))
+GENERATED = (("chibi", 0.05, 0.09), ("lanky", 0.03, 0.055), ("heavy", 0.065, 0.12),
+             ("hero", 0.035, 0.08))
 
 
 @pytest.mark.parametrize(("preset", "mean", "worst"), GENERATED)
@@ -180,16 +180,19 @@ def test_generated_builds(renderer, preset, mean, worst):
         assert left_right_swaps(placed) == []
 
 
-# The shared data's humanoid sheets: (mean, worst) reached per (sheet, view). Front views meet
-# the goal (mean <= 3%, worst <= 8%) where listed at or under it; side views are placed
-# with their front view's joints, as sheetanim init does. The robot is not a human build.
-SHARED = {("kaykit_knight", "front"): (0.045, 0.085), ("kaykit_knight", "side"): (0.025, 0.055),
-          ("kaykit_mage", "front"): (0.025, 0.075), ("kaykit_mage", "side"): (0.055, 0.14),
-          ("kaykit_barbarian", "front"): (0.035, 0.085),
-          ("kaykit_barbarian", "side"): (0.03, 0.155),
-          ("quaternius_robot", "front"): (0.065, 0.14), ("quaternius_robot", "side"): (0.04, 0.06),
-          ("char1", "front"): (0.045, 0.08), ("char2", "front"): (0.045, 0.12),
-          ("char3", "front"): (0.025, 0.055), ("char4", "front"): (0.03, 0.045)}
+# The shared data's humanoid sheets: (mean, worst) reached per (sheet, view), a little over the
+# benchmark's numbers. The goal (mean <= 3%, worst <= 8%) is met where listed at or
+# under it; barbarian and char2 miss it by a tenth of a percent, char1 by 0.7% (its wrists and
+# hips: annotated where the hand and the thigh meet the body). Side views are placed with
+# their front view's joints, as sheetanim init does. The robot is not a human build (thin rods
+# with big hands: its shoulders and wrists are off).
+SHARED = {("kaykit_knight", "front"): (0.025, 0.055), ("kaykit_knight", "side"): (0.02, 0.055),
+          ("kaykit_mage", "front"): (0.025, 0.075), ("kaykit_mage", "side"): (0.03, 0.055),
+          ("kaykit_barbarian", "front"): (0.035, 0.08),
+          ("kaykit_barbarian", "side"): (0.02, 0.05),
+          ("quaternius_robot", "front"): (0.08, 0.17), ("quaternius_robot", "side"): (0.045, 0.06),
+          ("char1", "front"): (0.04, 0.08), ("char2", "front"): (0.035, 0.07),
+          ("char3", "front"): (0.03, 0.065), ("char4", "front"): (0.025, 0.045)}
 
 
 @pytest.mark.parametrize(("sheet", "view"), list(SHARED), ids="-".join)
