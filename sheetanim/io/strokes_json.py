@@ -26,6 +26,10 @@ from sheetanim.io.atomic import atomic_path
 from sheetanim.strokes import Stroke
 
 _DEFAULT_WIDTH = 2.0
+#: Largest coordinate and width read, pixels: beyond them a file is broken (1e308 was taken, and
+#: overflowed where the stroke was drawn).
+MAX_COORDINATE_PX = 1e7
+MAX_WIDTH_PX = 1e4
 _DEFAULT_COLOUR = (0.1, 0.1, 0.12, 1.0)
 
 
@@ -78,8 +82,12 @@ def stroke_from_record(record: Any, where: str) -> Stroke:
                     else np.asarray(record["pressure"], dtype=np.float64))
         width = float(record.get("width", _DEFAULT_WIDTH))
         colour = np.asarray(record.get("colour", _DEFAULT_COLOUR), dtype=np.float64)
-    except (TypeError, ValueError) as error:
+    except (TypeError, ValueError, OverflowError) as error:  # Overflow: a 400-digit integer
         raise InputError(f"{where}: expected numbers ({error})") from error
+    finite = points[np.isfinite(points)]  # NaN and infinity are the stroke's to refuse
+    if np.any(np.abs(finite) > MAX_COORDINATE_PX) or abs(width) > MAX_WIDTH_PX:
+        raise InputError(f"{where}: expected coordinates within {MAX_COORDINATE_PX:g} px and a "
+                         f"width within {MAX_WIDTH_PX:g} px")
     try:
         return Stroke(points, pressure, width, colour)
     except InputError as error:

@@ -127,7 +127,8 @@ CASES = {"bvh": (read_bvh, BVH, "m.bvh"), "strokes_json": (read_strokes_json, ST
 @pytest.mark.parametrize("reader", sorted(CASES))
 @FUZZ
 @given(edits=EDITS)
-@example(edits=[("number", 0.5, b"9" * 400)])  # the reproducers, always tried
+@example(edits=[("number", 0.02, b"9" * 400)])  # the reproducers, always tried
+@example(edits=[("number", 0.5, b"9" * 400)])
 @example(edits=[("number", 0.5, b"1e308"), ("number", 0.7, b"1e-320")])
 @example(edits=[("number", 0.0, b"\xc2\xb2")])
 @example(edits=[("insert", 0.5, b"[" * 100_000)])
