@@ -346,7 +346,11 @@ class DocumentState:
         joints = self.joints[view]
         positions = joints.positions.copy()
         positions[joints.names.index(name)] = position
-        self.joints[view] = ViewJoints(view, joints.names, positions)
+        confidence = None if joints.confidence is None else joints.confidence.copy()
+        if confidence is not None:
+            # A joint the user put is as sure as it gets.
+            confidence[joints.names.index(name)] = 1.0
+        self.joints[view] = ViewJoints(view, joints.names, positions, confidence=confidence)
 
     def insert_stroke(self, layer: str, view: str, index: int | None, stroke: Stroke) -> None:
         """Insert ``stroke`` into ``layer`` of ``view`` at ``index`` (None: at the end)."""

@@ -28,6 +28,7 @@ from PySide6.QtWidgets import (
     QGraphicsView,
 )
 
+from sheetanim.sheet import unsure_joints
 from sheetanim.skeleton import canonical_skeleton
 from sheetanim.strokes import Stroke, stroke_outline
 from sheetanim_gui.colour_layer import brush_patch, fill_patch
@@ -42,6 +43,7 @@ TOOLS = ("skeleton", "pen", "detail", "eraser", "brush", "fill", "picker", "pan"
 
 LEFT, RIGHT, CENTRE = QColor(40, 110, 235), QColor(225, 50, 50), QColor(30, 170, 80)
 MESH_OUTLINE = QColor(255, 120, 0)
+UNSURE = QColor(255, 200, 0)
 
 
 def side_colour(name: str) -> QColor:
@@ -87,6 +89,18 @@ class JointItem(QGraphicsEllipseItem):
         self.setToolTip(name.replace("_", " "))
         self.setZValue(2)
         self._press: QPointF | None = None
+        # A ring around a joint placed unsure of: the ones to check first.
+        ring_r = 2.0 * r
+        self.ring = QGraphicsEllipseItem(-ring_r, -ring_r, 2 * ring_r, 2 * ring_r, self)
+        self.ring.setPen(QPen(UNSURE, 2.0))
+        self.ring.setVisible(False)
+
+    def set_unsure(self, unsure: bool) -> None:
+        """Show the ring (and say so in the tooltip) when the joint was placed unsure of."""
+        self.ring.setVisible(unsure)
+        label = self.name.replace("_", " ")
+        self.setToolTip(f"{label} (placed automatically, unsure: check it)" if unsure
+                        else label)
 
     def mousePressEvent(self, event) -> None:
         """Remember where a drag of the joint starts."""
@@ -215,10 +229,12 @@ class SheetCanvas(QGraphicsView):
 
     def _place_joints(self, view: str) -> None:
         joints, offset = self.doc.joints[view], self._offset(view)
+        unsure = set(unsure_joints(joints))
         for name, item in self._joint_items.get(view, {}).items():
             p = joints.get(name)
             if p is not None:
                 item.setPos(offset + p[0], p[1])
+            item.set_unsure(name in unsure)
         self._update_bones(view)
 
     def _update_bones(self, view: str) -> None:

@@ -247,6 +247,27 @@ def _heights_from_front(geo: MaskGeometry, found: dict[str, np.ndarray],
         sure[name] = min(c, CONFIDENT)
 
 
+def _automatic(geo: MaskGeometry, view_name: str, given: dict[str, np.ndarray],
+               front: ViewJoints | None) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+    """The major joints found from the mask around the given ones, with confidences.
+
+    Box pixels. A side view takes unsure heights from ``front``; the chest and head are put
+    from the given joints where there are some.
+    """
+    found, sure = find_major_joints(geo, view_name)
+    if front is not None and view_name == "side":
+        _heights_from_front(geo, found, sure, front)
+    merged = {**found, **given}
+    found["chest"], sure["chest"] = chest_joint(merged), min(sure["neck"], sure["pelvis"])
+    if "head" in given:
+        # A given head derives its own neck and head top.
+        del found["neck"], found["head_top"]
+    else:
+        neck, top = merged["neck"], merged["head_top"]
+        found["head"] = neck + _HEAD_ALONG_HEAD * (top - neck)
+    return found, sure
+
+
 def place_joints(view: SheetView, skeleton: Skeleton | None = None,
                  known: ViewJoints | None = None, *,
                  front: ViewJoints | None = None) -> ViewJoints:
@@ -258,7 +279,8 @@ def place_joints(view: SheetView, skeleton: Skeleton | None = None,
     skeleton : Skeleton, optional
         Must have the canonical joints (default :func:`canonical_skeleton`).
     known : ViewJoints, optional
-        Joints to keep (e.g. from a joints file); NaN rows are placed.
+        Joints to keep (e.g. from a joints file), with their confidences when they carry
+        some; NaN rows are placed.
     front : ViewJoints, optional
         For a side view: the joints of the same sheet's front view, with confidences. Views of
         a model sheet are drawn to the same heights, so a side-view joint the side's outline
@@ -268,8 +290,8 @@ def place_joints(view: SheetView, skeleton: Skeleton | None = None,
     Returns
     -------
     ViewJoints
-        Every canonical joint, source-image pixels, with a confidence per joint (1 for the
-        known ones; see :func:`unsure_joints`).
+        Every canonical joint, source-image pixels, with a confidence per joint (the known
+        ones' own, or 1; see :func:`unsure_joints`).
     """
     skeleton = canonical_skeleton() if skeleton is None else skeleton
     if not isinstance(view, SheetView):
@@ -284,19 +306,11 @@ def place_joints(view: SheetView, skeleton: Skeleton | None = None,
     given = {} if known is None else {n: geo.to_box(p) for n in CANONICAL_JOINTS
                                       if (p := known.get(n)) is not None}
     joints = dict(given)
-    confidence = dict.fromkeys(given, 1.0)
+    # Known joints keep the confidence they carry (a project's placement), 1 when none.
+    confidence = {n: 1.0 if known.confidence is None else float(
+        known.confidence[known.names.index(n)]) for n in given}
     if any(n not in given for n in REQUIRED_SHEET_JOINTS):
-        found, sure = find_major_joints(geo, view.name)
-        if "head" not in given:
-            # The neck and head top go with the head; a given head derives its own.
-            neck = given.get("neck", found["neck"])
-            top = given.get("head_top", found["head_top"])
-            found["head"] = neck + _HEAD_ALONG_HEAD * (top - neck)
-        else:
-            found.pop("neck"), found.pop("head_top")
-        if front is not None and view.name == "side":
-            _heights_from_front(geo, found, sure, front)
-        found["chest"], sure["chest"] = chest_joint(found), min(sure["neck"], sure["pelvis"])
+        found, sure = _automatic(geo, view.name, given, front)
         for name, p in found.items():
             if name not in joints:
                 joints[name] = p

@@ -111,3 +111,31 @@ def test_layer_visibility_toggles(example):
     items["skeleton"].setCheckState(Qt.CheckState.Checked)
     assert example.canvas.layers["skeleton"].isVisible()
     assert SHEET.is_file()
+
+
+def test_joints_placed_unsure_of_are_ringed_until_moved(window, qtbot, tmp_path):
+    import cv2
+
+    from sheetanim.sheet import unsure_joints
+
+    # A figure with its arms drawn against the body: its arm joints are placed unsure of.
+    image = np.full((500, 300, 3), 255, np.uint8)
+    cv2.circle(image, (150, 60), 40, (0, 0, 0), -1)
+    cv2.ellipse(image, (150, 210), (60, 110), 0, 0, 360, (0, 0, 0), -1)
+    cv2.rectangle(image, (105, 300), (140, 480), (0, 0, 0), -1)
+    cv2.rectangle(image, (160, 300), (195, 480), (0, 0, 0), -1)
+    path = tmp_path / "armless.png"
+    cv2.imwrite(str(path), image)
+    window.new_from_sheet(path)
+    qtbot.waitUntil(lambda: window.doc.is_open or window.last_error, timeout=60000)
+    qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
+    doc, canvas = window.doc, window.canvas
+    items = canvas._joint_items["front"]
+    unsure = set(unsure_joints(doc.joints["front"]))
+    assert "left_wrist" in unsure
+    assert {n for n, item in items.items() if item.ring.isVisible()} == unsure
+    assert "unsure" in items["left_wrist"].toolTip()
+    start = doc.joints["front"].get("left_wrist").copy()
+    drag(canvas.viewport(), [widget_point(canvas, start), widget_point(canvas, start + (20, 0))])
+    assert not items["left_wrist"].ring.isVisible()
+    assert items["right_wrist"].ring.isVisible() == ("right_wrist" in unsure)

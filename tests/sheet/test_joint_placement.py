@@ -144,6 +144,10 @@ def test_confidence_known_joints_and_arms_against_the_body():
     known = place_joints(view, known=ViewJoints("front", CANONICAL_JOINTS, pos))
     assert known.confidence[CANONICAL_JOINTS.index("left_wrist")] == 1.0
     np.testing.assert_array_equal(known.get("left_wrist"), truth["left_wrist"])
+    # Placed joints given back (a project reopened) keep their positions and confidences.
+    again = place_joints(view, known=placed)
+    np.testing.assert_array_equal(again.positions, placed.positions)
+    np.testing.assert_array_equal(again.confidence, placed.confidence)
     # A figure with its arms drawn against the body: the arms are a guess, and say so.
     img = np.zeros((500, 300), np.uint8)
     cv2.circle(img, (150, 60), 40, 255, -1)
