@@ -353,7 +353,7 @@ def run_case(read: Callable, path: Path) -> tuple[str, float, float, bool, str |
     detail = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        with np.errstate(all="warn"):
+        with np.errstate(over="warn", divide="warn", invalid="warn"):  # underflow is harmless
             try:
                 read(path)
                 outcome = "loaded"
@@ -371,8 +371,11 @@ def run_case(read: Callable, path: Path) -> tuple[str, float, float, bool, str |
     seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     if cpu > SLOW_S and outcome != "unhandled":
         outcome = "slow"
-    numpy_warned = any(issubclass(w.category, RuntimeWarning) for w in caught)
-    return outcome, cpu, seconds, numpy_warned, detail
+    numpy = [w for w in caught if issubclass(w.category, RuntimeWarning)]
+    if numpy and detail is None:
+        detail = (f"RuntimeWarning: {numpy[0].message} @ {Path(numpy[0].filename).name}:"
+                  f"{numpy[0].lineno}")
+    return outcome, cpu, seconds, bool(numpy), detail
 
 
 def fuzz(name: str, cases: int, seed: int, tmp: Path) -> dict:
@@ -403,7 +406,7 @@ def fuzz(name: str, cases: int, seed: int, tmp: Path) -> dict:
         tally[outcome] += 1
         tally["numpy"] += numpy_warned
         slowest, slowest_wall = max(slowest, cpu), max(slowest_wall, seconds)
-        if detail is not None and outcome == "InputError":
+        if detail is not None and detail.startswith("np repr"):
             tally["np_repr"] += 1
         if outcome in ("unhandled", "slow") or detail is not None:
             failures.append({"case": n, "seed": label, "mutations": how, "outcome": outcome,
