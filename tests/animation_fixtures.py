@@ -37,3 +37,13 @@ def walk_job(example, frames=(0, 8), chunk=3, size=128, camera=None, **kwargs):
     return job_from_project(project, walk, size=(size, size), frames=frames,
                             camera=camera or CameraPath.orbit(0, 90), sheet_image=image,
                             renderer=renderer, chunk_frames=chunk, **kwargs)
+
+
+def motion_file(folder, name="walk", fps=120.0):
+    """A synthetic BVH of a bundled motion at ``fps`` in ``folder`` (no shared data needed)."""
+    from sheetanim.io.bvh import write_bvh
+    from sheetanim.motion import default_motion, motion_to_bvh
+
+    path = folder / f"{name}_{fps:g}.bvh"
+    write_bvh(path, motion_to_bvh(default_motion(name, fps=fps)))
+    return path

@@ -119,43 +119,23 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
-    from sheetanim.animation import job_from_project, parse_frame_range, registered_poses
-    from sheetanim.io.bvh import read_bvh
+    from sheetanim.animation import registered_poses, render_project
     from sheetanim.io.project_file import load_project
-    from sheetanim.motion import resample, retarget
-    from sheetanim.render import FrameRenderer, parse_camera_spec
     from sheetanim.strokes import SmoothingOptions
 
     project = load_project(args.project)
     registered_poses(project)  # fails early, naming `sheetanim register`
     if args.pose == "sheet":
         return _render_sheet_pose(args, project, formats, workers, started)
-    camera = parse_camera_spec(args.camera)
-    motion = retarget(read_bvh(args.motion), project.registered_mesh.skeleton).motion
-    if project.layers.edits:
-        # Skeleton corrections made in the application apply from their frame on.
-        from sheetanim.motion import apply_skeleton_edits
-
-        motion = apply_skeleton_edits(motion, project.layers.edits)
-    motion = resample(motion, _output_rate(args, motion.fps) / (2 if args.on_twos else 1))
-    frames = parse_frame_range(args.frames, motion.frames)
-    smoothing = None
-    if not args.no_smoothing:
-        smoothing = SmoothingOptions() if args.threshold is None else SmoothingOptions(
-            threshold_deg=args.threshold)
-    with FrameRenderer() as renderer:
-        job = job_from_project(project, motion, size=(args.size, args.size), frames=frames,
-                               camera=camera, style=args.style, smoothing=smoothing,
-                               sheet_image=_sheet_image(project), renderer=renderer,
-                               framing=args.framing)
-        return _export(args, job, formats, workers, renderer, started)
-
-
-def _output_rate(args: argparse.Namespace, motion_fps: float) -> float:
-    """``--fps``, else the motion's rate rounded to a common one (120 -> 60, 29.99997 -> 30)."""
-    from sheetanim.motion import common_rate
-
-    return args.fps if args.fps is not None else common_rate(motion_fps)
+    smoothing = False if args.no_smoothing else SmoothingOptions() if args.threshold is None \
+        else SmoothingOptions(threshold_deg=args.threshold)
+    before = time.perf_counter() - started  # options checked, workers started, project read
+    report = render_project(
+        project, args.motion, args.out, size=args.size, frames=args.frames,
+        camera=args.camera, framing=args.framing, fps=args.fps, on_twos=args.on_twos,
+        style=args.style, formats=formats, layers=args.layers, smoothing=smoothing,
+        workers=workers, progress=None if args.no_progress else _ProgressBar())
+    return _summary(args, report, before + report.stages["setup"])
 
 
 def _sheet_image(project):
@@ -191,7 +171,12 @@ def _export(args: argparse.Namespace, job, formats, workers, renderer, started: 
     options = ExportOptions(formats, args.layers, job.motion.fps * hold, hold)
     report = export_animation(job, args.out, options,
                               workers=workers, progress=progress, renderer=renderer)
-    stages = {"setup": round(setup, 4), **report.stages}
+    return _summary(args, report, setup)
+
+
+def _summary(args: argparse.Namespace, report, setup: float) -> int:
+    """Print what the export did (one line, or ``--json``'s record); exit status 0."""
+    stages = {**report.stages, "setup": round(setup, 4)}
     # No rate when nothing was rendered (all complete already): 0.0 would read as stuck.
     fps = round(report.fps, 3) if report.rendered else None
     summary = {"frames": report.frames, "seconds": round(report.seconds, 4), "fps": fps,

@@ -4,7 +4,7 @@ import pytest
 from sheetanim.animation import iter_animation_frames, job_from_project
 from sheetanim.errors import InputError
 from sheetanim.motion import Motion, retarget
-from sheetanim.render import CameraPath, skin
+from sheetanim.render import CameraPath, camera_for_frame, skin
 
 
 def _raised_arm(skeleton, frames=24):
@@ -55,12 +55,10 @@ def test_no_frame_of_a_raised_arm_touches_the_edge(example, framing):
         skin(job.mesh, motion.rotations[0], motion.root_positions[0]), 96)
     middle = len(margins) // 2
     vertices = skin(job.mesh, motion.rotations[middle], motion.root_positions[middle])
-    from sheetanim.render import camera_for_frame
-
     assert camera_for_frame(first, middle, len(margins), vertices, 96, 96).project(
         vertices)[:, 1].min() < 0
     # And the rendered frame at the top of the raise is clear of the edge.
-    project, image, renderer = example
+    renderer = example[2]
     layers = next(iter_animation_frames(job, range(middle, middle + 1), renderer=renderer))
     alpha = layers.composite[..., 3]
     assert alpha.any() and not (alpha[0].any() or alpha[-1].any() or alpha[:, 0].any()

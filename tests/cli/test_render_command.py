@@ -11,6 +11,7 @@ import pytest
 from sheetanim.cli import main
 from sheetanim.io.bvh import read_bvh
 from sheetanim.io.frame_writers import read_manifest
+from tests.animation_fixtures import motion_file
 from tests.shared_files import shared_bvh_files
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -161,14 +162,17 @@ def test_skeleton_corrections_in_the_project_apply_from_their_frame(project, tmp
     edit = SkeletonEdit(2, "left_wrist", target)
     save_project(stored.with_layers(edits=(edit,)), edited)
     outs = {}
+    # Two ranges: the shot framing fits each range's frames, and the raised wrist of frames
+    # 2-3 would reframe a range holding them all.
     for name, proj in (("plain", folder), ("edited", edited)):
         outs[name] = tmp_path / name
-        assert main(["render", str(proj), "--motion", str(walk), "--out", str(outs[name]),
-                     "--frames", "0:4", "--size", "96", "--no-smoothing",
-                     "--no-progress"]) == 0
-    frames = sorted(p.name for p in (outs["plain"] / "frames").iterdir())
-    same = [np.array_equal(iio.imread(outs["plain"] / "frames" / f),
-                           iio.imread(outs["edited"] / "frames" / f)) for f in frames]
+        for span in ("0:2", "2:4"):
+            assert main(["render", str(proj), "--motion", str(walk), "--out",
+                         str(outs[name] / span.replace(":", "_")), "--frames", span, "--size",
+                         "96", "--no-smoothing", "--no-progress"]) == 0
+    frames = sorted(p.relative_to(outs["plain"]) for p in outs["plain"].glob("*/frames/*"))
+    same = [np.array_equal(iio.imread(outs["plain"] / f), iio.imread(outs["edited"] / f))
+            for f in frames]
     assert same == [True, True, False, False]
 
 
@@ -208,22 +212,12 @@ def test_sheet_pose_names_the_views(project, tmp_path, capsys):
     assert "--motion" in capsys.readouterr().err
 
 
-def _motion_file(tmp_path, name="walk", fps=120.0):
-    """A synthetic BVH of a bundled motion at ``fps`` (runs without the shared data)."""
-    from sheetanim.io.bvh import write_bvh
-    from sheetanim.motion import default_motion, motion_to_bvh
-
-    path = tmp_path / f"{name}_{fps:g}.bvh"
-    write_bvh(path, motion_to_bvh(default_motion(name, fps=fps)))
-    return path
-
-
 def test_a_120_fps_clip_at_24_fps_has_a_fifth_of_the_frames_and_its_duration(project,
                                                                              tmp_path):
     from PIL import Image
 
     folder, _ = project
-    bvh = _motion_file(tmp_path)
+    bvh = motion_file(tmp_path)
     source = read_bvh(bvh)
     out = tmp_path / "24"
     assert main(["render", str(folder), "--motion", str(bvh), "--out", str(out), "--fps", "24",
@@ -246,7 +240,7 @@ def test_a_120_fps_clip_at_24_fps_has_a_fifth_of_the_frames_and_its_duration(pro
 
 def test_the_default_rate_is_the_bvh_rate_rounded_to_a_common_one(project, tmp_path):
     folder, _ = project
-    bvh = _motion_file(tmp_path, fps=120.0)
+    bvh = motion_file(tmp_path, fps=120.0)
     out = tmp_path / "default"
     assert main(["render", str(folder), "--motion", str(bvh), "--out", str(out), "--size", "48",
                  "--format", "mp4", "--no-progress", "--no-smoothing"]) == 0
@@ -272,7 +266,7 @@ def test_layered_ora_frames_and_an_xdts_sheet_of_the_cells(project, tmp_path):
 
     folder, _ = project
     out = tmp_path / "layered"
-    assert main(["render", str(folder), "--motion", str(_motion_file(tmp_path, fps=30.0)),
+    assert main(["render", str(folder), "--motion", str(motion_file(tmp_path, fps=30.0)),
                  "--out", str(out), "--frames", "0:3", "--size", "64", "--format", "ora,xdts",
                  "--layers", "--on-twos", "--no-progress"]) == 0
     oras = sorted((out / "ora").iterdir())
@@ -319,7 +313,7 @@ def test_the_progress_bar_counts_only_frames_rendered_now_and_shows_the_time_lef
 
 def test_a_complete_render_run_again_reports_no_rate(project, tmp_path, capsys):
     folder, _ = project
-    bvh = _motion_file(tmp_path, fps=30.0)
+    bvh = motion_file(tmp_path, fps=30.0)
     command = ["render", str(folder), "--motion", str(bvh), "--out", str(tmp_path / "again"),
                "--frames", "0:2", "--size", "48", "--no-progress"]
     assert main(command) == 0
