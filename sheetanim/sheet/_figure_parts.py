@@ -245,8 +245,9 @@ def _arm_ends(geo: MaskGeometry, ends: np.ndarray, trunk: np.ndarray, exclude: s
 
     Also returns the multi-source Dijkstra result they were found with (distances,
     predecessors, trunk node reached). An arm leaves the trunk below the neck (not a hat's
-    brim, a hair bun) and well above the crotch, and its tip lies above the feet (and, in a
-    side view, below the neck: a bun, a beard or a hat's brim sticks out there).
+    brim, a hair bun) and well above the crotch, and its tip lies above the feet and, in a
+    front view, out to the side (not a second tip of the head), in a side view below the neck
+    (a bun, a beard or a hat's brim sticks out there).
     """
     dist, pred, source = dijkstra(geo.graph, indices=trunk, min_only=True,
                                   return_predecessors=True)
@@ -259,7 +260,8 @@ def _arm_ends(geo: MaskGeometry, ends: np.ndarray, trunk: np.ndarray, exclude: s
             and dist[e] - body_r[e] > _ARM_MIN * geo.height
             and neck_y - 0.02 * geo.height < attach_y[e] < crotch_y - 0.1 * geo.height
             and geo.points[e, 1] < crotch_y + 0.5 * (geo.bottom - crotch_y)
-            and (view_name == "front" or geo.points[e, 1] > neck_y + 0.05 * geo.height)]
+            and (abs(geo.points[e, 0] - attach[e, 0]) > _ARM_MIN * geo.height
+                 if view_name == "front" else geo.points[e, 1] > neck_y + 0.05 * geo.height)]
     return arms, (dist, pred, source)
 
 
@@ -267,12 +269,14 @@ def _neck_over_arms(geo: MaskGeometry, trunk: np.ndarray, arm_ends: list[int], r
                     head_top: np.ndarray) -> np.ndarray:
     """A neck for a figure without one (a head that widens into the body).
 
-    On the trunk a little above where the arms leave it, or a third of the way down the trunk
+    On the trunk a little above the highest shoulder, or a third of the way down the trunk
     without arms.
     """
     pts = geo.points[trunk]
     if arm_ends:
-        y = geo.points[reach[2][arm_ends], 1].min() - 0.05 * geo.height
+        shoulders = [_arm(geo, np.array(graph_path(reach[1], e)))[0]["shoulder"][1]
+                     for e in arm_ends]
+        y = min(shoulders) - 0.05 * geo.height
     else:
         y = head_top[1] + 0.35 * (pts[:, 1].max() - head_top[1])
     return pts[np.argmin(np.abs(pts[:, 1] - y))].copy()

@@ -322,7 +322,9 @@ def place_joints(view: SheetView, skeleton: Skeleton | None = None,
             side = name[: name.index("_") + 1] if name.startswith(("left_", "right_")) else ""
             confidence[name] = min(confidence.get(side + n, confidence.get(n, 1.0))
                                    for n in _DERIVED_FROM[name[len(side):]])
-    positions = np.array([geo.to_source(joints[n]) for n in CANONICAL_JOINTS])
+    # Known joints exactly as given (not through the working scale and back).
+    positions = np.array([known.get(n) if n in given else geo.to_source(joints[n])
+                          for n in CANONICAL_JOINTS])
     return ViewJoints(view.name, CANONICAL_JOINTS, positions,
                       confidence=np.array([confidence[n] for n in CANONICAL_JOINTS]))
 

@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 from sheetanim.errors import InputError
 from sheetanim.sheet._views import SheetView
 
-_WORK_HEIGHT_PX = 640.0  # figure height the mask geometry is computed at, at most
+_WORK_HEIGHT_PX = 400.0  # figure height the mask geometry is computed at, at most
 
 
 class MaskGeometry:
