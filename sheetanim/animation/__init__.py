@@ -14,7 +14,11 @@ from sheetanim.animation._frames import (
     layers_from_geometry,
 )
 from sheetanim.animation._redraws import bind_frame_detail, bind_frame_redraw
-from sheetanim.animation._render_project import project_motion, render_project
+from sheetanim.animation._render_project import (
+    project_motion,
+    render_project,
+    retimed_drawings,
+)
 from sheetanim.animation._setup import job_from_project, registered_poses
 from sheetanim.animation._sheet_pose import sheet_pose_job, sheet_pose_motion
 from sheetanim.animation._workers import RenderWorkers
@@ -23,6 +27,6 @@ __all__ = [
     "AnimationJob", "bind_frame_detail", "bind_frame_redraw", "export_animation",
     "ExportOptions", "formats_from_text", "FrameCancelled", "FrameLayers",
     "iter_animation_frames", "job_from_project", "layers_from_geometry", "parse_frame_range",
-    "project_motion", "registered_poses", "render_project", "RenderWorkers", "sheet_pose_job",
-    "sheet_pose_motion",
+    "project_motion", "registered_poses", "render_project", "RenderWorkers",
+    "retimed_drawings", "sheet_pose_job", "sheet_pose_motion",
 ]

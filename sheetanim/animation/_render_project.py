@@ -37,14 +37,39 @@ def project_motion(project: Project, motion: Motion | str | os.PathLike, *,
                    fps: float | None = None, on_twos: bool = False) -> Motion:
     """The motion a render of ``project`` draws, at its output rate.
 
-    A BVH path (or a motion on another skeleton) is retargeted onto the registered mesh's
-    skeleton; the skeleton corrections made in the application apply from their frame on
-    (at the BVH's frames); then the motion is resampled to ``fps`` (default the BVH's rate
-    rounded to 24, 25, 30 or 60), at half of it ``on_twos``.
+    A BVH path is retargeted onto the registered mesh's skeleton; the skeleton corrections
+    made in the application apply from their frame on (at the BVH's frames); then the
+    motion is resampled to ``fps`` (default the BVH's rate rounded to 24, 25, 30 or 60), at
+    half of it ``on_twos``.
     """
-    registered_poses(project)  # fails early, naming `sheetanim register`
+    source = _source_motion(project, motion)
+    return resample(source, _drawing_rate(source, fps, on_twos))
+
+
+def retimed_drawings(project: Project, ratio: float) -> Project:
+    """``project`` with its redraws on frames moved to a motion resampled by ``ratio``.
+
+    Strokes redrawn over a frame were drawn on the BVH's frames; at ``ratio`` output frames
+    per source frame, frame ``f``'s redraw goes to frame ``round(f * ratio)``, the same
+    moment. (Details drawn on frames show in every frame and need no move.)
+    """
+    drawings = project.layers.frame_drawings
+    if abs(ratio - 1.0) < 1e-9 or not drawings.redraws:
+        return project
+    redraws = tuple(replace(r, frame=int(round(r.frame * ratio))) for r in drawings.redraws)
+    return project.with_layers(frame_drawings=replace(drawings, redraws=redraws))
+
+
+def _drawing_rate(source: Motion, fps: float | None, on_twos: bool) -> float:
     if fps is not None:  # before resampling to it (1e300 frames a second: no memory left)
         check_video_fps(fps, "fps")
+    rate = fps if fps is not None else common_rate(source.fps)
+    return rate / (2 if on_twos else 1)
+
+
+def _source_motion(project: Project, motion: Motion | str | os.PathLike) -> Motion:
+    """The motion on the registered skeleton with the project's corrections, at its rate."""
+    registered_poses(project)  # fails early, naming `sheetanim register`
     skeleton = project.registered_mesh.skeleton
     if not isinstance(motion, Motion):
         from sheetanim.io.bvh import read_bvh
@@ -55,8 +80,7 @@ def project_motion(project: Project, motion: Motion | str | os.PathLike, *,
                          argument="motion")
     if project.layers.edits:
         motion = apply_skeleton_edits(motion, project.layers.edits)
-    rate = fps if fps is not None else common_rate(motion.fps)
-    return resample(motion, rate / (2 if on_twos else 1))
+    return motion
 
 
 def render_project(project: Project | str | os.PathLike, motion: Motion | str | os.PathLike,
@@ -113,7 +137,9 @@ def render_project(project: Project | str | os.PathLike, motion: Motion | str | 
         from sheetanim.io.project_file import load_project
 
         project = load_project(project)
-    motion = project_motion(project, motion, fps=fps, on_twos=on_twos)
+    source = _source_motion(project, motion)
+    motion = resample(source, _drawing_rate(source, fps, on_twos))
+    project = retimed_drawings(project, motion.fps / source.fps)
     width, height = (size, size) if isinstance(size, int) else size
     for value in (width, height):
         if int(value) != value or not 16 <= value <= 8192:

@@ -35,3 +35,30 @@ def test_bad_options_are_input_errors(project_folder, tmp_path):
                     {"framing": "tight"}):
         with pytest.raises(InputError):
             render_project(project_folder, bvh, tmp_path / "bad", frames="0:1", **options)
+
+
+def test_redraws_on_frames_move_with_the_resampling(example):
+    from sheetanim.animation import (
+        bind_frame_redraw,
+        iter_animation_frames,
+        job_from_project,
+        retimed_drawings,
+    )
+    from sheetanim.appearance import FrameDrawings
+    from sheetanim.motion import default_motion
+    from sheetanim.render import CameraPath
+    from sheetanim.strokes import Stroke
+
+    project, image, renderer = example
+    walk = default_motion("walk", project.registered_mesh.skeleton)  # 30 fps
+    job = job_from_project(project, walk, size=(96, 96), frames=(0, 8), lines=False,
+                           camera=CameraPath.fixed(0.0), sheet_image=image, renderer=renderer)
+    geometry = next(iter_animation_frames(job, range(6, 7), renderer=renderer)).geometry
+    curve = max(geometry.curves, key=lambda c: len(c.points))
+    stroke = Stroke.from_points(curve.points[:8] + (3.0, 0.0), 3.0, (1.0, 0.0, 0.0, 1.0))
+    redraw = bind_frame_redraw([stroke], 6, geometry.vertices, project.registered_mesh,
+                               geometry.camera, renderer, geometry.curves)
+    drawn = project.with_layers(frame_drawings=FrameDrawings((redraw,)))
+    assert retimed_drawings(drawn, 60 / 30).layers.frame_drawings.redraws[0].frame == 12
+    assert retimed_drawings(drawn, 24 / 30).layers.frame_drawings.redraws[0].frame == 5
+    assert retimed_drawings(drawn, 1.0) is drawn
