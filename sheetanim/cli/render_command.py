@@ -29,7 +29,8 @@ def register(commands: argparse._SubParsersAction) -> None:
                         "own registered camera, at the view's box size (lies over the drawn "
                         "view pixel for pixel; --size and --motion are ignored)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="export folder")
-    p.add_argument("--frames", metavar="START:END", help="frame range, END exclusive")
+    p.add_argument("--frames", metavar="START:END",
+                   help="frame range at the output rate (--fps), END exclusive")
     p.add_argument("--size", type=int, default=512, metavar="PX",
                    help="frame width and height, pixels (default 512)")
     p.add_argument("--format", default="png", metavar="LIST",
