@@ -196,15 +196,17 @@ def _leg(geo: MaskGeometry, foot: int, hip: np.ndarray) -> tuple[np.ndarray, np.
     below = leg[:, 1] > hip[1]
     leg = np.vstack([hip, leg[below] if below.any() else leg[-1:]])
     # The ankle where the leg path is a foot's height above the sole (at the foot's end when
-    # the path ends higher, in a big shoe).
-    ankle_y = max(geo.bottom - _FOOT_HEIGHT * geo.height, hip[1] + 0.5 * (geo.bottom - hip[1]))
+    # the path ends higher, in a big shoe); the sole under the foot's end (a foot lifted off
+    # the ground in a stride).
+    sole = min(float(geo.bottom), leg[-1, 1] + geo.radius(leg[-1]) + 0.01 * geo.height)
+    ankle_y = max(sole - _FOOT_HEIGHT * geo.height, hip[1] + 0.5 * (sole - hip[1]))
     low = np.flatnonzero(leg[:, 1] >= ankle_y)
     k = int(low[0]) if low.size else len(leg) - 1
     return along(leg[: k + 1], _KNEE_ALONG), leg[k].copy()
 
 
 def _hips(geo: MaskGeometry, gap: np.ndarray | None, feet: dict[str, int],
-          neck: np.ndarray) -> tuple[dict[str, np.ndarray], float]:
+          neck: np.ndarray, view_name: str) -> tuple[dict[str, np.ndarray], float]:
     """Hip joints and their confidence.
 
     Half a leg's width above the top of the gap between the legs, centred on each leg below
@@ -225,7 +227,9 @@ def _hips(geo: MaskGeometry, gap: np.ndarray | None, feet: dict[str, int],
             xs[side] = 0.5 * (run[0] + run[1]) if run else gap[0] + sign * 0.05 * geo.height
             if sign * (xs[side] - gap[0]) <= 0:
                 xs[side] = gap[0] + sign * 0.25 * width
-        y, confidence = gap[1] - _HIP_ABOVE_GAP * min(np.mean(widths), 0.12 * geo.height), 0.85
+        # A side view's gap is a stride's, whose crotch drops below the hips.
+        y = gap[1] - _HIP_ABOVE_GAP * min(np.mean(widths), 0.12 * geo.height)
+        confidence = 0.85 if view_name == "front" else 0.45
     else:
         crotch = _widening_crotch(geo, feet["left"])
         y, confidence = crotch[1], 0.35
@@ -282,18 +286,36 @@ def _neck_over_arms(geo: MaskGeometry, trunk: np.ndarray, arm_ends: list[int], r
     return pts[np.argmin(np.abs(pts[:, 1] - y))].copy()
 
 
+def _side_arm_ends(geo: MaskGeometry, arm_ends: list[int], stride: bool
+                   ) -> dict[str, list[int]]:
+    """The arm branches of a side view (facing image-left) told apart.
+
+    Standing, both arms take the one branch (they overlap). In a stride the arm swinging
+    forward is the one opposite the forward (left, image-left) leg: the forward branch is the
+    right arm, a branch reaching behind it the left one; an arm with no branch of its own
+    hangs against the body.
+    """
+    if not stride or not arm_ends:
+        return {"left": arm_ends, "right": arm_ends}
+    ahead = min(arm_ends, key=lambda e: geo.points[e, 0])
+    behind = [e for e in arm_ends
+              if geo.points[e, 0] - geo.points[ahead, 0] > 2 * _ARM_MIN * geo.height]
+    return {"left": behind, "right": [ahead]}
+
+
 def _arms(geo: MaskGeometry, arm_ends: list[int], reach: tuple, neck: np.ndarray,
-          pelvis: np.ndarray, view_name: str
+          pelvis: np.ndarray, view_name: str, stride: bool
           ) -> tuple[dict[str, np.ndarray], dict[str, float]]:
     """Shoulders, elbows and wrists, with their confidences.
 
-    Along the arm branch reaching farthest on each side (a side view: one branch for both),
-    hung down the torso where there is none.
+    Along the arm branch reaching farthest on each side (a side view: see
+    :func:`_side_arm_ends`), hung down the torso where there is none.
     """
     dist, pred, _ = reach
     out, conf = {}, {}
+    side_ends = _side_arm_ends(geo, arm_ends, stride) if view_name == "side" else {}
     for side, sign in (("left", 1.0), ("right", -1.0)):
-        mine = arm_ends if view_name == "side" else [
+        mine = side_ends[side] if view_name == "side" else [
             e for e in arm_ends if sign * (geo.points[e, 0] - neck[0]) > 0]
         if mine:
             tip = max(mine, key=lambda e: dist[e])
@@ -393,7 +415,7 @@ def find_major_joints(geo: MaskGeometry, view_name: str
         neck = _neck_over_arms(geo, trunk, arm_ends, reach, head_top)
     out: dict[str, np.ndarray] = {"neck": neck, "head_top": head_top}
     conf = {"neck": neck_conf, "head_top": neck_conf, "head": neck_conf}
-    hips, leg_conf = _hips(geo, gap, feet, neck)
+    hips, leg_conf = _hips(geo, gap, feet, neck, view_name)
     for side in ("left", "right"):
         knee, ankle = _leg(geo, feet[side], hips[side])
         out.update({f"{side}_hip": hips[side], f"{side}_knee": knee, f"{side}_ankle": ankle})
@@ -401,7 +423,7 @@ def find_major_joints(geo: MaskGeometry, view_name: str
                      f"{side}_ankle": max(leg_conf, 0.6)})
     pelvis = 0.5 * (hips["left"] + hips["right"])
     out["pelvis"], conf["pelvis"] = pelvis, leg_conf
-    arms, arm_conf = _arms(geo, arm_ends, reach, neck, pelvis, view_name)
+    arms, arm_conf = _arms(geo, arm_ends, reach, neck, pelvis, view_name, gap is not None)
     out.update(arms)
     conf.update(arm_conf)
     return out, conf

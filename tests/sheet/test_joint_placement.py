@@ -185,6 +185,24 @@ def test_generated_builds(renderer, preset, mean, worst):
         assert left_right_swaps(placed) == []
 
 
+@pytest.mark.parametrize("preset", ["hero", "lanky"])
+def test_a_side_view_in_a_stride_tells_the_legs_and_arms_apart(renderer, preset):
+    from sheetanim.examples import generate_model_sheet
+    from sheetanim.examples.character_design import CharacterDesign
+    from tests.joint_truth import generated_cases
+
+    sheet = generate_model_sheet(CharacterDesign.preset(preset), height_px=400,
+                                 side_pose="stride", renderer=renderer)
+    front_case, side_case = generated_cases(preset, sheet.image, sheet.joints)
+    placed = place_joints(side_case.view, front=place_joints(front_case.view))
+    errors = side_case.errors(placed)
+    assert np.mean(list(errors.values())) <= 0.045, errors
+    assert max(errors.values()) <= 0.1, errors
+    # Facing image-left: the left leg strides forward, the right arm swings forward.
+    assert placed.get("left_ankle")[0] < placed.get("right_ankle")[0]
+    assert placed.get("right_wrist")[0] < placed.get("left_wrist")[0]
+
+
 # The shared data's humanoid sheets: (mean, worst) reached per (sheet, view), a little over the
 # benchmark's numbers. The goal (mean <= 3%, worst <= 8%) is met where listed at or
 # under it; char2 misses it by a tenth of a percent, char1 by 0.9% (its wrists and hips:
@@ -215,15 +233,20 @@ def test_shared_sheets_auto_vs_truth(shared_data, sheet, view):
     assert left_right_swaps(placed) == []
 
 
-def test_the_bundled_example_meets_the_goal():
+def test_the_bundled_example_meets_the_goal_front_and_nearly_side():
     from pathlib import Path
 
     from tests.joint_truth import example_cases
 
-    front = example_cases(Path(__file__).resolve().parents[2])[0]
-    errors = front.errors(place_joints(front.view))
+    front, side = example_cases(Path(__file__).resolve().parents[2])
+    placed = place_joints(front.view)
+    errors = front.errors(placed)
     assert np.mean(list(errors.values())) <= 0.03, errors
     assert max(errors.values()) <= 0.08, errors
+    # Its side view is drawn mid-stride: 3.8% and 7.9% reached.
+    errors = side.errors(place_joints(side.view, front=placed))
+    assert np.mean(list(errors.values())) <= 0.045, errors
+    assert max(errors.values()) <= 0.085, errors
 
 
 @pytest.mark.parametrize("char", ["char1", "char2", "char3", "char4"])
