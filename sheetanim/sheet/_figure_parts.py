@@ -357,7 +357,7 @@ def _arm(geo: MaskGeometry, path: np.ndarray) -> tuple[dict[str, np.ndarray], fl
     if outer.size:
         k = int(outer[np.argmax(radii[outer])])
         narrowest = radii[(rel > 0.3) & (seg < seg[k])].min(initial=radii[k])
-        if radii[k] > 1.18 * narrowest and radii[k] > 1.1 * arm_r:
+        if radii[k] > 1.18 * narrowest and radii[k] > arm_r:
             # Half the hand's radius in from its middle: rigs put the wrist at the middle of
             # a mitten, drawings where the hand meets the arm.
             wrist_at, confidence = max(seg[k] - 0.5 * radii[k], s_at), 0.85

@@ -205,8 +205,8 @@ def test_a_side_view_in_a_stride_tells_the_legs_and_arms_apart(renderer, preset)
 
 # The shared data's humanoid sheets: (mean, worst) reached per (sheet, view), a little over the
 # benchmark's numbers. The goal (mean <= 3%, worst <= 8%) is met where listed at or
-# under it; char2 misses it by a tenth of a percent, char1 by 0.9% (its wrists and hips:
-# annotated where the hand and the thigh meet the body). Side views are placed with their front
+# under it; char2 misses it by a tenth of a percent, char1 by 0.3% (its wrists, shoulders and
+# hips: annotated where the hand, the arm and the thigh meet the body). Side views are placed with their front
 # view's joints, as sheetanim init does. The robot is not a human build (thin rods with big
 # hands: its shoulders and wrists are off).
 SHARED = {("kaykit_knight", "front"): (0.025, 0.055), ("kaykit_knight", "side"): (0.02, 0.055),
@@ -214,7 +214,7 @@ SHARED = {("kaykit_knight", "front"): (0.025, 0.055), ("kaykit_knight", "side"):
           ("kaykit_barbarian", "front"): (0.03, 0.065),
           ("kaykit_barbarian", "side"): (0.02, 0.05),
           ("quaternius_robot", "front"): (0.08, 0.175), ("quaternius_robot", "side"): (0.045, 0.06),
-          ("char1", "front"): (0.045, 0.08), ("char2", "front"): (0.035, 0.07),
+          ("char1", "front"): (0.04, 0.07), ("char2", "front"): (0.035, 0.07),
           ("char3", "front"): (0.03, 0.065), ("char4", "front"): (0.025, 0.045)}
 
 
