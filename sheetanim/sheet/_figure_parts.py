@@ -1,16 +1,20 @@
 """Find a figure's major joints from its silhouette's own structure, for any proportions.
 
-Nothing here assumes a human's proportions: the feet are the lowest medial-axis ends, the
-crotch the top of the gap between the legs (in a side view with the legs together, where the
-leg column widens into the body), the head the end whose branch runs through the widest blob
-(a distance-transform maximum) above it, the neck the narrowest cross-section below the head's
-widest row, the arms the branches sticking farthest out of the trunk path (shoulder where the
-branch narrows to the arm's thickness, wrist at its narrowest before the hand), knees and
-ankles along the leg (ankle where the foot widens). Each joint gets a confidence in [0, 1]
-saying how clearly its cue was found (a clear gap between the legs, a clear neck, an arm
-branch of its own); joints placed by a fallback get less than :data:`CONFIDENT`.
+No fixed fractions of a human height: the feet are the lowest medial-axis ends, the crotch the
+top of the gap between the legs (legs together: where the leg column widens into the body),
+the head the end in the top third whose branch runs through the widest blob (a
+distance-transform maximum), the neck the first valley of the medial radius below it, the arms
+the branches reaching beyond the body's radius out of the trunk path (shoulder where the
+branch, walking out of the body, narrows to the arm; wrist just inside a hand blob wider than
+the wrist), knees and ankles along the leg, the ankle a foot's height above its sole. Where the
+drawing hides a cue a few loose priors stand in, named as constants below: legs at least 0.7
+of the torso (clothes hiding the hips), a foot about 5.5% of the height tall. A side view
+(facing image-left) tells its legs apart by the side of the gap they stand on and its arms by
+which swings forward; a standing one shares one branch for both.
 
-Box pixels of :class:`MaskGeometry` throughout; y grows downwards.
+Each joint gets a confidence in [0, 1] saying how clearly its cue was found (a gap between the
+legs, a clear neck, an arm branch of its own); joints placed by a fallback get less than
+:data:`CONFIDENT`. Box pixels of :class:`MaskGeometry` throughout; y grows downwards.
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ _ARM_MIN = 0.08
 _SHOULDER_WIDENING = 1.6
 # Where the knee sits between the hip and the ankle, along the leg (0.49-0.61 on the data).
 _KNEE_ALONG = 0.54
-# Default fractions along an arm (shoulder to tip) and a leg (hip to sole) with no cue.
+# The wrist this share of the way from the shoulder to the tip where no hand blob shows.
 _WRIST_ALONG = 0.85
 # The ankle above the sole, share of the figure's height (0.03-0.08 on the data: the feet
 # vary less with the build than the legs do).
