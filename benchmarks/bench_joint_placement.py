@@ -9,7 +9,7 @@ or wrist foreshortened to a point, the T-pose arm seen end on, is not measured),
 char1-4 against their ``char_cfg.yaml`` and the bundled example. The issue's goal, front views:
 mean <= 3%, worst joint <= 8%. Prints a table, writes ``benchmarks/results/joint_placement.json``
 and one overlay per view in ``benchmarks/results/joint_placement/`` (truth green, placed red,
-joints under the confidence threshold ringed).
+joints placed unsure of ringed blue).
 """
 
 from __future__ import annotations
@@ -28,21 +28,20 @@ sys.path.insert(0, str(ROOT))
 DATA = Path(os.environ.get("SHEETANIM_SHARED_DATA", ROOT.parent / "shared" / "data"))
 OUT = ROOT / "benchmarks" / "results"
 
-from sheetanim.sheet import place_joints  # noqa: E402
+from sheetanim.sheet import place_joints, unsure_joints  # noqa: E402
 from tests.joint_truth import TruthCase, example_cases, shared_cases  # noqa: E402
 
 GOAL_MEAN, GOAL_WORST = 0.03, 0.08
 
 
 def _overlay(case: TruthCase, placed, path: Path) -> None:
-    """The view's mask in grey, true joints green, placed red, a line between the two."""
+    """The view's mask in grey, true joints green, placed red (ringed blue where unsure)."""
     x0, y0, _x1, _y1 = (int(v) for v in case.view.box)
     img = np.where(case.view.mask[..., None], 200, 255).astype(np.uint8).repeat(3, axis=2)
     scale = 600.0 / max(img.shape[0], 1)
     img = cv2.resize(img, (max(1, round(img.shape[1] * scale)), 600),
                      interpolation=cv2.INTER_NEAREST)
-    confidence = dict(zip(placed.names, placed.confidence, strict=True)) \
-        if getattr(placed, "confidence", None) is not None else {}
+    unsure = set(unsure_joints(placed))
 
     def px(p):
         return tuple(int(round(v)) for v in (np.asarray(p) - (x0, y0)) * scale)
@@ -52,7 +51,7 @@ def _overlay(case: TruthCase, placed, path: Path) -> None:
         cv2.line(img, px(t), px(p), (0, 0, 0), 1, cv2.LINE_AA)
         cv2.circle(img, px(t), 4, (0, 160, 0), -1, cv2.LINE_AA)
         cv2.circle(img, px(p), 4, (0, 0, 220), -1, cv2.LINE_AA)
-        if confidence.get(name, 1.0) < 0.5:
+        if name in unsure:
             cv2.circle(img, px(p), 9, (220, 0, 0), 1, cv2.LINE_AA)
     cv2.imwrite(str(path), img)
 
