@@ -206,9 +206,9 @@ def test_a_side_view_in_a_stride_tells_the_legs_and_arms_apart(renderer, preset)
 # The shared data's humanoid sheets: (mean, worst) reached per (sheet, view), a little over the
 # benchmark's numbers. The goal (mean <= 3%, worst <= 8%) is met where listed at or
 # under it; char2 misses it by a tenth of a percent, char1 by 0.3% (its wrists, shoulders and
-# hips: annotated where the hand, the arm and the thigh meet the body). Side views are placed with their front
-# view's joints, as sheetanim init does. The robot is not a human build (thin rods with big
-# hands: its shoulders and wrists are off).
+# hips: annotated where the hand, the arm and the thigh meet the body). Side views are placed
+# with their front view's joints, as sheetanim init does. The robot is not a human build (thin
+# rods with big hands: its shoulders and wrists are off).
 SHARED = {("kaykit_knight", "front"): (0.025, 0.055), ("kaykit_knight", "side"): (0.02, 0.055),
           ("kaykit_mage", "front"): (0.025, 0.075), ("kaykit_mage", "side"): (0.03, 0.055),
           ("kaykit_barbarian", "front"): (0.03, 0.065),
