@@ -48,6 +48,7 @@ from sheetanim.errors import InputError
 from sheetanim.io._documents import parse_json, read_text
 from sheetanim.io.atomic import write_atomically
 from sheetanim.io.images import write_png
+from sheetanim.io.joints_file import MAX_COORDINATE_PX
 from sheetanim.io.project_records import layers_from_extras, layers_from_record, layers_record
 from sheetanim.io.rigged_mesh_npz import read_rigged_mesh_npz, write_rigged_mesh_npz
 from sheetanim.project import Project, ProjectLayers
@@ -291,7 +292,7 @@ def _read_view(key: str, entry: Any, folder: Path, path: Path) -> tuple[SheetVie
         contour = np.asarray(contour, dtype=np.float64)
         view = SheetView(name=key, image_size=entry.get("image_size"), box=entry.get("box"),
                          mask=mask > 127, contour=contour, source=source_path)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:  # Overflow: 400 digits, 1e309
         if isinstance(exc, InputError):
             raise InputError(exc.message, argument=f"views.{key}.{exc.argument}",
                              path=path) from exc
@@ -309,9 +310,11 @@ def _read_joints(key: str, entry: Any, path: Path) -> ViewJoints:
         if value is None:
             positions.append([math.nan, math.nan])
         elif (isinstance(value, list) and len(value) == 2 and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+                isinstance(v, (int, float)) and not isinstance(v, bool)
+                and abs(v) <= MAX_COORDINATE_PX for v in value)):  # also refuses NaN, inf
             positions.append([float(value[0]), float(value[1])])
         else:
-            raise InputError(f"joint {key}.{name}: expected [x, y] or null, got {value!r}",
+            raise InputError(f"joint {key}.{name}: expected [x, y] within "
+                             f"{MAX_COORDINATE_PX:g} px or null, got {str(value)[:80]}",
                              path=path)
     return ViewJoints(view=key, names=tuple(entry), positions=np.reshape(positions, (-1, 2)))

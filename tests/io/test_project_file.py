@@ -160,6 +160,25 @@ def test_a_broken_contour_file_is_one_input_error(tmp_path, contour, needle):
     assert "front.json" in str(err.value)
 
 
+@pytest.mark.parametrize(("where", "value"), [("joints", "1e309"), ("joints", "9" * 400),
+                                               ("box", "1e309"), ("box", "-" + "9" * 400)])
+def test_numbers_out_of_range_in_project_json_are_input_errors(tmp_path, where, value):
+    # Found by benchmarks/fuzz_readers.py: 400 digits were an OverflowError, inf a joint.
+    folder = save_project(_project(tmp_path), tmp_path / "hero.sheetanim")
+
+    def edit(data):
+        if where == "joints":
+            data["joints"]["front"][next(iter(data["joints"]["front"]))] = ["X", 5.0]
+        else:
+            data["views"]["front"]["box"][2] = "X"
+
+    _edit_json(folder, edit)
+    path = folder / "project.json"
+    path.write_text(path.read_text().replace('"X"', value, 1))
+    with pytest.raises(InputError, match="expected"):
+        load_project(folder)
+
+
 def test_an_interrupted_swap_is_explained(tmp_path):
     folder = save_project(_project(tmp_path), tmp_path / "hero.sheetanim")
     os.rename(folder, tmp_path / ".hero.sheetanim.old-abc123")  # a crash between the renames
