@@ -111,7 +111,8 @@ class ExportReport:
         Share of drawn bones whose strokes the smoothing reused.
     files : tuple of str
         The export's files, relative to the folder: every frame's composited PNG, then every
-        frame's SVG when ``svg`` was asked, then ``outputs`` (the ``layers`` PNGs left out).
+        frame's SVG and OpenRaster file when ``svg`` and ``ora`` were asked, then ``outputs``
+        (the ``layers`` PNGs left out).
     """
 
     frames: int
@@ -269,7 +270,7 @@ def _export_held(job: AnimationJob, folder: Path, options: ExportOptions,
     finally:  # the manifest lists the outputs verified, also when a later one failed
         write_manifest(folder, fingerprint, job.frame_range, done, outputs)
     reused_share = counts[0] / counts[1] if counts[1] else 0.0
-    kinds = ("composite", "svg") if "svg" in options.formats else ("composite",)
+    kinds = ["composite"] + [kind for kind in ("svg", "ora") if kind in options.formats]
     files = [frame_path(folder, kind, f).relative_to(folder).as_posix() for kind in kinds
              for f in range(*job.frame_range)]
     return ExportReport(total, rendered, time.perf_counter() - start_time,

@@ -49,3 +49,15 @@ def test_a_second_export_into_a_held_folder_names_the_holder(example, tmp_path):
         export_animation(job, tmp_path, ExportOptions(), renderer=example[2])
     assert not (tmp_path / "frames").exists()  # refused before rendering anything
     assert export_animation(job, tmp_path, ExportOptions(), renderer=example[2]).rendered == 2
+
+
+def test_the_report_lists_the_openraster_frames(example, tmp_path):
+    from sheetanim.animation import ExportOptions, export_animation
+    from tests.animation_fixtures import walk_job
+
+    job = walk_job(example, frames=(0, 2), size=48)
+    report = export_animation(job, tmp_path, ExportOptions(("png", "ora", "xdts")),
+                              renderer=example[2])
+    assert report.files == ("frames/frame_000000.png", "frames/frame_000001.png",
+                            "ora/frame_000000.ora", "ora/frame_000001.ora", "animation.xdts")
+    assert all((tmp_path / f).is_file() for f in report.files)

@@ -271,6 +271,7 @@ def test_layered_ora_frames_and_an_xdts_sheet_of_the_cells(project, tmp_path):
                  "--layers", "--on-twos", "--no-progress"]) == 0
     oras = sorted((out / "ora").iterdir())
     assert [p.name for p in oras] == [f"frame_{f:06d}.ora" for f in range(3)]
+    assert read_manifest(out)["outputs"] == ["animation.xdts"]
     with zipfile.ZipFile(oras[1]) as ora:
         assert ora.infolist()[0].filename == "mimetype"
         assert ora.read("mimetype") == b"image/openraster"
