@@ -19,7 +19,7 @@ from sheetanim.animation._render_project import (
     render_project,
     retimed_drawings,
 )
-from sheetanim.animation._setup import job_from_project, registered_poses
+from sheetanim.animation._setup import job_from_project, registered_poses, view_images
 from sheetanim.animation._sheet_pose import sheet_pose_job, sheet_pose_motion
 from sheetanim.animation._workers import RenderWorkers
 
@@ -28,5 +28,5 @@ __all__ = [
     "ExportOptions", "formats_from_text", "FrameCancelled", "FrameLayers",
     "iter_animation_frames", "job_from_project", "layers_from_geometry", "parse_frame_range",
     "project_motion", "registered_poses", "render_project", "RenderWorkers",
-    "retimed_drawings", "sheet_pose_job", "sheet_pose_motion",
+    "retimed_drawings", "sheet_pose_job", "sheet_pose_motion", "view_images",
 ]

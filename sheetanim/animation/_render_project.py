@@ -23,7 +23,7 @@ from sheetanim.animation._export import (
     formats_from_text,
     parse_frame_range,
 )
-from sheetanim.animation._setup import job_from_project, registered_poses
+from sheetanim.animation._setup import job_from_project, registered_poses, view_images
 from sheetanim.animation._workers import RenderWorkers
 from sheetanim.errors import InputError
 from sheetanim.io.frame_writers import check_video_fps
@@ -151,12 +151,10 @@ def render_project(project: Project | str | os.PathLike, motion: Motion | str | 
     hold = 2 if on_twos else 1
     options = ExportOptions(formats_from_text(formats), layers, motion.fps * hold, hold)
     with FrameRenderer() as renderer:
-        from sheetanim.io.sheet_image import read_sheet_image
-
-        source = project.source_images.get("front")
+        # Each view's colours from its own image (two images of any sizes, or one sheet).
         job = job_from_project(project, motion, size=(int(width), int(height)), frames=span,
                                camera=path, style=style, smoothing=smoothing or None,
-                               sheet_image=read_sheet_image(source) if source else None,
+                               sheet_image=view_images(project) or None,
                                renderer=renderer, framing=framing)
         setup = time.perf_counter() - started
         report = export_animation(job, out, options, workers=workers, progress=progress,

@@ -15,7 +15,7 @@ the strokes redrawn over generated frames go to the job as its ``redraws``
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -33,6 +33,7 @@ from sheetanim.motion import Motion
 from sheetanim.project import Project
 from sheetanim.registration import ViewPose, pose_from_record
 from sheetanim.render import CameraPath, FrameRenderer, fit_frame_range, skin
+from sheetanim.sheet import read_source_images
 from sheetanim.strokes import (
     DEFAULT_SPACING_PX,
     STYLE_NAMES,
@@ -63,6 +64,17 @@ def registered_poses(project: Project) -> dict[str, ViewPose]:
     records = project.registration.get("poses") or {}
     return {name: pose_from_record(name, record, project.registered_mesh)
             for name, record in records.items() if name in project.views}
+
+
+def view_images(project: Project) -> dict[str, np.ndarray]:
+    """Each view's own source image, RGBA, every file read once.
+
+    Views without a source image are left out (an empty dict for a project with none).
+    """
+    views = {name: view for name, view in project.views.items()
+             if project.source_images.get(name) or view.source}
+    return {name: image.pixels for image in read_source_images(views, project.source_images)
+            for name in image.views}
 
 
 def sheet_style(project: Project, style: str | None = None,
@@ -97,7 +109,8 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
                      frames: tuple[int, int] | None = None,
                      camera: CameraPath | None = None, style: str | None = None,
                      smoothing: SmoothingOptions | None = DEFAULT_SMOOTHING,
-                     sheet_image: np.ndarray | None = None, colour: bool = True,
+                     sheet_image: np.ndarray | Mapping[str, np.ndarray] | None = None,
+                     colour: bool = True,
                      details: Sequence[tuple[str, Sequence[Stroke]]] = (),
                      lines: bool = True, renderer: FrameRenderer,
                      chunk_frames: int | None = None,
@@ -124,9 +137,11 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
     style : str, optional
         Bundled style name, or None / ``'drawn'`` for the project's own strokes.
     smoothing : SmoothingOptions or None
-    sheet_image : (H, W, 3|4) uint8, optional
-        The sheet the views were traced from: colours come from its fills (and the
-        ``line_art`` style from its lines). Without it, no colour layer.
+    sheet_image : (H, W, 3|4) uint8 or mapping of view name to it, optional
+        The image the views were traced from, or each view's own (:func:`view_images`: a
+        front and a side drawn on two images, of any sizes): each view's colours come from
+        its image's fills (and the ``line_art`` style from the front's lines). Without it, no
+        colour layer.
     colour : bool
         Make the colour layer (needs ``sheet_image``).
     details : sequence of (view, strokes)
@@ -159,13 +174,16 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
         raise InputError("expected a registered front view", argument="project")
     sheet_metres_per_px = 2.0 * front.camera.ymag / front.camera.height
     factor = sheet_metres_per_px / path.metres_per_pixel
-    style_at_sheet = sheet_style(project, style, sheet_image) if lines else None
+    images = sheet_image if isinstance(sheet_image, Mapping) else (
+        {} if sheet_image is None else dict.fromkeys(project.views, sheet_image))
+    style_at_sheet = sheet_style(project, style, images.get("front")) if lines else None
     job_style = scaled_style(style_at_sheet, factor) if style_at_sheet is not None else None
     texture = None
-    if colour and sheet_image is not None:
-        # The drawing itself on the surface, sampled per pixel (no per-vertex blur).
-        fills = {name: fill_image(sheet_image, view) for name, view in project.views.items()
-                 if name in poses}
+    # The drawing itself on the surface, sampled per pixel (no per-vertex blur), each view
+    # from its own image.
+    fills = {name: fill_image(images[name], view) for name, view in project.views.items()
+             if name in poses and name in images} if colour else {}
+    if fills:
         texture = project_texture(mesh, poses, fills, project.views, renderer)
     detail_sets = list(project.layers.details.items()) + list(details)
     if style_at_sheet is not None and style_at_sheet.details:

@@ -140,11 +140,10 @@ def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
 
 
 def _sheet_image(project):
-    """The image the front view was traced from (colours and line art), None without it."""
-    from sheetanim.io.sheet_image import read_sheet_image
+    """Each view's own source image (colours and line art), None without any."""
+    from sheetanim.animation import view_images
 
-    source = project.source_images.get("front")
-    return read_sheet_image(source) if source else None
+    return view_images(project) or None
 
 
 def _render_sheet_pose(args: argparse.Namespace, project, formats, workers,
