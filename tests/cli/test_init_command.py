@@ -105,11 +105,12 @@ def _hero_joints(tmp_path, change):
 
 
 def test_numbers_in_messages_print_as_numbers(tmp_path, capsys):
-    joints = _hero_joints(tmp_path, lambda front: {**front, "pelvis": [1e9, 1e9]})
+    # Outside the image (joints files refuse beyond 1e6 px): it printed np.float64(50000.0).
+    joints = _hero_joints(tmp_path, lambda front: {**front, "pelvis": [5e4, 5e4]})
     assert main(["init", str(EXAMPLES / "hero_sheet.png"), "-o", str(tmp_path / "p.sheetanim"),
                  "--joints", joints]) == 2
     err = capsys.readouterr().err
-    assert "pelvis (1000000000.0, 1000000000.0)" in err and "np." not in err
+    assert "pelvis (50000.0, 50000.0)" in err and "np." not in err
 
 
 def test_swapped_joints_are_one_warning_line(tmp_path, capsys):
