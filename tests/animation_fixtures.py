@@ -47,3 +47,29 @@ def motion_file(folder, name="walk", fps=120.0):
     path = folder / f"{name}_{fps:g}.bvh"
     write_bvh(path, motion_to_bvh(default_motion(name, fps=fps)))
     return path
+
+
+def two_image_sheet(folder: Path) -> tuple[Path, Path, Path]:
+    """The bundled sheet cut in two images of different sizes, written in ``folder``.
+
+    ``front.png`` as drawn, ``side.png`` at half its size and ``joints.json`` for both; their
+    paths.
+    """
+    import json
+
+    import cv2
+
+    from sheetanim.io.images import write_png
+    from sheetanim.io.sheet_image import read_sheet_image
+    from sheetanim.sheet import trace_views
+
+    sheet = read_sheet_image(EXAMPLES / "hero_sheet.png")
+    split = int(trace_views(sheet)["side"].box[0])
+    side = sheet[:, split:]
+    write_png(folder / "front.png", sheet[:, :split])
+    write_png(folder / "side.png", cv2.resize(side, (side.shape[1] // 2, side.shape[0] // 2),
+                                              interpolation=cv2.INTER_AREA))
+    joints = json.loads((EXAMPLES / "hero_joints.json").read_text())
+    joints["side"] = {n: [(x - split) / 2, y / 2] for n, (x, y) in joints["side"].items()}
+    (folder / "joints.json").write_text(json.dumps(joints))
+    return folder / "front.png", folder / "side.png", folder / "joints.json"

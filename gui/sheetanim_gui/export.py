@@ -13,8 +13,8 @@ the pose corrections applied, and the sheet with the painted colour layer multip
 from __future__ import annotations
 
 import importlib.util
-from collections.abc import Callable
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -83,35 +83,35 @@ class ExportSource:
         Snapshot of the document; registered.
     motion : Motion
         On the registered skeleton, pose corrections applied.
-    sheet_image : (H, W, 3) uint8, optional
-        The sheet the project's views were traced from, the painted colour layer multiplied
-        in; colours are taken from its fills. None: no colour layer.
+    sheet_image : mapping of view name to (H, W, 3|4) uint8, optional
+        Each view's own image (the sheet it was traced from, its painted colour layer
+        multiplied in); each view's colours are taken from its fills. None: no colour layer.
     style : str
         ``'drawn'`` or a bundled style name.
     """
 
     project: Project
     motion: Motion
-    sheet_image: np.ndarray | None
+    sheet_image: Mapping[str, np.ndarray] | None
     style: str
 
 
 def document_source(doc) -> ExportSource:
     """What a :class:`~sheetanim_gui.document.Document` renders from.
 
-    (taken on the GUI thread): a snapshot, the corrected motion and the front sheet with its painted
-    colours. The preview and the export both draw from it.
+    (taken on the GUI thread): a snapshot, the corrected motion and each view's sheet with its
+    painted colours (views drawn on separate images each from its own). The preview and the
+    export both draw from it.
     """
     from sheetanim_gui.colour_layer import painted_sheet
 
     project, motion = doc.snapshot(), doc.motion()
     if motion is None:
         raise InputError("no motion is loaded: File > Load Motion", argument="motion")
-    sheet = doc.sheet_of("front")
-    if len(doc.sheets) > 1:
-        project = sheet_views_only(project, sheet.views)
-    return ExportSource(project, motion, painted_sheet(sheet.pixels, doc.colours[sheet.key]),
-                        doc.style)
+    painted = {sheet.key: painted_sheet(sheet.pixels, doc.colours[sheet.key])
+               for sheet in doc.sheets}
+    images = {name: painted[doc.sheet_of(name).key] for name in project.views}
+    return ExportSource(project, motion, images, doc.style)
 
 
 def check_settings(settings: ExportSettings, frames: int) -> None:
@@ -126,19 +126,6 @@ def check_settings(settings: ExportSettings, frames: int) -> None:
     if not settings.formats or unknown:
         raise InputError(f"expected formats among {', '.join(available_formats())}, got "
                          f"{', '.join(settings.formats) or 'none'}", argument="formats")
-
-
-def sheet_views_only(project: Project, views: tuple[str, ...]) -> Project:
-    """``project`` keeping only ``views`` and what is drawn on them.
-
-    ``project`` keeping only ``views`` (and what is drawn on them): the colour transfer reads one
-    sheet image, so a project drawn on several images exports the front image's views.
-    """
-    layers = project.layers
-    kept = {name: {v: d for v, d in getattr(layers, name).items() if v in views}
-            for name in ("strokes", "details", "paint")}
-    return replace(project, views={k: v for k, v in project.views.items() if k in views},
-                   layers=replace(layers, **kept))
 
 
 def export_frames(source: ExportSource, settings: ExportSettings,

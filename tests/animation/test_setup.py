@@ -80,41 +80,24 @@ def test_dab_stays_inside_the_front_camera(example, shared_data):
 
 
 def test_two_images_of_different_sizes_colour_each_view_from_its_own(renderer, tmp_path):
-    import json
-    from pathlib import Path
-
-    import cv2
-
     from sheetanim.animation import view_images
     from sheetanim.appearance import fill_image
-    from sheetanim.io.images import write_png
     from sheetanim.io.sheet_image import read_sheet_image
     from sheetanim.motion._default_motions import default_motion
     from sheetanim.project import Project
     from sheetanim.registration import register_sheet
-    from sheetanim.sheet import trace_sheet_images, trace_views
+    from sheetanim.sheet import trace_sheet_images
+    from tests.animation_fixtures import two_image_sheet
 
-    # The bundled sheet cut in two: the front as drawn, the side at half its size.
-    examples = Path(__file__).resolve().parents[2] / "examples"
-    sheet = read_sheet_image(examples / "hero_sheet.png")
-    split = int(trace_views(sheet)["side"].box[0])
-    front, side = sheet[:, :split], sheet[:, split:]
-    side = cv2.resize(side, (side.shape[1] // 2, side.shape[0] // 2),
-                      interpolation=cv2.INTER_AREA)
-    write_png(tmp_path / "front.png", front)
-    write_png(tmp_path / "side.png", side)
-    given = json.loads((examples / "hero_joints.json").read_text())
-    given["side"] = {n: [(x - split) / 2, y / 2] for n, (x, y) in given["side"].items()}
-    (tmp_path / "joints.json").write_text(json.dumps(given))
-    traced = trace_sheet_images(tmp_path / "front.png", tmp_path / "side.png",
-                                joints=tmp_path / "joints.json")
+    front, side, joints = two_image_sheet(tmp_path)
+    traced = trace_sheet_images(front, side, joints=joints)
     reg = register_sheet(traced.views, traced.joints, renderer=renderer)
     project = Project("pair", dict(traced.views), dict(traced.joints),
                       source_images=dict(traced.source_images),
                       registration=reg.to_record(), registered_mesh=reg.mesh)
 
     images = view_images(project)
-    assert images["side"].shape[:2] == side.shape[:2] != images["front"].shape[:2]
+    assert images["side"].shape == read_sheet_image(side).shape != images["front"].shape
     walk = default_motion("walk", project.registered_mesh.skeleton)
     job = job_from_project(project, walk, size=(96, 96), frames=(0, 1), sheet_image=images,
                            lines=False, renderer=renderer)

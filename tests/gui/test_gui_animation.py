@@ -127,7 +127,7 @@ def test_painted_colours_reach_the_export(registered, qtbot, tmp_path):
               "Fill")
     expected = np.array(green[:3])  # laid over the sheet: the colour picked, not muddied
     source = registered.export_source()
-    assert np.abs(source.sheet_image[333, 390].astype(int) - expected).max() <= 1
+    assert np.abs(source.sheet_image["front"][333, 390].astype(int) - expected).max() <= 1
     dialog = registered.open_export()
     dialog.last.setValue(1)
     dialog.size.setValue(256)
@@ -237,3 +237,22 @@ def test_a_missing_chain_end_is_not_reported_unmapped(example, shared_data):
     assert "head top" not in panel.unmapped.text().split("<br>")[0]
     assert panel.table.item(row, 0).foreground().color() == panel.palette().text().color()
     assert "chain end" in panel.table.item(row, 0).toolTip()
+
+
+def test_views_on_two_images_of_different_sizes_export_each_from_its_own(window, qtbot,
+                                                                         tmp_path):
+    from sheetanim.io.sheet_image import read_sheet_image
+    from tests.animation_fixtures import two_image_sheet
+    from tests.gui.gui_helpers import WALK
+
+    front, side, joints = two_image_sheet(tmp_path)
+    window.new_from_sheet(front, side, joints=joints)
+    qtbot.waitUntil(lambda: window.doc.is_open or window.last_error, timeout=60000)
+    qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
+    window.register()
+    qtbot.waitUntil(lambda: not window.jobs, timeout=120000)
+    assert window.last_error is None and window.load_motion(WALK)
+    source = window.export_source()
+    assert set(source.project.views) == {"front", "side"}   # the side no longer left out
+    for name, path in (("front", front), ("side", side)):
+        assert source.sheet_image[name].shape[:2] == read_sheet_image(path).shape[:2]
