@@ -9,7 +9,9 @@ or wrist foreshortened to a point, the T-pose arm seen end on, is not measured),
 char1-4 against their ``char_cfg.yaml`` and the bundled example. The issue's goal, front views:
 mean <= 3%, worst joint <= 8%. Prints a table, writes ``benchmarks/results/joint_placement.json``
 and one overlay per view in ``benchmarks/results/joint_placement/`` (truth green, placed red,
-joints placed unsure of ringed blue).
+joints placed unsure of ringed blue). With ``--register`` each sheet is then registered on its
+automatic joints (:func:`sheetanim.registration.register_sheet`), adding the IoU per view and
+the registration's seconds.
 """
 
 from __future__ import annotations
@@ -56,13 +58,33 @@ def _overlay(case: TruthCase, placed, path: Path) -> None:
     cv2.imwrite(str(path), img)
 
 
+def _register(rows: list[dict], placed_by_sheet: dict) -> None:
+    """Register every sheet on its automatic joints; its IoU per view into ``rows``."""
+    from sheetanim.errors import InputError
+    from sheetanim.registration import register_sheet
+    from sheetanim.render import FrameRenderer
+
+    with FrameRenderer() as renderer:
+        for sheet, placed in placed_by_sheet.items():
+            views = {name: view for name, (view, _) in placed.items()}
+            joints = {name: joints for name, (_, joints) in placed.items()}
+            try:
+                reg = register_sheet(views, joints, renderer=renderer)
+            except InputError as exc:
+                print(f"{sheet}: not registered: {exc}")
+                continue
+            for row in rows:
+                if row["sheet"] == sheet and row["view"] in reg.iou:
+                    row.update(iou=float(reg.iou[row["view"]]), register_s=reg.seconds)
+
+
 def main() -> None:
     """Place, measure, print the table, write the results and overlays."""
     cases = shared_cases(DATA) + example_cases(ROOT)
     pictures = OUT / "joint_placement"
     pictures.mkdir(parents=True, exist_ok=True)
     place_joints(cases[0].view)   # warm-up (imports, numba)
-    rows, fronts = [], {}
+    rows, fronts, placed_by_sheet = [], {}, {}
     for case in cases:
         # As sheetanim init does: the front first, the side view with the front's joints.
         t0 = time.perf_counter()
@@ -70,6 +92,7 @@ def main() -> None:
         seconds = time.perf_counter() - t0
         if case.view.name == "front":
             fronts[case.sheet] = placed
+        placed_by_sheet.setdefault(case.sheet, {})[case.view.name] = (case.view, placed)
         errors = case.errors(placed)
         worst = max(errors, key=errors.get)
         rows.append({"sheet": case.sheet, "view": case.view.name,
@@ -79,14 +102,17 @@ def main() -> None:
                      "errors": {k: round(v, 4) for k, v in errors.items()}})
         stem = f"{case.sheet.split()[0]}_{case.view.name}"
         _overlay(case, placed, pictures / f"{stem}.png")
+    if "--register" in sys.argv[1:]:
+        _register(rows, placed_by_sheet)
     print("automatic joint placement: error as a share of the figure's height")
     print(f"{'sheet':18s} {'view':5s} {'px':>5s} {'mean':>6s} {'worst':>6s} "
           f"{'worst joint':15s} {'s':>5s}  goal")
     for r in rows:
         ok = r["mean"] <= GOAL_MEAN and r["worst"] <= GOAL_WORST
+        iou = f"  IoU {r['iou']:.3f} ({r['register_s']:.1f} s)" if "iou" in r else ""
         print(f"{r['sheet']:18s} {r['view']:5s} {r['height_px']:5.0f} {100 * r['mean']:5.1f}% "
               f"{100 * r['worst']:5.1f}% {r['worst_joint']:15s} {r['seconds']:5.2f}  "
-              f"{'ok' if ok else 'MISSED'}")
+              f"{'ok' if ok else 'MISSED'}{iou}")
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "joint_placement.json").write_text(json.dumps(
         {"goal": {"mean": GOAL_MEAN, "worst": GOAL_WORST}, "rows": rows}, indent=1))
