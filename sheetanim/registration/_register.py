@@ -23,7 +23,13 @@ from sheetanim.registration._shape_fitting import fit_shape
 from sheetanim.registration._view_pose import ViewPose
 from sheetanim.render import FrameRenderer
 from sheetanim.rigged_mesh import RiggedMesh
-from sheetanim.sheet import VIEW_NAMES, SheetView, ViewJoints, place_joints
+from sheetanim.sheet import (
+    VIEW_NAMES,
+    SheetView,
+    ViewJoints,
+    place_joints,
+    template_head_joints,
+)
 from sheetanim.template import BodyShape, load_template
 
 
@@ -40,7 +46,9 @@ class Registration:
     poses : dict of str to ViewPose
         Pose and camera per view.
     joints : dict of str to ViewJoints
-        The joints registration used per view (given ones plus those placed from the mask).
+        The sheet's joints per view (given ones plus those placed from the mask), in the
+        sheet's convention; the template is posed on them with its own head joint
+        (:func:`sheetanim.sheet.template_head_joints`).
     iou : dict of str to float
         Silhouette IoU of the registered mesh against each view's mask.
     joint_error_px : dict of str to float
@@ -156,7 +164,9 @@ def register_sheet(
                     for name, view in views.items()}
     sizes = {name: (int(v.image_size[0]), int(v.image_size[1])) for name, v in views.items()}
     with timed(stages, "pose"):
-        match = match_pose(complete["front"], complete.get("side"), image_sizes=sizes)
+        # The template is posed on its own head convention (the skull's base, not the face).
+        posed_on = {name: template_head_joints(j) for name, j in complete.items()}
+        match = match_pose(posed_on["front"], posed_on.get("side"), image_sizes=sizes)
     template = load_template() if template is None else template
     own = renderer is None
     renderer = FrameRenderer() if own else renderer
@@ -168,7 +178,7 @@ def register_sheet(
     finally:
         if own:
             renderer.close()
-    errors = {name: joint_reprojection_error(match.views[name], complete[name])
+    errors = {name: joint_reprojection_error(match.views[name], posed_on[name])
               for name in views}
     binding = check_binding(fit.mesh, fit.body_shape)
     return Registration(
