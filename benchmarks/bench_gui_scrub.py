@@ -173,14 +173,14 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="bench-gui-"))
     window = MainWindow(settings=QSettings(str(tmp / "s.ini"), QSettings.Format.IniFormat),
                         recovery=Recovery(tmp / "recovery"))
-    window.ask_unsaved = lambda: "discard"
+    window.files.ask_unsaved = lambda: "discard"
     window.show()
-    window.new_from_sheet(ROOT / "examples" / "hero_sheet.png",
-                          joints=ROOT / "examples" / "hero_joints.json")
+    window.files.new_from_sheet(ROOT / "examples" / "hero_sheet.png",
+                                joints=ROOT / "examples" / "hero_joints.json")
     _wait(app, lambda: window.doc.is_open and not window.jobs, 120)
     window.register()
     _wait(app, lambda: not window.jobs, 300)
-    if window.last_error or not window.load_motion(ROOT / "motions" / "walk.bvh"):
+    if window.last_error or not window.files.load_motion(ROOT / "motions" / "walk.bvh"):
         print(window.last_error, file=sys.stderr)
         window.close()
         return 1

@@ -84,18 +84,18 @@ def main(argv: list[str] | None = None) -> int:
     target = args.project or args.path
     if target is not None:
         if target.suffix.lower() in (".png", ".jpg", ".jpeg"):
-            window.new_from_sheet(target)
+            window.files.new_from_sheet(target)
         else:
-            window.open_project(target)
+            window.files.open_project(target)
         if screenshot and not _wait(app, lambda: window.doc.is_open or window.last_error, 120):
             print("sheetanim-gui: timed out opening the project", file=sys.stderr)
             return 1
     elif not screenshot:
-        window.offer_recovery()
+        window.files.offer_recovery()
     if screenshot:
         _wait(app, lambda: not window.jobs, 60)
     if args.motion is not None and window.doc.is_open:
-        window.load_motion(args.motion)
+        window.files.load_motion(args.motion)
     if args.frame is not None:
         window.doc.set_frame(args.frame - 1)
     if screenshot:

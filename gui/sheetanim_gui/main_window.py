@@ -9,7 +9,7 @@ from __future__ import annotations
 import gc
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtCore import QSettings, Qt
 from PySide6.QtWidgets import (
     QMainWindow,
     QMessageBox,
@@ -23,7 +23,7 @@ from sheetanim_gui.export_dialog import ExportDialog
 from sheetanim_gui.jobs import Job, error_message
 from sheetanim_gui.motion_panel import MotionPanel
 from sheetanim_gui.preview import PreviewPanel
-from sheetanim_gui.recovery import AUTOSAVE_SECONDS, Recovery, RecoveryEntry
+from sheetanim_gui.recovery import AUTOSAVE_SECONDS, Recovery
 from sheetanim_gui.sheet_canvas import SheetCanvas
 from sheetanim_gui.timeline import Timeline
 from sheetanim_gui.window_files import MAX_RECENT, FileActions
@@ -32,8 +32,13 @@ from sheetanim_gui.window_layout import LAYER_LABELS, STYLE_LABELS, TOOL_LABELS,
 __all__ = ["LAYER_LABELS", "MAX_RECENT", "STYLE_LABELS", "TOOL_LABELS", "MainWindow"]
 
 
-class MainWindow(WindowLayout, FileActions, QMainWindow):
-    """The application window around one :class:`Document`."""
+class MainWindow(QMainWindow):
+    """The application window around one :class:`Document`.
+
+    Its controls are :attr:`controls` (a :class:`WindowLayout`: actions, menus, toolbars, docks,
+    status bar, tool and paint settings), its file handling :attr:`files` (a
+    :class:`FileActions`: new, open, save, recent files, motions, autosave and recovery).
+    """
 
     def __init__(self, settings: QSettings | None = None, recovery: Recovery | None = None,
                  autosave_seconds: float = AUTOSAVE_SECONDS) -> None:
@@ -45,16 +50,10 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         # the slowest preview frames.
         gc.collect()
         gc.freeze()
-        self.settings = settings or QSettings("sheetanim", "sheetanim-gui")
-        self.recovery = recovery or Recovery()
         self.doc = Document(self)
         self.jobs: set[Job] = set()
         self.last_error: tuple[str, str] | None = None
         self._dialogs: list = []
-        self._revision = 0
-        self._autosaved_revision = 0
-        self._recovered = False
-        self._recovered_entry: RecoveryEntry | None = None
         self.export_dialog: ExportDialog | None = None
         self.setWindowTitle("sheetanim")
         self.setAcceptDrops(True)
@@ -70,54 +69,41 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         split.setStretchFactor(1, 1)
         split.setSizes([540, 560])
         self.setCentralWidget(split)
+        self.files = FileActions(self, settings or QSettings("sheetanim", "sheetanim-gui"),
+                                 recovery or Recovery(), autosave_seconds)
         self.motion_panel = MotionPanel(self.doc)
-        self.motion_panel.loadRequested.connect(self.choose_motion)
+        self.motion_panel.loadRequested.connect(self.files.choose_motion)
         self.motion_panel.error.connect(self.show_error)
         self.timeline = Timeline(self.doc)
-        self._build_actions()
-        self._build_menus()
-        self._build_toolbars()
-        self._build_docks()
-        self._build_status()
+        self.controls = WindowLayout(self, self.files)
 
         self.canvas.status.connect(lambda text: self.statusBar().showMessage(text, 3000))
         self.preview.status.connect(lambda text: self.statusBar().showMessage(text, 5000))
         self.preview.error.connect(self.show_error)
-        self.canvas.colourPicked.connect(self.set_paint_colour)
-        self.doc.undo_stack.cleanChanged.connect(self._update_title)
-        self.doc.undo_stack.indexChanged.connect(self._changed)
-        self.doc.pathChanged.connect(self._update_title)
+        self.canvas.colourPicked.connect(self.controls.set_paint_colour)
+        self.doc.undo_stack.cleanChanged.connect(self.update_title)
+        self.doc.pathChanged.connect(self.update_title)
         self.doc.projectChanged.connect(self._project_opened)
         self.doc.registrationChanged.connect(self._show_iou)
-        self.doc.styleChanged.connect(self._show_style)
-        self.autosave_timer = QTimer(self)
-        self.autosave_timer.timeout.connect(self.autosave)
-        self.autosave_timer.start(int(autosave_seconds * 1000))
+        self.doc.styleChanged.connect(self.controls.show_style)
         self._project_opened()
 
     # ------------------------------------------------------------------ state display
 
-    def _changed(self, _index: int) -> None:
-        self._revision += 1
-
-    def _update_title(self, *_) -> None:
+    def update_title(self, *_) -> None:
+        """Name the open project in the title, marked when it holds unsaved changes."""
         name = "untitled" if not self.doc.is_open else (
             self.doc.path.name if self.doc.path else f"{self.doc.project.name} (unsaved)")
         self.setWindowTitle(f"{name}[*] — sheetanim")
-        self.setWindowModified(self.is_modified)
-
-    @property
-    def is_modified(self) -> bool:
-        """Whether the open project holds unsaved changes (recovered ones included)."""
-        return self.doc.is_open and (self.doc.modified or self._recovered)
+        self.setWindowModified(self.files.is_modified)
 
     def _project_opened(self) -> None:
         has = self.doc.is_open
         for name in ("save", "save_as", "register", "motion", "export"):
-            self.actions[name].setEnabled(has)
-        self._show_style(self.doc.style)
+            self.controls.actions[name].setEnabled(has)
+        self.controls.show_style(self.doc.style)
         self._show_iou()
-        self._update_title()
+        self.update_title()
         reg = self.doc.registration
         if reg is not None and reg.outlines is None:
             views = dict(self.doc.project.views)
@@ -133,12 +119,7 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         return done
 
     def _show_iou(self) -> None:
-        reg = self.doc.registration
-        if reg is None:
-            self.iou_label.setText("Not registered")
-        else:
-            self.iou_label.setText("IoU " + "  ".join(f"{v} {i:.3f}"
-                                                      for v, i in reg.iou().items()))
+        self.controls.show_iou(self.doc.registration)
 
     # ------------------------------------------------------------------ errors and jobs
 
@@ -165,7 +146,7 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         """Run ``function(control)`` in the background; ``done(result)`` on this thread."""
         job = Job(function)
         self.jobs.add(job)
-        self._busy(what)
+        self.controls.show_busy(what)
 
         def finish(result) -> None:
             self._end(job)
@@ -180,15 +161,10 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         job.signals.cancelled.connect(lambda: self._end(job))
         return job.start()
 
-    def _busy(self, what: str) -> None:
-        self.busy_label.setText(what + "…")
-        self.busy.show()
-
     def _end(self, job: Job) -> None:
         self.jobs.discard(job)
         if not self.jobs:
-            self.busy.hide()
-            self.busy_label.setText("")
+            self.controls.show_idle()
 
     # ------------------------------------------------------------------ character, export
 
@@ -199,17 +175,18 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
         from sheetanim_gui.mesh_outline import register_views
 
         views, joints = dict(self.doc.project.views), dict(self.doc.joints)
-        self.actions["register"].setEnabled(False)
+        self.controls.actions["register"].setEnabled(False)
 
         def done(state) -> None:
-            self.actions["register"].setEnabled(True)
+            self.controls.actions["register"].setEnabled(True)
             self.doc.set_registration(state)
             self.statusBar().showMessage(
                 f"Registered in {state.record.get('seconds', 0):.1f} s", 6000)
 
         job = self.run_job("Registering", lambda c: register_views(views, joints), done,
                            "Registration failed")
-        job.signals.failed.connect(lambda _: self.actions["register"].setEnabled(True))
+        job.signals.failed.connect(
+            lambda _: self.controls.actions["register"].setEnabled(True))
         return job
 
     def export_source(self) -> ExportSource:
@@ -245,16 +222,22 @@ class MainWindow(WindowLayout, FileActions, QMainWindow):
 
     def closeEvent(self, event) -> None:
         """Close unless the user keeps unsaved changes; stop autosave and the preview."""
-        if not self._may_discard():
+        if not self.files.close():
             event.ignore()
             return
-        self.autosave_timer.stop()
         self.preview.shutdown()
-        self.recovery.discard()
-        self._forget_recovered()
         event.accept()
 
-    def _about(self) -> None:
+    def dragEnterEvent(self, event) -> None:
+        """Accept drags of sheet images, projects and BVH files."""
+        self.files.drag_enter(event)
+
+    def dropEvent(self, event) -> None:
+        """Open what was dropped: a motion, a project or sheet images."""
+        self.files.drop(event)
+
+    def show_about(self) -> None:
+        """The About box."""
         QMessageBox.about(self, "About sheetanim",
                           "<b>sheetanim</b><br>Turn a character model sheet and a motion into "
                           "hand-drawn 2D animation.")

@@ -1,10 +1,12 @@
 """The main window's layout.
 
-Its actions, menus, toolbars, docks and status bar, and the tool and paint controls (a mixin of
-:class:`~sheetanim_gui.main_window.MainWindow`).
+Its actions, menus, toolbars, docks and status bar, and the tool and paint controls:
+:class:`WindowLayout`, composed into :class:`~sheetanim_gui.main_window.MainWindow`.
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QActionGroup, QColor, QKeySequence
@@ -27,6 +29,10 @@ from sheetanim_gui.document_state import DRAWN_STYLE
 from sheetanim_gui.icons import colour_swatch, icon
 from sheetanim_gui.sheet_canvas import LAYERS
 
+if TYPE_CHECKING:
+    from sheetanim_gui.main_window import MainWindow
+    from sheetanim_gui.window_files import FileActions
+
 TOOL_LABELS = {"skeleton": ("Skeleton", "V", "Drag joints to fit the drawing"),
                "pen": ("Pen", "P", "Draw style strokes along the outline, or redraw a "
                                    "frame's strokes in the preview (tablet pressure)"),
@@ -45,16 +51,31 @@ LAYER_LABELS = {"sheet": "Sheet", "colours": "Colours", "strokes": "Strokes",
 
 
 class WindowLayout:
-    """Builds the window's controls.
+    """The window's controls: built into the window, then kept in step with its document.
 
-    Mixed into MainWindow (uses its canvas, preview, doc, timeline and motion panel).
+    Parameters
+    ----------
+    window : MainWindow
+        The window to build into (its canvas, preview, timeline and motion panel made).
+    files : FileActions
+        The window's file actions, which the File menu and toolbar trigger.
     """
+
+    def __init__(self, window: MainWindow, files: FileActions) -> None:
+        self.window = window
+        self.doc, self.canvas, self.preview = window.doc, window.canvas, window.preview
+        self.actions: dict[str, QAction] = {}
+        self._build_actions(files)
+        self._build_menus(files)
+        self._build_toolbars()
+        self._build_docks()
+        self._build_status()
 
     # ------------------------------------------------------------------ building
 
     def _action(self, name: str, text: str, slot, shortcut=None, tip: str = "",
                 icon_=None) -> QAction:
-        action = QAction(text, self)
+        action = QAction(text, self.window)
         if shortcut is not None:
             action.setShortcut(QKeySequence(shortcut))
         if tip:
@@ -66,30 +87,30 @@ class WindowLayout:
         self.actions[name] = action
         return action
 
-    def _build_actions(self) -> None:
-        self.actions: dict[str, QAction] = {}
-        std = self.style().standardIcon
+    def _build_actions(self, files: FileActions) -> None:
+        window = self.window
+        std = window.style().standardIcon
         sp = QStyle.StandardPixmap
-        self._action("new", "&New from Sheet Image(s)…", self.choose_new, QKeySequence.New,
+        self._action("new", "&New from Sheet Image(s)…", files.choose_new, QKeySequence.New,
                      "Start a project from a model sheet", std(sp.SP_FileIcon))
-        self._action("open", "&Open Project…", self.choose_open, QKeySequence.Open,
+        self._action("open", "&Open Project…", files.choose_open, QKeySequence.Open,
                      "Open a NAME.sheetanim project folder", std(sp.SP_DialogOpenButton))
-        self._action("save", "&Save", self.save, QKeySequence.Save, "Save the project",
+        self._action("save", "&Save", files.save, QKeySequence.Save, "Save the project",
                      std(sp.SP_DialogSaveButton))
-        self._action("save_as", "Save &As…", self.choose_save_as, QKeySequence.SaveAs)
-        self._action("motion", "Load &Motion (BVH)…", self.choose_motion, "Ctrl+M",
+        self._action("save_as", "Save &As…", files.choose_save_as, QKeySequence.SaveAs)
+        self._action("motion", "Load &Motion (BVH)…", files.choose_motion, "Ctrl+M",
                      "Load a BVH motion to animate the character", icon("motion"))
-        self._action("export", "&Export…", self.open_export, "Ctrl+E",
+        self._action("export", "&Export…", window.open_export, "Ctrl+E",
                      "Export frames as PNG, SVG, MP4, GIF or a sprite sheet", icon("export"))
-        self._action("quit", "&Quit", self.close, QKeySequence.Quit)
-        undo = self.doc.undo_stack.createUndoAction(self, "&Undo")
+        self._action("quit", "&Quit", window.close, QKeySequence.Quit)
+        undo = self.doc.undo_stack.createUndoAction(window, "&Undo")
         undo.setShortcut(QKeySequence.Undo)
         undo.setIcon(std(sp.SP_ArrowBack))
-        redo = self.doc.undo_stack.createRedoAction(self, "&Redo")
+        redo = self.doc.undo_stack.createRedoAction(window, "&Redo")
         redo.setShortcuts([QKeySequence.Redo, QKeySequence("Ctrl+Y")])
         redo.setIcon(std(sp.SP_ArrowForward))
         self.actions["undo"], self.actions["redo"] = undo, redo
-        self._action("register", "&Register Mesh", self.register, "Ctrl+R",
+        self._action("register", "&Register Mesh", window.register, "Ctrl+R",
                      "Fit the 3D template to the drawing (runs in the background)",
                      icon("register"))
         self._action("fit", "&Fit Sheet", self.canvas.fit_sheet, "Ctrl+0")
@@ -97,9 +118,9 @@ class WindowLayout:
                      QKeySequence.ZoomIn)
         self._action("zoom_out", "Zoom &Out", lambda: self.canvas.scale(0.8, 0.8),
                      QKeySequence.ZoomOut)
-        self._action("play", "&Play / Pause", self.timeline.play.toggle, "Ctrl+Space")
-        self._action("about", "&About sheetanim", self._about)
-        self.tool_group = QActionGroup(self)
+        self._action("play", "&Play / Pause", window.timeline.play.toggle, "Ctrl+Space")
+        self._action("about", "&About sheetanim", window.show_about)
+        self.tool_group = QActionGroup(window)
         for name, (label, key, tip) in TOOL_LABELS.items():
             action = self._action(f"tool_{name}", label, lambda n=name: self.set_tool(n),
                                   key, f"{tip} ({key})", icon(name))
@@ -107,13 +128,13 @@ class WindowLayout:
             self.tool_group.addAction(action)
         self.actions["tool_skeleton"].setChecked(True)
 
-    def _build_menus(self) -> None:
-        bar = self.menuBar()
+    def _build_menus(self, files: FileActions) -> None:
+        bar = self.window.menuBar()
         file = bar.addMenu("&File")
         for name in ("new", "open"):
             file.addAction(self.actions[name])
         self.recent_menu = file.addMenu("Open &Recent")
-        self.recent_menu.aboutToShow.connect(self._fill_recent)
+        self.recent_menu.aboutToShow.connect(lambda: files.fill_recent(self.recent_menu))
         file.addSeparator()
         for name in ("save", "save_as"):
             file.addAction(self.actions[name])
@@ -186,14 +207,14 @@ class WindowLayout:
         self.brush_size.setSuffix(" px")
         self.brush_size.valueChanged.connect(self._brush_size)
         main.addWidget(self.brush_size)
-        self.addToolBar(Qt.ToolBarArea.TopToolBarArea, main)
+        self.window.addToolBar(Qt.ToolBarArea.TopToolBarArea, main)
         tools = QToolBar("Tools")
         tools.setObjectName("toolsToolbar")
         tools.setMovable(False)
         tools.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextUnderIcon)
         for name in TOOL_LABELS:
             tools.addAction(self.actions[f"tool_{name}"])
-        self.addToolBar(Qt.ToolBarArea.LeftToolBarArea, tools)
+        self.window.addToolBar(Qt.ToolBarArea.LeftToolBarArea, tools)
 
     def _build_docks(self) -> None:
         self.layer_list = QListWidget()
@@ -213,14 +234,14 @@ class WindowLayout:
         right, bottom = (Qt.DockWidgetArea.RightDockWidgetArea,
                          Qt.DockWidgetArea.BottomDockWidgetArea)
         for title, widget, area in (("Layers", self.layer_list, right),
-                                    ("Motion", self.motion_panel, right),
-                                    ("Timeline", self.timeline, bottom)):
-            dock = QDockWidget(title, self)
+                                    ("Motion", self.window.motion_panel, right),
+                                    ("Timeline", self.window.timeline, bottom)):
+            dock = QDockWidget(title, self.window)
             dock.setObjectName(f"{title.lower()}Dock")
             dock.setWidget(widget)
             dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
                              | QDockWidget.DockWidgetFeature.DockWidgetClosable)
-            self.addDockWidget(area, dock)
+            self.window.addDockWidget(area, dock)
             self.view_menu.addAction(dock.toggleViewAction())
 
     def _build_status(self) -> None:
@@ -230,12 +251,34 @@ class WindowLayout:
         self.busy.hide()
         self.busy_label = QLabel()
         self.iou_label = QLabel("Not registered")
-        self.statusBar().addPermanentWidget(self.busy_label)
-        self.statusBar().addPermanentWidget(self.busy)
-        self.statusBar().addPermanentWidget(self.iou_label)
-        self.statusBar().showMessage("Open a model sheet to begin (File > New from Sheet Image)")
+        status = self.window.statusBar()
+        status.addPermanentWidget(self.busy_label)
+        status.addPermanentWidget(self.busy)
+        status.addPermanentWidget(self.iou_label)
+        status.showMessage("Open a model sheet to begin (File > New from Sheet Image)")
 
-    def _show_style(self, name: str) -> None:
+    # ------------------------------------------------------------------ showing state
+
+    def show_busy(self, what: str) -> None:
+        """Show that ``what`` runs in the background."""
+        self.busy_label.setText(what + "…")
+        self.busy.show()
+
+    def show_idle(self) -> None:
+        """Show that nothing runs in the background."""
+        self.busy.hide()
+        self.busy_label.setText("")
+
+    def show_iou(self, registration) -> None:
+        """Show the registration's IoU per view (or that there is none)."""
+        if registration is None:
+            self.iou_label.setText("Not registered")
+        else:
+            self.iou_label.setText("IoU " + "  ".join(
+                f"{v} {i:.3f}" for v, i in registration.iou().items()))
+
+    def show_style(self, name: str) -> None:
+        """Show ``name`` as the current stroke style."""
         index = self.style_box.findData(name)
         if index >= 0:
             self.style_box.setCurrentIndex(index)
@@ -245,7 +288,7 @@ class WindowLayout:
         self.canvas.tool = name
         self.preview.set_tool(name)
         self.actions[f"tool_{name}"].setChecked(True)
-        self.statusBar().showMessage(TOOL_LABELS[name][2], 4000)
+        self.window.statusBar().showMessage(TOOL_LABELS[name][2], 4000)
 
     def set_paint_colour(self, colour: QColor) -> None:
         """Paint with ``colour`` from now on."""
@@ -253,7 +296,7 @@ class WindowLayout:
         self.colour_button.setIcon(colour_swatch(colour))
 
     def _choose_colour(self) -> None:
-        colour = QColorDialog.getColor(self.canvas.paint_colour, self, "Paint colour")
+        colour = QColorDialog.getColor(self.canvas.paint_colour, self.window, "Paint colour")
         if colour.isValid():
             self.set_paint_colour(colour)
 

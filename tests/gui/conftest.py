@@ -27,7 +27,7 @@ def window(qtbot, tmp_path):
 @pytest.fixture
 def example(window, qtbot):
     """The window with the example sheet open (front and side views, joints file)."""
-    window.new_from_sheet(SHEET, joints=JOINTS)
+    window.files.new_from_sheet(SHEET, joints=JOINTS)
     qtbot.waitUntil(lambda: window.doc.is_open or window.last_error, timeout=60000)
     assert window.last_error is None
     qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
@@ -44,5 +44,5 @@ def registered(example, qtbot):
     example.register()
     qtbot.waitUntil(lambda: not example.jobs, timeout=120000)
     assert example.last_error is None and example.doc.registration is not None
-    assert example.load_motion(WALK)
+    assert example.files.load_motion(WALK)
     return example

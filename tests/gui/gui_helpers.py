@@ -28,13 +28,13 @@ def make_window(tmp_path: Path, recovery_folder: Path | None = None):
     window = MainWindow(settings=QSettings(str(tmp_path / "settings.ini"),
                                            QSettings.Format.IniFormat),
                         recovery=Recovery(recovery_folder or tmp_path / "recovery"))
-    window.ask_unsaved = lambda: "discard"  # a modal question would block the test
+    window.files.ask_unsaved = lambda: "discard"  # a modal question would block the test
     window.show()
     return window
 
 
 def close_window(window) -> None:
-    window.ask_unsaved = lambda: "discard"
+    window.files.ask_unsaved = lambda: "discard"
     window.close()
     QApplication.processEvents()
 

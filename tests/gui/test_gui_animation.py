@@ -22,7 +22,7 @@ def _shown_frames(window):
 
 def test_bundled_walk_loads_scrubs_and_previews(example, qtbot):
     frames = _shown_frames(example)
-    assert example.load_motion(WALK)
+    assert example.files.load_motion(WALK)
     doc = example.doc
     assert doc.frame_count() == 33 and doc.motion_state.mapping.missing == ()
     assert example.timeline.slider.maximum() == 32
@@ -41,7 +41,7 @@ def test_bundled_walk_loads_scrubs_and_previews(example, qtbot):
 
 def test_shared_bvh_mapping_can_be_fixed(example, qtbot, shared_data):
     path = shared_data / "bvh" / "cmu_01_01" / "01_01.bvh"
-    assert example.load_motion(path)
+    assert example.files.load_motion(path)
     doc, panel = example.doc, example.motion_panel
     mapping = doc.motion_state.mapping
     assert "pelvis" in mapping.mapping and doc.frame_count() > 100
@@ -53,7 +53,7 @@ def test_shared_bvh_mapping_can_be_fixed(example, qtbot, shared_data):
     assert "spine" not in doc.motion_state.mapping.missing
     assert doc.undo_stack.undoText() == "Map spine"
     assert panel.combos["spine"].currentText() == "LowerBack"
-    example.actions["undo"].trigger()
+    example.controls.actions["undo"].trigger()
     assert "spine" in doc.motion_state.mapping.missing
     assert panel.combos["spine"].currentText() == "(none)"
     # A mapping retargeting cannot use (the neck's joint taken for the head) is refused.
@@ -77,7 +77,7 @@ def _shirt_colour():
 
 
 def test_export_needs_a_registered_character(example):
-    example.load_motion(WALK)
+    example.files.load_motion(WALK)
     assert example.open_export() is None
     assert example.last_error[0] == "Register the character first"
 
@@ -173,27 +173,27 @@ def test_autosave_recovers_after_a_crash(example, qtbot, tmp_path):
     doc = example.doc
     doc.move_joint("front", "head", doc.joints["front"].get("head") + (7, 0))
     moved = doc.joints["front"].get("head").copy()
-    example.load_motion(WALK)
-    job = example.autosave()
+    example.files.load_motion(WALK)
+    job = example.files.autosave()
     assert job is not None
     qtbot.waitUntil(lambda: not example.jobs, timeout=60000)
-    assert example.autosave() is None  # nothing new to save
+    assert example.files.autosave() is None  # nothing new to save
     entries = list((tmp_path / "recovery").glob("*.json"))
     assert len(entries) == 1
     # Crash: the window goes away without closing (its autosave stays behind).
-    example.autosave_timer.stop()
+    example.files.autosave_timer.stop()
     example.preview.shutdown()
 
     again = make_window(tmp_path / "next", recovery_folder=tmp_path / "recovery")
     try:
         offered = []
-        assert again.offer_recovery(ask=lambda entry: offered.append(entry) or True)
+        assert again.files.offer_recovery(ask=lambda entry: offered.append(entry) or True)
         assert offered[0].name == "hero_sheet" and offered[0].project is None
         assert np.allclose(again.doc.joints["front"].get("head"), moved)
         assert again.doc.frame_count() == 33
-        assert again.is_modified and "hero_sheet" in again.windowTitle()
-        assert again.save_as(tmp_path / "saved.sheetanim"), again.last_error
-        assert not again.is_modified
+        assert again.files.is_modified and "hero_sheet" in again.windowTitle()
+        assert again.files.save_as(tmp_path / "saved.sheetanim"), again.last_error
+        assert not again.files.is_modified
         assert load_project(tmp_path / "saved.sheetanim").layers.motion.path == str(WALK)
     finally:
         close_window(again)
@@ -201,8 +201,8 @@ def test_autosave_recovers_after_a_crash(example, qtbot, tmp_path):
 
 
 def test_screenshot_command(example, qtbot, tmp_path):
-    example.load_motion(WALK)
-    assert example.save_as(tmp_path / "hero.sheetanim")
+    example.files.load_motion(WALK)
+    assert example.files.save_as(tmp_path / "hero.sheetanim")
     from sheetanim_gui.app import main
 
     hook = sys.excepthook
@@ -230,7 +230,7 @@ def test_a_missing_chain_end_is_not_reported_unmapped(example, shared_data):
     """FAIR's rig has no joint above the head: the head top follows the head, so the panel
     does not ask the user to map it (the spine of the same rig would be)."""
     path = shared_data / "bvh" / "animateddrawings" / "fair1_dab.bvh"
-    assert example.load_motion(path)
+    assert example.files.load_motion(path)
     mapping, panel = example.doc.motion_state.mapping, example.motion_panel
     assert "head_top" in mapping.missing
     row = list(CANONICAL_JOINTS).index("head_top")
@@ -246,12 +246,12 @@ def test_views_on_two_images_of_different_sizes_export_each_from_its_own(window,
     from tests.gui.gui_helpers import WALK
 
     front, side, joints = two_image_sheet(tmp_path)
-    window.new_from_sheet(front, side, joints=joints)
+    window.files.new_from_sheet(front, side, joints=joints)
     qtbot.waitUntil(lambda: window.doc.is_open or window.last_error, timeout=60000)
     qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
     window.register()
     qtbot.waitUntil(lambda: not window.jobs, timeout=120000)
-    assert window.last_error is None and window.load_motion(WALK)
+    assert window.last_error is None and window.files.load_motion(WALK)
     source = window.export_source()
     assert set(source.project.views) == {"front", "side"}   # the side no longer left out
     for name, path in (("front", front), ("side", side)):

@@ -29,7 +29,7 @@ def _frame_image(window, qtbot, results, frame):
 
 
 def test_dragging_a_joint_in_the_preview_corrects_from_that_frame_on(example, qtbot):
-    assert example.load_motion(WALK)
+    assert example.files.load_motion(WALK)
     doc, preview = example.doc, example.preview
     results = _shown(example)
     before = {f: _frame_image(example, qtbot, results, f) for f in (5, 20, 10)}
@@ -58,22 +58,22 @@ def test_dragging_a_joint_in_the_preview_corrects_from_that_frame_on(example, qt
     after = {f: _frame_image(example, qtbot, results, f) for f in (5, 20, 10)}
     assert np.array_equal(after[5], before[5])
     assert (after[10] != before[10]).any() and (after[20] != before[20]).any()
-    example.actions["undo"].trigger()
+    example.controls.actions["undo"].trigger()
     assert doc.edits == () and np.allclose(doc.motion().positions, positions)
     assert np.array_equal(_frame_image(example, qtbot, results, 10), before[10])
-    example.actions["redo"].trigger()
+    example.controls.actions["redo"].trigger()
     assert len(doc.edits) == 1
 
 
 def test_corrections_survive_save_and_open(example, qtbot, tmp_path):
     from sheetanim.motion._skeleton_edits import SkeletonEdit
 
-    assert example.load_motion(WALK)
+    assert example.files.load_motion(WALK)
     doc = example.doc
     doc.add_edit(SkeletonEdit(4, "right_ankle", (250.0, 470.0), example.preview.frame_camera(4)))
     moved = doc.motion().positions.copy()
-    assert example.save_as(tmp_path / "hero.sheetanim"), example.last_error
-    example.open_project(tmp_path / "hero.sheetanim")
+    assert example.files.save_as(tmp_path / "hero.sheetanim"), example.last_error
+    example.files.open_project(tmp_path / "hero.sheetanim")
     qtbot.waitUntil(lambda: not example.jobs, timeout=60000)
     assert len(example.doc.edits) == 1 and example.doc.edits[0].joint == "right_ankle"
     assert np.allclose(example.doc.motion().positions, moved)

@@ -21,7 +21,7 @@ def _contour_run(doc, view="front", start=0, count=40):
 
 def test_pen_stroke_is_stored_captured_saved_and_undone(example, tmp_path):
     doc, canvas = example.doc, example.canvas
-    example.set_tool("pen")
+    example.controls.set_tool("pen")
     run = _contour_run(doc)
     drag(canvas.viewport(), [widget_point(canvas, p) for p in run])
     strokes = doc.view_strokes("strokes", "front")
@@ -34,17 +34,17 @@ def test_pen_stroke_is_stored_captured_saved_and_undone(example, tmp_path):
     style = capture_strokes(strokes, doc.project.views["front"].contour)
     assert len(style.strokes) == 1 and not style.details
     assert len(canvas._stroke_items[("strokes", "front")]) == 1
-    assert example.save_as(tmp_path / "hero.sheetanim")
+    assert example.files.save_as(tmp_path / "hero.sheetanim")
     saved = load_project(tmp_path / "hero.sheetanim").layers.strokes["front"]
     assert len(saved) == 1 and np.allclose(saved[0].points, stroke.points, atol=1e-3)
-    example.actions["undo"].trigger()
+    example.controls.actions["undo"].trigger()
     assert doc.view_strokes("strokes", "front") == []
     assert canvas._stroke_items[("strokes", "front")] == []
 
 
 def test_detail_pen_and_side_view_strokes(example):
     doc, canvas = example.doc, example.canvas
-    example.set_tool("detail")
+    example.controls.set_tool("detail")
     x0, y0, x1, y1 = doc.project.views["side"].box
     centre = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
     drag(canvas.viewport(), [widget_point(canvas, centre + (d, 0)) for d in range(0, 30, 3)])
@@ -54,7 +54,7 @@ def test_detail_pen_and_side_view_strokes(example):
 
 def test_tablet_pressure_reaches_the_stroke(example):
     doc, canvas = example.doc, example.canvas
-    example.set_tool("pen")
+    example.controls.set_tool("pen")
     device = QPointingDevice.primaryPointingDevice()
     run = _contour_run(doc, count=12)
     pressures = np.linspace(0.2, 0.9, len(run))
@@ -77,7 +77,7 @@ def test_fill_brush_picker_and_eraser_paint_the_colour_layer(example, tmp_path):
     front = doc.project.views["front"]
     joints = doc.joints["front"]
     shirt = (joints.get("chest") + joints.get("spine")) / 2 + (12, 0)  # on the shirt
-    example.set_tool("fill")
+    example.controls.set_tool("fill")
     canvas.paint_colour.setRgb(20, 160, 90)
     drag(canvas.viewport(), [widget_point(canvas, shirt)])
     x, y = shirt.astype(int)
@@ -87,41 +87,41 @@ def test_fill_brush_picker_and_eraser_paint_the_colour_layer(example, tmp_path):
     assert 2000 < filled < 0.5 * front.mask.sum()
     assert doc.undo_stack.undoText() == "Fill"
 
-    example.set_tool("picker")
-    example.set_paint_colour(example.canvas.paint_colour.fromRgb(0, 0, 0))
+    example.controls.set_tool("picker")
+    example.controls.set_paint_colour(example.canvas.paint_colour.fromRgb(0, 0, 0))
     drag(canvas.viewport(), [widget_point(canvas, shirt)])
     assert canvas.paint_colour.getRgb()[:3] == (20, 160, 90)
 
-    example.set_tool("brush")
+    example.controls.set_tool("brush")
     canvas.paint_colour.setRgb(230, 40, 40)
     head = joints.get("head")
     drag(canvas.viewport(), [widget_point(canvas, head + (d, 0)) for d in range(-10, 11, 2)])
     hx, hy = head.astype(int)
     assert tuple(layer[hy, hx]) == (230, 40, 40, 255)
 
-    assert example.save_as(tmp_path / "painted.sheetanim")
+    assert example.files.save_as(tmp_path / "painted.sheetanim")
     assert (tmp_path / "painted.sheetanim" / "paint" / "front.png").is_file()
     loaded = load_project(tmp_path / "painted.sheetanim").layers.paint["front"]
     assert np.array_equal(loaded, layer)
 
-    example.set_tool("eraser")
+    example.controls.set_tool("eraser")
     drag(canvas.viewport(), [widget_point(canvas, head + (d, 0)) for d in range(-4, 5, 2)])
     assert layer[hy, hx, 3] == 0
-    example.actions["undo"].trigger()  # eraser
-    example.actions["undo"].trigger()  # brush
+    example.controls.actions["undo"].trigger()  # eraser
+    example.controls.actions["undo"].trigger()  # brush
     assert layer[hy, hx, 3] == 0 and tuple(layer[y, x]) == (20, 160, 90, 255)
-    example.actions["undo"].trigger()  # fill
+    example.controls.actions["undo"].trigger()  # fill
     assert not layer[..., 3].any()
 
 
 def test_eraser_removes_strokes_it_touches(example):
     doc, canvas = example.doc, example.canvas
-    example.set_tool("pen")
+    example.controls.set_tool("pen")
     run = _contour_run(doc)
     drag(canvas.viewport(), [widget_point(canvas, p) for p in run])
-    example.set_tool("eraser")
+    example.controls.set_tool("eraser")
     drag(canvas.viewport(), [widget_point(canvas, run[len(run) // 2])])
     assert doc.view_strokes("strokes", "front") == []
-    example.actions["undo"].trigger()
+    example.controls.actions["undo"].trigger()
     assert len(doc.view_strokes("strokes", "front")) == 1
     QApplication.processEvents()

@@ -46,7 +46,7 @@ def test_a_stroke_redrawn_over_a_frame_replaces_that_frame_s_lines(registered, q
     points = curve.points[: len(curve.points) // 2][::3] + (6.0, 0.0)
     px = np.floor(points).astype(int)
     assert (before[FRAME].lines[px[:, 1], px[:, 0], 3] > 0).mean() < 0.3
-    registered.set_tool("pen")
+    registered.controls.set_tool("pen")
     assert registered.preview.display.draw_tool == "pen"
     _draw(registered, qtbot, points, lambda: len(doc.frame_drawings.redraws))
     redraw = doc.frame_drawings.redraws[0]
@@ -59,7 +59,7 @@ def test_a_stroke_redrawn_over_a_frame_replaces_that_frame_s_lines(registered, q
     assert registered.preview.clear_redraws.isEnabled()
     for f in (FRAME - 1, FRAME + 1):
         assert np.array_equal(_layers(registered, qtbot, f).layers.lines, before[f].lines)
-    registered.actions["undo"].trigger()
+    registered.controls.actions["undo"].trigger()
     assert not doc.frame_drawings.redraws
     again = _layers(registered, qtbot, FRAME).layers
     assert np.array_equal(again.lines, before[FRAME].lines)
@@ -74,7 +74,7 @@ def test_a_detail_drawn_on_a_frame_shows_in_other_frames(registered, qtbot):
     ys, xs = np.nonzero(shown.geometry.buffers.mask)
     chest = np.array([np.median(xs), ys.min() + 0.42 * (ys.max() - ys.min())])
     points = chest + np.array([[-8.0, 0.0], [-3.0, 3.0], [3.0, 3.0], [8.0, 0.0]])
-    registered.set_tool("detail")
+    registered.controls.set_tool("detail")
     _draw(registered, qtbot, points, lambda: len(doc.frame_drawings.details))
     assert doc.frame_drawings.details[0].frame == FRAME
     assert doc.undo_stack.undoText() == f"Draw detail at frame {FRAME + 1}"
