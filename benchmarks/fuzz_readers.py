@@ -33,6 +33,7 @@ Prints a table and writes ``benchmarks/results/fuzz_readers.json`` with the unha
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import random
 import re
@@ -275,7 +276,9 @@ def _project_folder() -> Path:
 
         from sheetanim.cli import main
 
-        folder = Path(tempfile.mkdtemp(prefix="fuzz-project-")) / "hero.sheetanim"
+        home = tempfile.mkdtemp(prefix="fuzz-project-")
+        atexit.register(shutil.rmtree, home, ignore_errors=True)
+        folder = Path(home) / "hero.sheetanim"
         with contextlib.redirect_stdout(io.StringIO()):
             for argv in (["init", str(ROOT / "examples" / "hero_sheet.png"), "-o", str(folder),
                           "--joints", str(ROOT / "examples" / "hero_joints.json")],
