@@ -43,7 +43,7 @@ def test_a_boundary_between_vertices_stays_sharp(renderer, sphere):
     red = (row[:, 0] > 150) & (row[:, 2] < 60)
     blue = (row[:, 2] > 150) & (row[:, 0] < 60)
     assert red[inside[:80]].all() and blue[inside[-80:]].all()
-    # Between the two fills at most the pixels of one bilinear texel (64 texels: ~3 px).
+    # Between the two fills at most the pixels of one texel (64 texels: ~3 px).
     assert np.count_nonzero(~(red | blue)[inside]) <= 4
     # Exactly the pixels the plain bone pass covers.
     np.testing.assert_array_equal(buf.mask, renderer.render(v, f, bones, cam).mask)
