@@ -5,25 +5,15 @@ its culling test live in :mod:`sheetanim.render._buffers`, its GLSL in
 :mod:`sheetanim.render._shaders`. GL is loaded lazily, inside
 :class:`FrameRenderer`, so ``import sheetanim`` never needs a display or EGL.
 
-Why not pyrender's scene renderer: pyrender 0.1.45 always draws into a 4x multisampled
-framebuffer and resolves colour with linear filtering, so ids encoded as flat colours blend
-along every edge between bones; it also rebuilds vertex arrays when a mesh changes and
-linearises depth with the perspective formula even for orthographic cameras. Instead this
-module borrows pyrender's EGL platform for the headless context and draws with one tiny
-shader program into a single-sample framebuffer with two colour targets: exact view depth
-(``R32F``) and the bone of the face under each pixel (``R16I``, looked up in a buffer texture
-by ``gl_PrimitiveID``, so vertices stay shared and only positions are uploaded per frame).
-
-Given per-vertex colours, :meth:`FrameRenderer.render` also interpolates them into a third
-target (``RGBA8``) in the same pass: an animation frame's colour fill costs no second
-rasterisation, which is most of a pass in software GL. Given a
-:class:`~sheetanim.render.SurfaceTexture` instead, it samples the texture's images there at
-the interpolated texture coordinates (images uploaded once per texture).
-
-A second program (:meth:`FrameRenderer.render_colours`, :meth:`FrameRenderer.render_surface`)
-draws the same way with the same depth test, interpolating per-vertex RGBA colours into an
-``RGBA8`` target and writing the face under each pixel (``R32I``, ``gl_PrimitiveID``); it keeps
-its own vertex arrays so alternating it with :meth:`FrameRenderer.render` re-uploads nothing.
+Why not pyrender's scene renderer: it always draws into a 4x multisampled framebuffer and
+resolves colour linearly (ids encoded as colours blend along every edge between bones), and it
+rebuilds vertex arrays per mesh change. This module borrows its EGL platform for the headless
+context and draws into a single-sample framebuffer with exact view depth (``R32F``) and the
+bone of the face under each pixel (``R16I``, by ``gl_PrimitiveID``), uploading only positions
+per frame. Per-vertex colours or a :class:`~sheetanim.render.SurfaceTexture` fill a third
+target (``RGBA8``) in the same pass. A second program (:meth:`FrameRenderer.render_colours`,
+:meth:`FrameRenderer.render_surface`) interpolates RGBA colours and writes the face under
+each pixel (``R32I``) with its own vertex arrays, so alternating passes re-upload nothing.
 """
 
 from __future__ import annotations
@@ -44,6 +34,7 @@ from sheetanim.render._buffers import (
     outward_winding,
     screen_box,
 )
+from sheetanim.render._gl_textures import bind_texture_units, upload_texture
 from sheetanim.render._shaders import (
     COLOUR_FRAGMENT_SHADER,
     COLOUR_VERTEX_SHADER,
@@ -341,44 +332,12 @@ class FrameRenderer:
         return self._textured_program
 
     def _upload_texture(self, texture: SurfaceTexture) -> None:
-        gl = self._gl
-        weights = np.array(texture.weights, np.float32)
-        weights[:, len(texture.images):] = 0.0  # one image: the second is never mixed in
-        for buffer, data in zip(self._texture_buffers, (texture.coordinates, weights),
-                                strict=True):
-            data = np.ascontiguousarray(data, dtype=np.float32)
-            gl.glBindBuffer(gl.GL_ARRAY_BUFFER, buffer)
-            gl.glBufferData(gl.GL_ARRAY_BUFFER, max(data.nbytes, 16), data, gl.GL_STATIC_DRAW)
-        if self._texture_images:
-            gl.glDeleteTextures(self._texture_images)
-        self._texture_images = [int(t) for t in np.atleast_1d(
-            gl.glGenTextures(len(texture.images)))]
-        gl.glPixelStorei(gl.GL_UNPACK_ALIGNMENT, 1)
-        for name, image in zip(self._texture_images, texture.images, strict=True):
-            gl.glBindTexture(gl.GL_TEXTURE_2D, name)
-            h, w = image.shape[:2]
-            gl.glTexImage2D(gl.GL_TEXTURE_2D, 0, gl.GL_RGB8, w, h, 0, gl.GL_RGB,
-                            gl.GL_UNSIGNED_BYTE, np.ascontiguousarray(image))
-            # The nearest texel: a fill boundary stays as sharp as drawn, and software GL
-            # samples it faster than a bilinear lookup (the 1024 px pass of
-            # the example: 15.8 ms against 18.9, per-vertex colours 14-15 ms).
-            for key, value in ((gl.GL_TEXTURE_MIN_FILTER, gl.GL_NEAREST),
-                               (gl.GL_TEXTURE_MAG_FILTER, gl.GL_NEAREST),
-                               (gl.GL_TEXTURE_WRAP_S, gl.GL_CLAMP_TO_EDGE),
-                               (gl.GL_TEXTURE_WRAP_T, gl.GL_CLAMP_TO_EDGE)):
-                gl.glTexParameteri(gl.GL_TEXTURE_2D, key, value)
+        self._texture_images = upload_texture(self._gl, self._texture_buffers,
+                                              self._texture_images, texture)
         self._texture = texture
 
     def _texture_uniforms(self, program: int) -> None:
-        """Images on texture units 1 and 2 (unit 0 holds the face bones)."""
-        gl = self._gl
-        images = self._texture_images + self._texture_images[:1]
-        for unit, (uniform, name) in enumerate(zip(("image0", "image1"), images[:2],
-                                                   strict=True), start=1):
-            gl.glActiveTexture(gl.GL_TEXTURE0 + unit)
-            gl.glBindTexture(gl.GL_TEXTURE_2D, name)
-            gl.glUniform1i(gl.glGetUniformLocation(program, uniform), unit)
-        gl.glActiveTexture(gl.GL_TEXTURE0)
+        bind_texture_units(self._gl, program, self._texture_images)
 
     def _upload_topology(self, faces: np.ndarray, face_bones: np.ndarray, n_vertices: int,
                          topology: tuple):
