@@ -22,7 +22,6 @@ hand-written: no small, well-kept library provides them.
 
 from __future__ import annotations
 
-import functools
 import math
 import os
 import re
@@ -34,17 +33,13 @@ import defusedxml.ElementTree as SafeElementTree
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.io._svg_paths import MAX_VALUE, NUMBER, SkipElement, count_chords, parse_number
+from sheetanim.io._svg_paths import path_polylines as _path_polylines
 from sheetanim.strokes import Stroke
 
 #: Largest SVG file read, bytes.
 MAX_FILE_BYTES = 64 * 1024 * 1024
-#: Largest magnitude of a coordinate, length or transform argument read, user units (more is a
-#: typo or an attack: squares of such numbers overflow in the curve and arc arithmetic).
-MAX_VALUE = 1e7
 _MAX_DEPTH = 200
-# Radii below this are zero (a straight line, as SVG says of a zero radius): dividing by them
-# overflows.
-_MIN_RADIUS = 1e-9
 
 _SVG_NS = "http://www.w3.org/2000/svg"
 _SHAPES = {"path", "polyline", "polygon", "line", "rect", "circle", "ellipse"}
@@ -66,18 +61,11 @@ _NAMED_COLOURS = {
 }
 _UNITS = {"": 1.0, "px": 1.0, "pt": 96 / 72, "pc": 16.0, "mm": 96 / 25.4, "cm": 96 / 2.54,
           "in": 96.0}
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
-_PATH_TOKEN = re.compile(rf"\s*,?\s*(?:([MmLlHhVvCcSsQqTtAaZz])|({_NUMBER})|(\S))")
-_NUMBERS = re.compile(_NUMBER)
+_NUMBERS = re.compile(NUMBER)
 # Encodings whose name a UTF-8 file may declare (ASCII is a subset).
 _UTF8_NAMES = (b"utf-8", b"utf8", b"us-ascii", b"ascii")
 _ENCODING = re.compile(rb"(?:\xef\xbb\xbf)?\s*<\?xml[^>]*?\bencoding\s*=\s*[\"']([^\"']*)[\"']")
 _TRANSFORM = re.compile(r"\s*,?\s*(matrix|translate|scale|rotate|skewX|skewY)\s*\(([^)]*)\)")
-# Bernstein polynomials by degree as coefficients of 1, t, t^2...: basis = powers @ matrix.
-_BERNSTEIN_COEFFICIENTS = {2: np.array([[1.0, 0, 0], [-2, 2, 0], [1, -2, 1]]),
-                           3: np.array([[1.0, 0, 0, 0], [-3, 3, 0, 0], [3, -6, 3, 0],
-                                        [-1, 3, -3, 1]])}
-_ARGS = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,10 +88,6 @@ class SvgStrokes:
     warnings: tuple[str, ...]
     view_box: np.ndarray | None = None
     size: np.ndarray | None = None
-
-
-class _SkipElement(Exception):
-    """One element cannot be read; the reader warns and goes on."""
 
 
 def read_strokes_svg(path: str | os.PathLike, *, chord_px: float = 1.0) -> SvgStrokes:
@@ -214,23 +198,6 @@ def _properties(element) -> dict[str, str]:
     return props
 
 
-def _number(text: str) -> float:
-    """``text`` as a float within :data:`MAX_VALUE`; ValueError otherwise (NaN included)."""
-    value = float(text)
-    if not abs(value) <= MAX_VALUE:
-        raise ValueError(f"{text[:20]} is not a number within {MAX_VALUE:g}")
-    return value
-
-
-def _count(span: float, chord: float, low: int, high: int) -> int:
-    """Chords to flatten ``span`` into: ``span / chord`` within [low, high].
-
-    ``high`` when the ratio is not finite.
-    """
-    ratio = span / chord if chord > 0 else math.inf
-    return int(min(max(math.ceil(ratio), low), high)) if math.isfinite(ratio) else high
-
-
 def _float(text: str | None, default: float) -> float:
     try:
         return default if text is None else float(text)
@@ -241,7 +208,7 @@ def _float(text: str | None, default: float) -> float:
 def _length(text: str | None, default: float | None) -> float | None:
     if text is None:
         return default
-    match = re.fullmatch(rf"\s*({_NUMBER})\s*([a-z]*)\s*", text)
+    match = re.fullmatch(rf"\s*({NUMBER})\s*([a-z]*)\s*", text)
     if not match or match.group(2) not in _UNITS:
         return default
     value = float(match.group(1)) * _UNITS[match.group(2)]
@@ -252,7 +219,7 @@ def _view_box(text: str | None) -> np.ndarray | None:
     if not text:
         return None
     try:
-        values = [_number(v) for v in _NUMBERS.findall(text)]
+        values = [parse_number(v) for v in _NUMBERS.findall(text)]
     except ValueError:
         return None
     return np.array(values) if len(values) == 4 else None
@@ -294,13 +261,13 @@ def _transform(text: str | None) -> np.ndarray:
     pos = 0
     for match in _TRANSFORM.finditer(text):
         if text[pos:match.start()].strip(" ,"):
-            raise _SkipElement(f"transform {text!r} is not understood")
+            raise SkipElement(f"transform {text!r} is not understood")
         pos = match.end()
         name = match.group(1)
         try:
-            args = [_number(v) for v in _NUMBERS.findall(match.group(2))]
+            args = [parse_number(v) for v in _NUMBERS.findall(match.group(2))]
         except ValueError as why:
-            raise _SkipElement(f"transform {name}: {why}") from None
+            raise SkipElement(f"transform {name}: {why}") from None
         step = np.eye(3)
         if name == "matrix" and len(args) == 6:
             step[:2] = np.array(args).reshape(3, 2).T
@@ -321,12 +288,12 @@ def _transform(text: str | None) -> np.ndarray:
         elif name == "skewY" and len(args) == 1:
             step[1, 0] = math.tan(math.radians(args[0]))
         else:
-            raise _SkipElement(f"transform {name}({match.group(2)}) has the wrong arguments")
+            raise SkipElement(f"transform {name}({match.group(2)}) has the wrong arguments")
         matrix = matrix @ step
     if text[pos:].strip(" ,"):
-        raise _SkipElement(f"transform {text!r} is not understood")
+        raise SkipElement(f"transform {text!r} is not understood")
     if not np.all(np.isfinite(matrix)):
-        raise _SkipElement(f"transform {text!r} is not finite")
+        raise SkipElement(f"transform {text!r} is not finite")
     return matrix
 
 
@@ -361,7 +328,7 @@ class _Reader:
                 shift = np.eye(3)
                 shift[:2, 2] = [_length(element.get("x"), 0.0), _length(element.get("y"), 0.0)]
                 local = local @ shift
-        except _SkipElement as why:
+        except SkipElement as why:
             self.warnings.append(f"{self._name(element, tag)}: {why}; skipped")
             return
         paint = _Paint(
@@ -377,7 +344,7 @@ class _Reader:
         elif tag in _SHAPES:
             try:
                 self._shape(element, tag, local, paint)
-            except _SkipElement as why:
+            except SkipElement as why:
                 self.warnings.append(f"{self._name(element, tag)}: {why}; skipped")
         else:
             self.warnings.append(f"{self._name(element, tag)}: not a stroke; skipped")
@@ -386,9 +353,9 @@ class _Reader:
         stroke = paint.stroke
         if stroke is None and paint.fill is not None and paint.fill.strip() not in (
                 "none", "transparent"):
-            raise _SkipElement("a filled shape with no stroke")
+            raise SkipElement("a filled shape with no stroke")
         if stroke is not None and stroke.strip().lower() in ("none", "transparent"):
-            raise _SkipElement("stroke is none")
+            raise SkipElement("stroke is none")
         rgb = (0.0, 0.0, 0.0) if stroke is None else _colour(stroke)
         if rgb is None:
             self.warnings.append(f"{self._name(element, tag)}: stroke colour {stroke!r} is "
@@ -399,7 +366,7 @@ class _Reader:
         scale = math.sqrt(abs(np.linalg.det(linear)))
         width = _length(paint.width, 1.0) * scale
         if not (math.isfinite(width) and width > 0):
-            raise _SkipElement(f"stroke-width {paint.width!r} is not a positive length")
+            raise SkipElement(f"stroke-width {paint.width!r} is not a positive length")
         chord = self.chord_px / max(scale, 1e-12)
         polylines = self._polylines(element, tag, chord)
         stored_width = _float(element.get("data-width"), math.nan) * scale
@@ -426,7 +393,7 @@ class _Reader:
                     pressure, stroke_width = values[step], stored_width
             self.strokes.append(Stroke(world_kept, pressure, stroke_width, (*rgb, alpha)))
         if not polylines:
-            raise _SkipElement("no coordinates")
+            raise SkipElement("no coordinates")
 
     def _polylines(self, element, tag: str, chord: float) -> list[np.ndarray]:
         get = element.get
@@ -434,14 +401,14 @@ class _Reader:
             return _path_polylines(get("d") or "", chord)
         if tag in ("polyline", "polygon"):
             text = get("points") or ""
-            if re.sub(rf"{_NUMBER}|[\s,]", "", text):
-                raise _SkipElement("points are not a list of numbers")
+            if re.sub(rf"{NUMBER}|[\s,]", "", text):
+                raise SkipElement("points are not a list of numbers")
             try:
-                values = [_number(v) for v in _NUMBERS.findall(text)]
+                values = [parse_number(v) for v in _NUMBERS.findall(text)]
             except ValueError as why:
-                raise _SkipElement(f"points: {why}") from None
+                raise SkipElement(f"points: {why}") from None
             if len(values) % 2:
-                raise _SkipElement("points hold an odd count of numbers")
+                raise SkipElement("points hold an odd count of numbers")
             points = np.array(values, dtype=np.float64).reshape(-1, 2)
             if tag == "polygon" and len(points):
                 points = np.vstack([points, points[:1]])
@@ -456,168 +423,15 @@ class _Reader:
             x, y = (0.0 if math.isnan(numbers[k]) else numbers[k] for k in ("x", "y"))
             w, h = numbers["width"], numbers["height"]
             if not (w > 0 and h > 0):
-                raise _SkipElement("rect without a positive width and height")
+                raise SkipElement("rect without a positive width and height")
             return [np.array([[x, y], [x + w, y], [x + w, y + h], [x, y + h], [x, y]])]
         cx, cy = (0.0 if math.isnan(numbers[k]) else numbers[k] for k in ("cx", "cy"))
         rx, ry = (numbers["r"], numbers["r"]) if tag == "circle" else (numbers["rx"],
                                                                       numbers["ry"])
         if not (rx > 0 and ry > 0):
-            raise _SkipElement(f"{tag} without a positive radius")
-        count = _count(2 * math.pi * max(rx, ry), chord, 16, 4096)
+            raise SkipElement(f"{tag} without a positive radius")
+        count = count_chords(2 * math.pi * max(rx, ry), chord, 16, 4096)
         t = np.linspace(0.0, 2 * math.pi, count + 1)
         return [np.column_stack([cx + rx * np.cos(t), cy + ry * np.sin(t)])]
 
 
-def _tokens(d: str) -> list[str | float]:
-    out: list[str | float] = []
-    for match in _PATH_TOKEN.finditer(d):
-        command, number, junk = match.groups()
-        if junk is not None:
-            raise _SkipElement(f"path data has {junk!r} at character {match.start(3)}")
-        if command is not None:
-            out.append(command)
-        elif number is not None:
-            try:
-                out.append(_number(number))
-            except ValueError as why:
-                raise _SkipElement(f"path data: {why}") from None
-    return out
-
-
-@functools.lru_cache(maxsize=128)
-def _bernstein(count: int, degree: int) -> np.ndarray:
-    """(count, degree + 1) float64: the Bernstein basis at ``t = 1/count, ..., 1``.
-
-    Row ``k`` weighs the control points for the ``k``-th point after the first; read-only,
-    shared by every curve flattened into ``count`` chords.
-    """
-    t = np.linspace(0.0, 1.0, count + 1)[1:, None]
-    basis = (t ** np.arange(degree + 1)) @ _BERNSTEIN_COEFFICIENTS[degree]
-    basis.setflags(write=False)
-    return basis
-
-
-def _bezier(control: np.ndarray, chord: float) -> np.ndarray:
-    """Points along a quadratic or cubic Bezier after its first control point."""
-    step = np.diff(control, axis=0)
-    length = float(np.sqrt((step * step).sum(axis=1)).sum())
-    # One matrix product per curve: 5 times faster than evaluating the polynomials.
-    return _bernstein(_count(length, chord, 2, 512), len(control) - 1) @ control
-
-
-def _arc(start: np.ndarray, rx: float, ry: float, angle: float, large: bool, sweep: bool,
-         end: np.ndarray, chord: float) -> np.ndarray:
-    """Points along an elliptical arc after its start (SVG 1.1 F.6.5 and F.6.6)."""
-    rx, ry = abs(rx), abs(ry)
-    if rx < _MIN_RADIUS or ry < _MIN_RADIUS or np.allclose(start, end):
-        return end[None, :]
-    phi = math.radians(angle)
-    c, s = math.cos(phi), math.sin(phi)
-    dx, dy = (start - end) / 2.0
-    x1, y1 = c * dx + s * dy, -s * dx + c * dy
-    grow = (x1 / rx) ** 2 + (y1 / ry) ** 2
-    if grow > 1:
-        rx, ry = rx * math.sqrt(grow), ry * math.sqrt(grow)
-    num = rx * rx * ry * ry - rx * rx * y1 * y1 - ry * ry * x1 * x1
-    den = rx * rx * y1 * y1 + ry * ry * x1 * x1
-    root = math.sqrt(max(num, 0.0) / den) if den > 0 else 0.0
-    if large == sweep:
-        root = -root
-    cx1, cy1 = root * rx * y1 / ry, -root * ry * x1 / rx
-    centre = np.array([c * cx1 - s * cy1, s * cx1 + c * cy1]) + (start + end) / 2.0
-    theta = math.atan2((y1 - cy1) / ry, (x1 - cx1) / rx)
-    delta = math.atan2((-y1 - cy1) / ry, (-x1 - cx1) / rx) - theta
-    if sweep and delta < 0:
-        delta += 2 * math.pi
-    elif not sweep and delta > 0:
-        delta -= 2 * math.pi
-    count = _count(abs(delta) * max(rx, ry), chord, 2, 1024)
-    t = theta + delta * np.linspace(0.0, 1.0, count + 1)[1:]
-    ex, ey = rx * np.cos(t), ry * np.sin(t)
-    points = np.column_stack([c * ex - s * ey, s * ex + c * ey]) + centre
-    points[-1] = end
-    return points
-
-
-def _path_polylines(d: str, chord: float) -> list[np.ndarray]:
-    """Each subpath of SVG path data as a polyline (hand-written path-data interpreter)."""
-    tokens = _tokens(d)
-    subpaths: list[list[np.ndarray]] = []
-    current = np.zeros(2)
-    start = np.zeros(2)
-    last_control: np.ndarray | None = None
-    last_command = ""
-    command = ""
-    i = 0
-    while i < len(tokens):
-        token = tokens[i]
-        if isinstance(token, str):
-            command = token
-            i += 1
-            if command in "Zz":
-                if subpaths:
-                    subpaths[-1].append(start[None, :].copy())
-                current = start.copy()
-                last_command, last_control = "Z", None
-                continue
-        elif not command or command in "Zz":
-            raise _SkipElement("path data does not start with a move")
-        upper = command.upper()
-        count = _ARGS[upper]
-        args = tokens[i:i + count]
-        if len(args) < count or any(isinstance(a, str) for a in args):
-            raise _SkipElement(f"path command {command} needs {count} numbers")
-        i += count
-        vals = np.array(args, dtype=np.float64)
-        relative = command.islower()
-        base = current if relative else np.zeros(2)
-        if upper == "M":
-            current = base + vals
-            start = current.copy()
-            subpaths.append([current[None, :].copy()])
-            # Further pairs after a move are lines.
-            command = "l" if relative else "L"
-            last_control = None
-            last_command = "M"
-            continue
-        if not subpaths:
-            raise _SkipElement("path data does not start with a move")
-        if last_command == "Z":
-            subpaths.append([current[None, :].copy()])
-        if upper == "L":
-            end = base + vals
-            new = end[None, :]
-        elif upper == "H":
-            end = np.array([vals[0] + (current[0] if relative else 0.0), current[1]])
-            new = end[None, :]
-        elif upper == "V":
-            end = np.array([current[0], vals[0] + (current[1] if relative else 0.0)])
-            new = end[None, :]
-        elif upper in "CS":
-            if upper == "C":
-                c1, c2, end = base + vals[0:2], base + vals[2:4], base + vals[4:6]
-            else:
-                c1 = (2 * current - last_control if last_command in "CS"
-                      and last_control is not None else current.copy())
-                c2, end = base + vals[0:2], base + vals[2:4]
-            new = _bezier(np.array([current, c1, c2, end]), chord)
-            last_control = c2
-        elif upper in "QT":
-            if upper == "Q":
-                c1, end = base + vals[0:2], base + vals[2:4]
-            else:
-                c1 = (2 * current - last_control if last_command in "QT"
-                      and last_control is not None else current.copy())
-                end = base + vals[0:2]
-            new = _bezier(np.array([current, c1, end]), chord)
-            last_control = c1
-        else:  # A
-            end = base + vals[5:7]
-            new = _arc(current, vals[0], vals[1], vals[2], bool(vals[3]), bool(vals[4]),
-                       end, chord)
-        subpaths[-1].append(new)
-        current = end
-        last_command = upper
-        if upper not in "CSQT":
-            last_control = None
-    return [np.vstack(parts) for parts in subpaths]

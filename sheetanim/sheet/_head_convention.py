@@ -43,11 +43,18 @@ def template_head_joints(joints: ViewJoints) -> ViewJoints:
     -------
     ViewJoints
         ``head`` the skull's base, :data:`SKULL_BASE_ABOVE_NECK` of the way from the drawn
-        neck to the head top; every other joint as given. Unchanged when ``neck`` or
-        ``head_top`` is not placed.
+        neck to the head top; every other joint as given. Unchanged when ``neck``,
+        ``head`` or ``head_top`` is not placed, or when ``head`` already lies no further
+        than that from the neck (it is then taken as the skull's base).
     """
-    drawn_neck, top = joints.get("neck"), joints.get("head_top")
-    if drawn_neck is None or top is None:
+    drawn_neck, top, head = joints.get("neck"), joints.get("head_top"), joints.get("head")
+    if drawn_neck is None or top is None or head is None:
+        return joints
+    axis = top - drawn_neck
+    along = float(np.dot(head - drawn_neck, axis) / max(float(np.dot(axis, axis)), 1e-12))
+    if along <= SKULL_BASE_ABOVE_NECK:
+        # Already at or below the skull's base (a rig's own head joint, or one given at the
+        # chin): it is the template's head joint; raising it would stretch the neck.
         return joints
     positions = np.array(joints.positions)
     positions[list(joints.names).index("head")] = (
