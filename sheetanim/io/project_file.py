@@ -109,6 +109,7 @@ def load_project(folder: str | os.PathLike) -> Project:
     """
     folder = Path(folder)
     path = folder / PROJECT_JSON
+    _refuse_links(folder, path)
     if not path.is_file():
         hint = ""
         leftovers = sorted(folder.parent.glob(f".{folder.name}.old-*")) if folder.name else []
@@ -267,10 +268,26 @@ def _inside(folder: Path, rel: Any, what: str, path: Path) -> Path:
         raise InputError(f"expected {what} as a path inside the project folder, got {rel!r}",
                          path=path)
     target = folder / rel
+    _refuse_links(folder, target)
     if not target.is_file():
         raise InputError(f"{what} file {rel} is missing: expected it beside {PROJECT_JSON}",
                          path=path)
     return target
+
+
+def _refuse_links(folder: Path, target: Path) -> None:
+    """Refuse ``target`` when it, or a folder between ``folder`` and it, is a symbolic link.
+
+    A project is sealed: a link would let the folder read (and its next save copy in) any
+    file the user can read. The project folder itself may be reached through links.
+    """
+    here = target
+    while here != folder and folder in here.parents:
+        if here.is_symlink():
+            raise InputError(f"{here.relative_to(folder)} is a symbolic link; a project "
+                             f"folder holds only its own files: replace the link by the "
+                             f"file itself", path=here)
+        here = here.parent
 
 
 def _read_view(key: str, entry: Any, folder: Path, path: Path) -> tuple[SheetView, str | None]:

@@ -353,3 +353,24 @@ def test_schema_1_layers_it_never_held_are_refused(tmp_path):
     (folder / "project.json").write_text(json.dumps(data))
     with pytest.raises(InputError, match=r"unknown layers.*sparkles"):
         load_project(folder)
+
+
+@pytest.mark.parametrize("link", ["project.json", "sources/sheet.png", "masks/front.png",
+                                  "contours"])
+def test_a_symbolic_link_inside_a_project_is_refused(tmp_path, link):
+    """A project is sealed: a link (to a file or a folder) would let it read, and its next
+    save copy in, any file the user can read."""
+    folder = save_project(_project(tmp_path), tmp_path / "hero.sheetanim")
+    secret = tmp_path / "elsewhere"
+    target = folder / link
+    os.replace(target, secret)
+    os.symlink(secret, target)
+    with pytest.raises(InputError, match="symbolic link") as caught:
+        load_project(folder)
+    assert link in str(caught.value)
+
+
+def test_a_project_folder_reached_through_a_link_loads(tmp_path):
+    folder = save_project(_project(tmp_path), tmp_path / "hero.sheetanim")
+    (tmp_path / "alias.sheetanim").symlink_to(folder)
+    assert load_project(tmp_path / "alias.sheetanim").name == "hero"
