@@ -65,20 +65,25 @@ class Recovery:
 
     def save(self, project: Project, original: Path | None) -> Path:
         """Write the autosave of ``project`` (whose own folder is ``original``, if saved)."""
-        self.discard()
+        # The new autosave replaces the last one atomically (save_project swaps folders), and
+        # only then are older ones (another project name) removed: a crash at any moment
+        # leaves the last complete autosave and its marker.
         autosave, marker = self._paths(project.name)
         save_project(project, autosave)
         record = {"autosave": str(autosave), "project": None if original is None
                   else str(original), "name": project.name, "saved_at": time.time()}
         _write_atomically(marker, json.dumps(record).encode())
+        self.discard(keep=(autosave, marker))
         return autosave
 
-    def discard(self) -> None:
-        """Remove this session's autosave (after a save or a clean close)."""
+    def discard(self, keep: tuple[Path, ...] = ()) -> None:
+        """Remove this session's autosaves (after a save or a clean close), but ``keep``."""
         for marker in self.folder.glob(f"*-{self._token}.json"):
-            marker.unlink(missing_ok=True)
+            if marker not in keep:
+                marker.unlink(missing_ok=True)
         for folder in self.folder.glob(f"*-{self._token}.sheetanim"):
-            shutil.rmtree(folder, ignore_errors=True)
+            if folder not in keep:
+                shutil.rmtree(folder, ignore_errors=True)
 
     def pending(self) -> list[RecoveryEntry]:
         """Autosaves other sessions left behind, newest first."""
