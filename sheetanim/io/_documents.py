@@ -47,6 +47,17 @@ def read_text(path: str | os.PathLike, what: str) -> str:
     except OSError as error:
         raise InputError(f"cannot read {what}: {error.strerror or error}", argument="path",
                          path=path) from None
+    return decode_utf8(raw, path, what)
+
+
+def decode_utf8(raw: bytes, path: str | os.PathLike | None, what: str) -> str:
+    """``raw`` decoded as UTF-8 (a byte-order mark dropped).
+
+    Raises
+    ------
+    InputError
+        Not UTF-8, naming the first bad byte and its line.
+    """
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as error:

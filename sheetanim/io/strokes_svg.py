@@ -33,6 +33,7 @@ import defusedxml.ElementTree as SafeElementTree
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.io._documents import decode_utf8
 from sheetanim.io._svg_paths import MAX_VALUE, NUMBER, SkipElement, count_chords, parse_number
 from sheetanim.io._svg_paths import path_polylines as _path_polylines
 from sheetanim.strokes import Stroke
@@ -155,12 +156,7 @@ def _check_utf8(data: bytes, source: str | None) -> None:
 
     Python's XML parser would try any codec the declaration names (rot13, zlib...).
     """
-    try:
-        data.decode("utf-8-sig")
-    except UnicodeDecodeError as error:
-        line = data[:error.start].count(b"\n") + 1
-        raise InputError(f"expected UTF-8 text (byte {error.start} is not)", path=source,
-                         line=line) from None
+    decode_utf8(data, source, "SVG")
     declared = _ENCODING.match(data)
     if declared and declared.group(1).lower().replace(b"_", b"-") not in _UTF8_NAMES:
         name = declared.group(1)[:20].decode("ascii", "replace")
