@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import yaml
 
 from sheetanim.errors import InputError
-from sheetanim.io._documents import parse_json, parse_yaml
+from sheetanim.io._documents import parse_json, parse_yaml, read_text
 from sheetanim.skeleton import CANONICAL_JOINTS
 
 
@@ -104,11 +104,4 @@ def parse_joint_mapping(text: str, path: str | os.PathLike | None = None) -> Joi
 
 def read_joint_mapping(path: str | os.PathLike) -> JointMappingFile:
     """Read a joint mapping file (``.json``, else YAML); see :func:`parse_joint_mapping`."""
-    try:
-        with open(path, encoding="utf-8") as file:
-            text = file.read()
-    except (OSError, UnicodeDecodeError) as error:
-        reason = getattr(error, "strerror", None) or str(error)
-        raise InputError(f"cannot read joint mapping file: {reason}", argument="path",
-                         path=path) from None
-    return parse_joint_mapping(text, path)
+    return parse_joint_mapping(read_text(path, "joint mapping file"), path)
