@@ -81,24 +81,21 @@ def _gap_crotch(geo: MaskGeometry, feet: dict[str, int]) -> np.ndarray | None:
     xl, xr = sorted(geo.points[[feet["left"], feet["right"]], 0])
     if xr - xl < 0.04 * geo.height:
         return None
-    best = None
+    # Each column's gap top: the row below its lowest filled pixel, where the ground is open.
+    tops = {}
     for col in range(int(xl), int(xr) + 1):
         column = geo.mask[: geo.bottom, col]
-        if column[-1]:
-            continue
         filled = np.flatnonzero(column)
-        if filled.size == 0:
-            continue
-        gap_top = filled[-1] + 1
-        if best is None or gap_top < best[1]:
-            best = (col + 0.5, float(gap_top))
-    if best is None or geo.bottom - best[1] < 0.02 * geo.height:
+        if not column[-1] and filled.size:
+            tops[col] = float(filled[-1] + 1)
+    if not tops:
+        return None
+    top = min(tops.values())
+    if geo.bottom - top < 0.02 * geo.height:
         return None
     # The middle of the columns the gap reaches its top in.
-    cols = [c for c in range(int(xl), int(xr) + 1) if not geo.mask[geo.bottom - 1, c]
-            and np.flatnonzero(geo.mask[: geo.bottom, c]).size
-            and np.flatnonzero(geo.mask[: geo.bottom, c])[-1] + 1 <= best[1] + 1]
-    return np.array([np.mean(cols) + 0.5, best[1]])
+    cols = [c for c, t in tops.items() if t <= top + 1]
+    return np.array([np.mean(cols) + 0.5, top])
 
 
 def _widening_crotch(geo: MaskGeometry, foot: int) -> np.ndarray:
