@@ -352,6 +352,22 @@ def _nearest_seen(graph, seen: np.ndarray) -> np.ndarray:
     return np.asarray(sources, dtype=np.int64)
 
 
+def nearest_source(mesh: RiggedMesh, seen: np.ndarray, reliable: np.ndarray) -> np.ndarray:
+    """(V,) int64: for each vertex, the nearest source vertex over the rest surface.
+
+    Sources are the ``reliable`` (squarely seen) vertices, else the ``seen`` ones. The
+    nearest of the vertex's own bone; of any bone where its bone has none; -1 for islands
+    cut off from every source.
+    """
+    sources = reliable if reliable.any() else seen
+    nearest = _nearest_seen(_surface_graph(mesh, same_bone_only=True), sources)
+    missing = (nearest < 0) & ~seen
+    if missing.any():  # a bone no view saw squarely: the nearest such vertex of any bone
+        anywhere = _nearest_seen(_surface_graph(mesh, same_bone_only=False), sources)
+        nearest[missing] = anywhere[missing]
+    return nearest
+
+
 def _part_interior(bone_ids: np.ndarray, margin_px: float) -> np.ndarray:
     """(H, W) bool: pixels farther than ``margin_px`` from any change of bone or background.
 
@@ -434,12 +450,7 @@ def project_vertex_colours(mesh: RiggedMesh, poses: Mapping[str, ViewPose],
     colours[seen, :3] = total[seen] / weight[seen, None]
     colours[seen, 3] = 1.0
     if seen.any() and not seen.all():
-        sources = reliable if reliable.any() else seen
-        nearest = _nearest_seen(_surface_graph(mesh, same_bone_only=True), sources)
-        missing = (nearest < 0) & ~seen
-        if missing.any():  # a bone no view saw: nearest seen vertex of any bone
-            anywhere = _nearest_seen(_surface_graph(mesh, same_bone_only=False), sources)
-            nearest[missing] = anywhere[missing]
+        nearest = nearest_source(mesh, seen, reliable)
         fill = ~seen & (nearest >= 0)
         colours[fill] = colours[nearest[fill]]
         left = ~seen & (nearest < 0)  # islands cut off from every seen vertex

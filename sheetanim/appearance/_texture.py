@@ -30,9 +30,8 @@ from scipy import ndimage
 from sheetanim.appearance._colour import (
     BORDER_MARGIN,
     RELIABLE_FACING,
-    _nearest_seen,
     _rgb_over_white,
-    _surface_graph,
+    nearest_source,
     towards_camera,
     vertex_normals,
     view_fill,
@@ -199,11 +198,7 @@ def _fill_unseen(mesh: RiggedMesh, coordinates: np.ndarray, weights: np.ndarray,
         weights[:, 0] = 1.0
         return
     sources = reliable if reliable.any() else seen
-    nearest = _nearest_seen(_surface_graph(mesh, same_bone_only=True), sources)
-    missing = (nearest < 0) & ~seen
-    if missing.any():  # a bone no view saw squarely: the nearest such vertex of any bone
-        anywhere = _nearest_seen(_surface_graph(mesh, same_bone_only=False), sources)
-        nearest[missing] = anywhere[missing]
+    nearest = nearest_source(mesh, seen, reliable)
     fill = ~seen & (nearest >= 0)
     coordinates[fill] = coordinates[nearest[fill]]
     weights[fill] = weights[nearest[fill]]
