@@ -61,7 +61,7 @@ class SwappedJointsWarning(UserWarning):
     """Left and right joints look swapped in a front view."""
 
 
-def _coordinate(value: object) -> float | None:
+def joint_coordinate(value: object) -> float | None:
     """A number within :data:`MAX_COORDINATE_PX` as a float, else None.
 
     None also for an integer too large for a float, and for NaN.
@@ -78,7 +78,7 @@ def _coordinate(value: object) -> float | None:
 def _position(value: object, where: str, path: str) -> list[float]:
     if value is None:
         return [np.nan, np.nan]
-    xy = [_coordinate(v) for v in value] if isinstance(value, (list, tuple)) else []
+    xy = [joint_coordinate(v) for v in value] if isinstance(value, (list, tuple)) else []
     if len(xy) != 2 or None in xy:
         raise InputError(f"{where}: expected [x, y] pixel coordinates within "
                          f"{MAX_COORDINATE_PX:g} px, got {str(value)[:80]}", argument="path",

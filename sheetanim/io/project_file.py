@@ -48,7 +48,7 @@ from sheetanim.errors import InputError
 from sheetanim.io._documents import parse_json, read_text
 from sheetanim.io.atomic import write_atomically
 from sheetanim.io.images import write_png
-from sheetanim.io.joints_file import MAX_COORDINATE_PX
+from sheetanim.io.joints_file import MAX_COORDINATE_PX, joint_coordinate
 from sheetanim.io.project_records import layers_from_extras, layers_from_record, layers_record
 from sheetanim.io.rigged_mesh_npz import read_rigged_mesh_npz, write_rigged_mesh_npz
 from sheetanim.project import Project, ProjectLayers
@@ -324,12 +324,11 @@ def _read_joints(key: str, entry: Any, path: Path) -> ViewJoints:
                          path=path)
     positions = []
     for name, value in entry.items():
+        xy = [joint_coordinate(v) for v in value] if isinstance(value, list) else []
         if value is None:
             positions.append([math.nan, math.nan])
-        elif (isinstance(value, list) and len(value) == 2 and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool)
-                and abs(v) <= MAX_COORDINATE_PX for v in value)):  # also refuses NaN, inf
-            positions.append([float(value[0]), float(value[1])])
+        elif len(xy) == 2 and None not in xy:  # None also for NaN, inf, out of range
+            positions.append(xy)
         else:
             raise InputError(f"joint {key}.{name}: expected [x, y] within "
                              f"{MAX_COORDINATE_PX:g} px or null, got {str(value)[:80]}",
