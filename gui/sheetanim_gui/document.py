@@ -16,9 +16,8 @@ from PySide6.QtGui import QUndoStack
 
 from sheetanim.appearance import FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.io.bvh import BvhData
-from sheetanim.motion import Motion, SkeletonEdit
+from sheetanim.motion import SkeletonEdit
 from sheetanim.project import Project
-from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.strokes import Stroke
 from sheetanim_gui import commands
 from sheetanim_gui.colour_layer import Patch
@@ -34,6 +33,16 @@ def _state_value(name: str) -> property:
     """A read-only property showing the state's attribute ``name``."""
     return property(lambda self: getattr(self.state, name),
                     doc=f"The state's ``{name}`` (see :class:`DocumentState`).")
+
+
+def _state_method(name: str):
+    """A method calling the state's method ``name`` (same arguments, result and docstring)."""
+    def call(self, *args, **kwargs):
+        return getattr(self.state, name)(*args, **kwargs)
+
+    call.__name__ = call.__qualname__ = name
+    call.__doc__ = getattr(DocumentState, name).__doc__
+    return call
 
 
 class Document(QObject):
@@ -81,10 +90,6 @@ class Document(QObject):
         self.projectChanged.emit()
         self.pathChanged.emit(self.path)
 
-    def snapshot(self) -> Project:
-        """The document as a :class:`Project` (what Save writes)."""
-        return self.state.snapshot()
-
     def save(self, path: str | Path) -> Path:
         """Save as the project folder ``path`` (``NAME.sheetanim``) and make it the document's."""
         path = self.state.save(path)
@@ -92,10 +97,7 @@ class Document(QObject):
         self.pathChanged.emit(self.path)
         return path
 
-    @property
-    def is_open(self) -> bool:
-        """Whether a project is open."""
-        return self.state.is_open
+    is_open = _state_value("is_open")
 
     @property
     def modified(self) -> bool:
@@ -104,33 +106,14 @@ class Document(QObject):
 
     # ------------------------------------------------------------------ derived values
 
-    def sheet_of(self, view: str) -> SheetImage:
-        """The sheet image ``view`` was traced from."""
-        return self.state.sheet_of(view)
-
-    def sheet_by_key(self, key: str) -> SheetImage:
-        """The sheet image stored under ``key``."""
-        return self.state.sheet_by_key(key)
-
-    def mesh(self) -> RiggedMesh:
-        """The registered mesh, or the template until the sheet is registered."""
-        return self.state.mesh()
-
-    def base_motion(self) -> Motion | None:
-        """The loaded motion retargeted onto :meth:`mesh`'s skeleton, without corrections."""
-        return self.state.base_motion()
-
-    def motion(self) -> Motion | None:
-        """The base motion with the pose corrections applied (what preview and export draw)."""
-        return self.state.motion()
-
-    def frame_count(self) -> int:
-        """Frames of the corrected motion, 0 without one."""
-        return self.state.frame_count()
-
-    def view_strokes(self, layer: str, view: str) -> list[Stroke]:
-        """The strokes of ``layer`` drawn on ``view``."""
-        return self.state.view_strokes(layer, view)
+    snapshot = _state_method("snapshot")
+    sheet_of = _state_method("sheet_of")
+    sheet_by_key = _state_method("sheet_by_key")
+    mesh = _state_method("mesh")
+    base_motion = _state_method("base_motion")
+    motion = _state_method("motion")
+    frame_count = _state_method("frame_count")
+    view_strokes = _state_method("view_strokes")
 
     # ------------------------------------------------------------------ user actions
 
