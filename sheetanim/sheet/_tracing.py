@@ -90,15 +90,19 @@ def trace_views(image: np.ndarray, *, boxes: Mapping[str, Sequence[int]] | None 
                              f"for {sorted(boxes)}", argument="boxes", path=source)
         view_boxes = {name: _checked_box(boxes[name], name, width, height, source)
                       for name in names}
+        whole = None
     else:
         names = None if views is None else tuple(views)
         if names is not None:
             _check_view_names(names, source)
-        view_boxes = _split_views(ink, names, source)
+        whole = _filled_components(ink)
+        view_boxes = _split_views(whole[2], height, width, names, source)
     out = {}
     for name, box in view_boxes.items():
         x0, y0, x1, y1 = box
-        mask = _trace_outline(ink[y0:y1, x0:x1], name, source)
+        # A view boxed as the whole image has the whole image's components: not traced twice.
+        same = whole if box == (0, 0, width, height) else None
+        mask = _trace_outline(ink[y0:y1, x0:x1], name, source, same)
         contour = _outer_contour(mask) + np.array([x0, y0], np.float64)
         out[name] = SheetView(name=name, image_size=(width, height), box=box, mask=mask,
                               contour=contour, source=source)
@@ -244,10 +248,9 @@ def _figures(stats: np.ndarray, box_height: int) -> np.ndarray:
     return labels[np.argsort(-area[labels - 1])]
 
 
-def _split_views(ink: np.ndarray, names: tuple[str, ...] | None,
+def _split_views(stats: np.ndarray, height: int, width: int, names: tuple[str, ...] | None,
                  source: str | None) -> dict[str, tuple[int, int, int, int]]:
-    height, width = ink.shape
-    _, _, stats = _filled_components(ink)
+    """Each view's box, from the sheet's filled components' stats (see _filled_components)."""
     figures = _figures(stats, height)
     if figures.size == 0:
         raise InputError("nothing drawn on the sheet: expected a character drawn in dark or "
@@ -279,9 +282,14 @@ def _split_views(ink: np.ndarray, names: tuple[str, ...] | None,
     return {left: (0, 0, split, height), right: (split, 0, width, height)}
 
 
-def _trace_outline(ink: np.ndarray, name: str, source: str | None) -> np.ndarray:
-    """The view's character mask: the largest filled component in the box."""
-    _filled, labels, stats = _filled_components(ink)
+def _trace_outline(ink: np.ndarray, name: str, source: str | None,
+                   components: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+                   ) -> np.ndarray:
+    """The view's character mask: the largest filled component in the box.
+
+    ``components``: :func:`_filled_components` of ``ink`` where already computed.
+    """
+    _filled, labels, stats = _filled_components(ink) if components is None else components
     figures = _figures(stats, ink.shape[0])
     if figures.size == 0:
         raise InputError(f"nothing drawn in the {name} view: expected a character drawn in "
