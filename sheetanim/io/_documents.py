@@ -39,15 +39,25 @@ def read_text(path: str | os.PathLike, what: str) -> str:
     InputError
         Unreadable, too big, or not UTF-8.
     """
+    return decode_utf8(read_bytes(path, what), Path(path), what)
+
+
+def read_bytes(path: str | os.PathLike, what: str, limit: int = MAX_BYTES) -> bytes:
+    """The bytes of ``path``, refused when over ``limit`` before any is read.
+
+    Raises
+    ------
+    InputError
+        Unreadable or too big.
+    """
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_BYTES:
-            raise InputError(f"{what} is over {MAX_BYTES // 2**20} MB", path=path)
-        raw = path.read_bytes()
+        if path.stat().st_size > limit:
+            raise InputError(f"{what} is over {limit // 2**20} MB", path=path)
+        return path.read_bytes()
     except OSError as error:
         raise InputError(f"cannot read {what}: {error.strerror or error}", argument="path",
                          path=path) from None
-    return decode_utf8(raw, path, what)
 
 
 def decode_utf8(raw: bytes, path: str | os.PathLike | None, what: str) -> str:

@@ -33,7 +33,7 @@ import defusedxml.ElementTree as SafeElementTree
 import numpy as np
 
 from sheetanim.errors import InputError
-from sheetanim.io._documents import decode_utf8
+from sheetanim.io._documents import decode_utf8, read_bytes
 from sheetanim.io._svg_paths import MAX_VALUE, NUMBER, SkipElement, count_chords, parse_number
 from sheetanim.io._svg_paths import path_polylines as _path_polylines
 from sheetanim.strokes import Stroke
@@ -106,14 +106,7 @@ def read_strokes_svg(path: str | os.PathLike, *, chord_px: float = 1.0) -> SvgSt
         The file cannot be read, is too large, is not well-formed XML, declares entities or
         external references, is not SVG, or holds no stroke.
     """
-    try:
-        size = os.path.getsize(path)
-        if size > MAX_FILE_BYTES:
-            raise InputError(f"file of {size} bytes is larger than {MAX_FILE_BYTES}", path=path)
-        with open(path, "rb") as handle:
-            data = handle.read()
-    except OSError as error:
-        raise InputError(f"cannot read the file: {error.strerror}", path=path) from error
+    data = read_bytes(path, "SVG file", MAX_FILE_BYTES)
     return parse_strokes_svg(data, source=str(path), chord_px=chord_px)
 
 
