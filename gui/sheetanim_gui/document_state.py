@@ -182,7 +182,7 @@ class DocumentState:
         try:
             self.motion_state = MotionState(motion.path, read_bvh(motion.path),
                                             dict(motion.mapping))
-            self.frame = int(np.clip(motion.frame, 0, self.frame_count() - 1))
+            self.frame = self.clamped_frame(motion.frame)
         except InputError:
             self.motion_state = None  # the motion file moved: the project still opens
 
