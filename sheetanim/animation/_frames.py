@@ -47,6 +47,7 @@ from sheetanim.render import (  # noqa: F401  (FrameCancelled re-exported)
     FrameRenderer,
     SurfaceTexture,
     camera_for_frame,
+    colour_regions,
     composite_layers,
     iter_frame_geometry,
     stop_if_cancelled,
@@ -243,6 +244,14 @@ class FrameLayers:
 
     def layers(self) -> dict[str, np.ndarray | None]:
         return {"lines": self.lines, "colour": self.colour, "details": self.details}
+
+    @cached_property
+    def colour_regions(self) -> list[tuple[np.ndarray, list[np.ndarray]]] | None:
+        """The colour layer as flat-coloured polygons for vector output; None without one.
+
+        ``((4,) RGBA, [(n, 2) float64 polygons])`` each, in painting order (even-odd fill).
+        """
+        return None if self.colour is None else colour_regions(self.colour)
 
 
 def curve_strokes(curves: Sequence[BoneCurve], width: float = 2.0,

@@ -31,7 +31,8 @@ from pathlib import Path
 from sheetanim._timing import timed
 from sheetanim.animation._frames import AnimationJob, FrameLayers, iter_animation_frames
 from sheetanim.errors import InputError, SheetanimError
-from sheetanim.io.frame_writers import frame_path, write_frame_layers, write_frame_svg
+from sheetanim.io.frame_svg import write_frame_svg
+from sheetanim.io.frame_writers import frame_path, write_frame_layers
 from sheetanim.io.openraster import write_openraster
 from sheetanim.render import FrameRenderer
 
@@ -47,7 +48,7 @@ def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int
     """
     if "svg" in options.formats:
         write_frame_svg(frame_path(folder, "svg", layers.frame),
-                        layers.detail_strokes + layers.strokes, size, layers.colour)
+                        layers.detail_strokes + layers.strokes, size, layers.colour_regions)
     if "ora" in options.formats:
         # Top first, as OpenRaster's stack lists them: lines over details over colour.
         stack = [(name, layers.layers()[name]) for name in ("lines", "details", "colour")]

@@ -8,7 +8,7 @@ Layout of an export folder ``DIR``::
                                    videos and the sprite sheet are assembled from these)
     DIR/lines/frame_000012.png     each layer on its own, RGBA (``--layers``)
     DIR/colour/...  DIR/details/...
-    DIR/svg/frame_000012.svg       colour regions as filled paths under the strokes as paths
+    DIR/svg/frame_000012.svg       colour regions under the strokes (:mod:`sheetanim.io.frame_svg`)
     DIR/ora/frame_000012.ora       the layers in one OpenRaster file (``--format ora``)
     DIR/animation.mp4, DIR/animation.gif, DIR/sprite_sheet.png + .json, DIR/animation.xdts
     DIR/manifest.json              what the export is and which frames are complete
@@ -36,8 +36,6 @@ import numpy as np
 from sheetanim.errors import InputError
 from sheetanim.io.atomic import atomic_path, write_atomically
 from sheetanim.io.images import write_png
-from sheetanim.io.svg_writer import format_strokes_svg
-from sheetanim.strokes import Stroke
 
 FRAME_FOLDERS = {"composite": "frames", "lines": "lines", "colour": "colour",
                  "details": "details", "svg": "svg", "ora": "ora"}
@@ -78,99 +76,6 @@ def remove_stale_temporaries(folder: str | os.PathLike) -> int:
                     path.unlink(missing_ok=True)
                     removed += 1
     return removed
-
-
-# ----------------------------------------------------------------------------- SVG
-
-
-def colour_regions(colour: np.ndarray, *, levels: int = 16, min_share: float = 0.002,
-                   simplify_px: float = 0.7) -> list[tuple[np.ndarray, list[np.ndarray]]]:
-    """A colour layer as flat-coloured regions, for vector output.
-
-    The layer's opaque pixels are quantised (``levels`` steps a channel); colours covering at
-    least ``min_share`` of them form the palette and every opaque pixel joins its nearest
-    palette colour, so the smoothing's soft part boundaries do not make slivers. Each
-    colour's pixels are traced with ``cv2.findContours`` (outer outlines and holes) and
-    simplified by ``cv2.approxPolyDP``.
-
-    Parameters
-    ----------
-    colour : (H, W, 4) uint8
-        Straight RGBA; alpha below 128 is outside.
-    levels : int
-    min_share : float
-    simplify_px : float
-
-    Returns
-    -------
-    list of ((4,) float64 RGBA, list of (n, 2) float64 polygons)
-        Largest region first; polygons in pixel corners' frame (x right, y down), outlines
-        and holes together (fill them with the even-odd rule).
-    """
-    layer = np.asarray(colour)
-    if layer.dtype != np.uint8 or layer.ndim != 3 or layer.shape[2] != 4:
-        raise InputError(f"expected an (H, W, 4) uint8 layer, got {layer.dtype} {layer.shape}",
-                         argument="colour")
-    inside = layer[..., 3] >= 128
-    if not inside.any():
-        return []
-    step = 256 // max(2, int(levels))
-    rgb = layer[..., :3][inside].astype(np.int32)
-    quantised = (rgb // step) * step + step // 2
-    keys, counts = np.unique(quantised, axis=0, return_counts=True)
-    palette = keys[counts >= max(1, min_share * len(rgb))]
-    if not len(palette):
-        palette = keys[[int(np.argmax(counts))]]
-    nearest = np.argmin(((rgb[:, None, :] - palette[None, :, :]) ** 2).sum(axis=2), axis=1)
-    labels = np.full(inside.shape, -1, np.int32)
-    labels[inside] = nearest
-    out = []
-    for k in np.argsort(-np.bincount(nearest, minlength=len(palette))):
-        mask = (labels == k).astype(np.uint8)
-        if not mask.any():
-            continue
-        contours, _ = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
-        polygons = []
-        for contour in contours:
-            simple = cv2.approxPolyDP(contour, simplify_px, True).reshape(-1, 2)
-            if len(simple) >= 3:
-                polygons.append(simple.astype(np.float64) + 0.5)  # pixel centres
-        if polygons:
-            mean = layer[..., :3][labels == k].mean(axis=0) / 255.0
-            out.append((np.concatenate([mean, [1.0]]), polygons))
-    return out
-
-
-def _polygon_data(polygons: Sequence[np.ndarray]) -> str:
-    parts = []
-    for poly in polygons:
-        pts = " L ".join(f"{x:.1f} {y:.1f}" for x, y in poly)
-        parts.append(f"M {pts} Z")
-    return " ".join(parts)
-
-
-def format_frame_svg(strokes: Sequence[Stroke], size: tuple[int, int],
-                     colour: np.ndarray | None = None) -> str:
-    """One frame as SVG: colour regions (filled paths) under the strokes (paths)."""
-    text = format_strokes_svg(strokes, size)
-    if colour is None:
-        return text
-    lines = ['  <g id="colour">']
-    for n, (rgba, polygons) in enumerate(colour_regions(colour)):
-        r, g, b = (int(round(c * 255)) for c in rgba[:3])
-        lines.append(f'    <path id="region{n}" d="{_polygon_data(polygons)}" '
-                     f'fill="#{r:02x}{g:02x}{b:02x}" fill-rule="evenodd" stroke="none"/>')
-    lines.append("  </g>")
-    marker = '  <g id="strokes">'
-    return text.replace(marker, "\n".join(lines) + "\n" + marker, 1)
-
-
-def write_frame_svg(path: str | os.PathLike, strokes: Sequence[Stroke], size: tuple[int, int],
-                    colour: np.ndarray | None = None) -> None:
-    """Write :func:`format_frame_svg`'s document atomically."""
-    text = format_frame_svg(strokes, size, colour)
-    with atomic_path(path, suffix=".svg") as tmp:
-        tmp.write_text(text, encoding="utf-8")
 
 
 # ----------------------------------------------------------------------------- raster

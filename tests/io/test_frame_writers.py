@@ -2,12 +2,9 @@ import imageio.v2 as iio2
 import imageio.v3 as iio
 import numpy as np
 import pytest
-from defusedxml import ElementTree
 
 from sheetanim.errors import InputError
 from sheetanim.io.frame_writers import (
-    colour_regions,
-    format_frame_svg,
     frame_path,
     read_manifest,
     remove_stale_temporaries,
@@ -17,7 +14,6 @@ from sheetanim.io.frame_writers import (
     write_verified_png,
     write_video,
 )
-from sheetanim.strokes._stroke import Stroke
 
 
 def _two_colours():
@@ -26,32 +22,6 @@ def _two_colours():
     layer[10:50, 40:70] = (40, 60, 200, 255)
     layer[25:35, 20:30] = 0  # a hole in the red part
     return layer
-
-
-def test_colour_regions_trace_each_colour_with_holes():
-    regions = colour_regions(_two_colours())
-    assert len(regions) == 2
-    (red, red_polys), (_blue, blue_polys) = sorted(regions, key=lambda r: -r[0][0])
-    assert np.allclose(red[:3], (200 / 255, 40 / 255, 40 / 255), atol=0.01)
-    assert len(red_polys) == 2 and len(blue_polys) == 1  # outline + hole
-    import cv2
-
-    area = cv2.contourArea(blue_polys[0].astype(np.float32))
-    assert area == pytest.approx(29 * 39, rel=0.05)
-    assert colour_regions(np.zeros((5, 5, 4), np.uint8)) == []
-
-
-def test_frame_svg_has_colour_paths_under_stroke_paths():
-    strokes = [Stroke.from_points([[5, 5], [70, 50]], 2.0)]
-    text = format_frame_svg(strokes, (80, 60), _two_colours())
-    root = ElementTree.fromstring(text.encode())
-    groups = [g.get("id") for g in root]
-    assert groups == ["colour", "strokes"]
-    fills = [p.get("fill") for p in root[0]]
-    assert sorted(fills) == ["#283cc8", "#c82828"]  # (40, 60, 200) and (200, 40, 40)
-    assert root[0][0].get("fill-rule") == "evenodd"
-    assert len(root[1]) == 1
-    assert '<g id="colour">' not in format_frame_svg(strokes, (80, 60))
 
 
 def test_frame_layers_png_and_paths(tmp_path):
