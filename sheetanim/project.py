@@ -62,6 +62,115 @@ class MotionReference:
 
 
 @dataclass(frozen=True, eq=False)
+class SketchedPose:
+    """A key pose sketched as a stick figure, at a frame of the key-pose animation.
+
+    Parameters
+    ----------
+    frame : int
+        The frame it is the key of, >= 0.
+    names : tuple of str
+        Its joints (canonical names).
+    drawn : (J, 2) float64
+        Where each joint was drawn, stage pixels (x right, y down).
+    positions : (J, 3) float64
+        The pose lifted to 3D (as accepted), metres in the drawing's camera frame: x right,
+        y up, z toward the viewer, the pelvis at the origin.
+    thickness : mapping of str to int
+        Extra strokes drawn over each joint or bone (by its child joint): depth cues.
+    """
+
+    frame: int
+    names: tuple[str, ...]
+    drawn: np.ndarray
+    positions: np.ndarray
+    thickness: Mapping[str, int] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        names = tuple(self.names)
+        n = len(names)
+        if isinstance(self.frame, bool) or not isinstance(self.frame, (int, np.integer)) \
+                or self.frame < 0:
+            raise InputError(f"expected a frame >= 0, got {self.frame!r}", argument="frame")
+        if n == 0 or len(set(names)) != n or not all(isinstance(x, str) for x in names):
+            raise InputError("expected unique joint names", argument="names")
+        drawn, positions = np.asarray(self.drawn, np.float64), np.asarray(self.positions,
+                                                                         np.float64)
+        if drawn.shape != (n, 2) or positions.shape != (n, 3) or not (
+                np.all(np.isfinite(drawn)) and np.all(np.isfinite(positions))):
+            raise InputError(f"expected finite ({n}, 2) drawn and ({n}, 3) positions, got "
+                             f"{drawn.shape} and {positions.shape}", argument="positions")
+        if not isinstance(self.thickness, Mapping) or not all(
+                isinstance(k, str) and isinstance(v, (int, np.integer)) and v >= 0
+                and not isinstance(v, bool) for k, v in self.thickness.items()):
+            raise InputError("expected thickness as {joint: count >= 0}", argument="thickness")
+        for attr, value in (("names", names), ("drawn", frozen_array(drawn)),
+                            ("positions", frozen_array(positions)),
+                            ("thickness", MappingProxyType(
+                                {k: int(v) for k, v in self.thickness.items()})),
+                            ("frame", int(self.frame))):
+            object.__setattr__(self, attr, value)
+
+
+@dataclass(frozen=True, eq=False)
+class SketchedMotion:
+    """Key poses sketched as stick figures, the motion path drawn and the timing.
+
+    Parameters
+    ----------
+    poses : tuple of SketchedPose
+        The key poses, in frame order, one per frame.
+    fps : float
+        Frames per second of the animation they make.
+    pixels_per_metre : float
+        Stage pixels per metre of the skeleton they were drawn against.
+    path : (n, 2) float64
+        The motion path drawn, stage pixels; (0, 2) when none was.
+    path_seconds : (n,) float64
+        When each path point was drawn, seconds from the path's first, non-decreasing
+        (the "act it out" timing).
+    seconds_per_key : float
+        The even timing chosen (1 s by default).
+    """
+
+    poses: tuple[SketchedPose, ...] = ()
+    fps: float = 30.0
+    pixels_per_metre: float = 200.0
+    path: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    path_seconds: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    seconds_per_key: float = 1.0
+
+    def __post_init__(self) -> None:
+        poses = tuple(self.poses)
+        if not all(isinstance(p, SketchedPose) for p in poses):
+            raise InputError("expected poses as SketchedPose objects", argument="poses")
+        frames = [p.frame for p in poses]
+        if frames != sorted(set(frames)):
+            raise InputError(f"expected key poses in frame order, one a frame, got frames "
+                             f"{frames}", argument="poses")
+        path = np.asarray(self.path, np.float64).reshape(-1, 2)
+        seconds = np.asarray(self.path_seconds, np.float64).reshape(-1)
+        if len(seconds) != len(path) or not (np.all(np.isfinite(path))
+                                             and np.all(np.isfinite(seconds))) \
+                or np.any(np.diff(seconds) < 0):
+            raise InputError(f"expected a finite (n, 2) path with n non-decreasing times, got "
+                             f"{path.shape} and {seconds.shape}", argument="path")
+        for name in ("fps", "pixels_per_metre", "seconds_per_key"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) \
+                    or not (np.isfinite(value) and value > 0):
+                raise InputError(f"expected a positive {name}, got {value!r}", argument=name)
+            object.__setattr__(self, name, float(value))
+        object.__setattr__(self, "poses", poses)
+        object.__setattr__(self, "path", frozen_array(path))
+        object.__setattr__(self, "path_seconds", frozen_array(seconds))
+
+    def pose_at(self, frame: int) -> SketchedPose | None:
+        """The key pose of ``frame``, or None."""
+        return next((p for p in self.poses if p.frame == frame), None)
+
+
+@dataclass(frozen=True, eq=False)
 class ProjectLayers:
     """What the animator added to a project: drawings, paint, corrections and choices.
 
@@ -83,6 +192,9 @@ class ProjectLayers:
         None when none was chosen.
     motion : MotionReference or None
         The motion loaded to animate with.
+    key_poses : SketchedMotion or None
+        Key poses sketched as stick figures; when it holds poses they make the motion
+        (instead of ``motion``'s BVH).
 
     Views without strokes are left out of ``strokes`` and ``details``.
     """
@@ -94,6 +206,7 @@ class ProjectLayers:
     edits: tuple[SkeletonEdit, ...] = ()
     style: str | None = None
     motion: MotionReference | None = None
+    key_poses: SketchedMotion | None = None
 
     def __post_init__(self) -> None:
         for layer in STROKE_LAYERS:
@@ -113,6 +226,9 @@ class ProjectLayers:
         if self.motion is not None and not isinstance(self.motion, MotionReference):
             raise InputError(f"expected a MotionReference or None, got "
                              f"{type(self.motion).__name__}", argument="motion")
+        if self.key_poses is not None and not isinstance(self.key_poses, SketchedMotion):
+            raise InputError(f"expected SketchedMotion or None, got "
+                             f"{type(self.key_poses).__name__}", argument="key_poses")
 
     def views(self) -> set[str]:
         """The views any layer is drawn or painted on."""

@@ -5,14 +5,18 @@
     {"strokes": {view: [stroke, ...]}, "details": {view: [stroke, ...]},
      "paint": {view: "paint/VIEW.png"}, "style": str or null,
      "edits": [edit, ...], "frame_drawings": {"redraws": [...], "details": [...]},
-     "motion": {"bvh": path, "mapping": {canonical: source or null}, "frame": n} or null}
+     "motion": {"bvh": path, "mapping": {canonical: source or null}, "frame": n} or null,
+     "key_poses": {"fps", "pixels_per_metre", "seconds_per_key", "path": [[x, y], ...],
+                   "path_seconds": [t, ...], "poses": [pose, ...]} or absent}
 
 A stroke is :mod:`sheetanim.io.strokes_json`'s object, a camera
 :mod:`sheetanim.io.camera_record`'s. An edit is ``{"frame", "joint", "position": [x, y] or
 [x, y, z]}`` plus ``"camera"`` for a pixel target. A frame redraw is ``{"frame", "bones",
 "bound"}``, a frame detail ``{"frame", "bound"}``; ``bound`` is
 :class:`~sheetanim.appearance.BoundDetails`' arrays as lists. The paint arrays themselves
-are PNG files, which :mod:`sheetanim.io.project_file` reads and writes.
+are PNG files, which :mod:`sheetanim.io.project_file` reads and writes. A sketched key pose
+is ``{"frame", "joints": {name: {"drawn": [x, y], "position": [x, y, z]}}, "thickness":
+{name: count}}``; projects written before key poses have no ``key_poses`` and read as none.
 
 Schema 1 (before typed layers) kept the same records in a flat ``extras`` object
 (``strokes``, ``details``, ``style``, ``edits``, ``frame_drawings``, ``motion`` as
@@ -32,7 +36,13 @@ from sheetanim.errors import InputError
 from sheetanim.io.camera_record import camera_from_record, camera_record
 from sheetanim.io.strokes_json import stroke_from_record, stroke_record
 from sheetanim.motion import SkeletonEdit
-from sheetanim.project import STROKE_LAYERS, MotionReference, ProjectLayers
+from sheetanim.project import (
+    STROKE_LAYERS,
+    MotionReference,
+    ProjectLayers,
+    SketchedMotion,
+    SketchedPose,
+)
 from sheetanim.strokes import Stroke
 
 #: Schema 1's ``extras`` keys, and the prefix of its paint layers' image-layer keys.
@@ -47,6 +57,8 @@ def layers_record(layers: ProjectLayers) -> dict[str, Any]:
     record.update(style=layers.style, edits=[edit_record(e) for e in layers.edits],
                   frame_drawings=frame_drawings_record(layers.frame_drawings),
                   motion=None if layers.motion is None else motion_record(layers.motion))
+    if layers.key_poses is not None:
+        record["key_poses"] = key_poses_record(layers.key_poses)
     return record
 
 
@@ -60,7 +72,8 @@ def layers_from_record(record: Any, paint: Mapping[str, np.ndarray]) -> ProjectL
         paint=paint, style=_style(record.get("style")),
         edits=edits_from_record(record.get("edits") or []),
         frame_drawings=frame_drawings_from_record(record.get("frame_drawings")),
-        motion=None if motion is None else motion_from_record(motion))
+        motion=None if motion is None else motion_from_record(motion),
+        key_poses=key_poses_from_record(record.get("key_poses")))
 
 
 def layers_from_extras(extras: Any, images: Mapping[str, np.ndarray]) -> ProjectLayers:
@@ -152,6 +165,47 @@ def motion_from_record(record: Any) -> MotionReference:
         raise InputError("expected motion as {bvh, mapping, frame}", argument="motion")
     return MotionReference(record.get("bvh"), record.get("mapping") or {},
                            record.get("frame", 0))
+
+
+def key_poses_record(keys: SketchedMotion) -> dict[str, Any]:
+    """The record of sketched key poses (see the module notes)."""
+    return {"fps": keys.fps, "pixels_per_metre": keys.pixels_per_metre,
+            "seconds_per_key": keys.seconds_per_key, "path": keys.path.round(3).tolist(),
+            "path_seconds": keys.path_seconds.round(4).tolist(),
+            "poses": [{"frame": p.frame,
+                       "joints": {n: {"drawn": [round(float(v), 3) for v in d],
+                                      "position": [round(float(v), 6) for v in x]}
+                                  for n, d, x in zip(p.names, p.drawn, p.positions,
+                                                     strict=True)},
+                       "thickness": dict(p.thickness)} for p in keys.poses]}
+
+
+def key_poses_from_record(record: Any) -> SketchedMotion | None:
+    """Inverse of :func:`key_poses_record` (None reads as no key poses)."""
+    if record is None:
+        return None
+    _expect_object(record, "key poses", "{fps, pixels_per_metre, poses, ...}")
+    poses = record.get("poses") or []
+    if not isinstance(poses, list):
+        raise InputError("expected key_poses.poses as a list")
+    return SketchedMotion(
+        tuple(_named("key_poses", lambda p=p: _sketched_pose(p), f"key_poses.poses[{n}]")
+              for n, p in enumerate(poses)),
+        record.get("fps", 30.0), record.get("pixels_per_metre", 200.0),
+        np.reshape(np.asarray(record.get("path") or [], np.float64), (-1, 2)),
+        np.asarray(record.get("path_seconds") or [], np.float64),
+        record.get("seconds_per_key", 1.0))
+
+
+def _sketched_pose(record: Any) -> SketchedPose:
+    _expect_object(record, "key pose", "{frame, joints, thickness}")
+    joints = record["joints"]
+    _expect_object(joints, "key pose's joints", "{name: {drawn, position}}")
+    names = tuple(joints)
+    return SketchedPose(record["frame"], names,
+                        np.reshape([joints[n]["drawn"] for n in names], (-1, 2)),
+                        np.reshape([joints[n]["position"] for n in names], (-1, 3)),
+                        record.get("thickness") or {})
 
 
 def bound_details_record(bound: BoundDetails) -> dict[str, Any]:

@@ -374,3 +374,21 @@ def test_a_project_folder_reached_through_a_link_loads(tmp_path):
     folder = save_project(_project(tmp_path), tmp_path / "hero.sheetanim")
     (tmp_path / "alias.sheetanim").symlink_to(folder)
     assert load_project(tmp_path / "alias.sheetanim").name == "hero"
+
+
+def test_sketched_key_poses_are_saved_and_read_back(tmp_path):
+    from sheetanim.project import SketchedMotion, SketchedPose
+
+    names = ("pelvis", "chest", "neck")
+    poses = tuple(SketchedPose(f, names, [[256, 300], [256, 240 + f], [250, 200]],
+                               [[0, 0, 0], [0, 0.3, 0.01 * f], [0, 0.5, -0.1]], {"neck": 1})
+                  for f in (0, 30))
+    keys = SketchedMotion(poses, 30.0, 190.0, [[0, 300], [100, 290]], [0.0, 0.5], 1.0)
+    folder = save_project(_project(tmp_path).with_layers(key_poses=keys),
+                          tmp_path / "keys.sheetanim")
+    back = load_project(folder).layers.key_poses
+    assert [p.frame for p in back.poses] == [0, 30] and back.pixels_per_metre == 190.0
+    np.testing.assert_allclose(back.poses[1].positions, poses[1].positions)
+    np.testing.assert_allclose(back.path, keys.path)
+    assert dict(back.poses[0].thickness) == {"neck": 1}
+    assert load_project(LEGACY).layers.key_poses is None  # written before key poses

@@ -153,3 +153,51 @@ def test_schema_1_extras_become_layers():
         layers_from_extras({}, {"colours": paint})
     with pytest.raises(InputError, match=r"unknown layers.*'extra'"):
         layers_from_extras({"extra": 1}, {})
+
+
+def _sketched_motion():
+    from sheetanim.project import SketchedMotion, SketchedPose
+
+    rng = np.random.default_rng(5)
+    names = ("pelvis", "chest", "left_wrist")
+    poses = tuple(SketchedPose(frame, names, rng.uniform(0, 512, (3, 2)),
+                               rng.normal(0, 0.4, (3, 3)), {"left_wrist": frame % 3})
+                  for frame in (0, 30, 75))
+    return SketchedMotion(poses, 24.0, 180.0, [[10, 400], [200, 390.5], [480, 402]],
+                          [0.0, 0.4, 1.25], 1.5)
+
+
+def test_sketched_key_poses_round_trip_and_old_records_read_as_none():
+    from sheetanim.io.project_records import key_poses_from_record, key_poses_record
+
+    keys = _sketched_motion()
+    back = key_poses_from_record(_json(key_poses_record(keys)))
+    assert (back.fps, back.pixels_per_metre, back.seconds_per_key) == (24.0, 180.0, 1.5)
+    np.testing.assert_allclose(back.path, keys.path)
+    np.testing.assert_allclose(back.path_seconds, keys.path_seconds)
+    assert [p.frame for p in back.poses] == [0, 30, 75]
+    for a, b in zip(keys.poses, back.poses, strict=True):
+        assert a.names == b.names and dict(a.thickness) == dict(b.thickness)
+        np.testing.assert_allclose(b.drawn, a.drawn, atol=1e-3)
+        np.testing.assert_allclose(b.positions, a.positions, atol=1e-6)
+    layers = layers_from_record(_json(layers_record(ProjectLayers(key_poses=keys))), {})
+    assert layers.key_poses.pose_at(30) is not None and layers.key_poses.pose_at(31) is None
+    # A record written before key poses (no key) reads as none.
+    old = layers_record(ProjectLayers())
+    assert "key_poses" not in old and layers_from_record(_json(old), {}).key_poses is None
+
+
+@pytest.mark.parametrize("change, needle", [
+    (lambda r: r["poses"][1].update(frame=0), "frame order"),
+    (lambda r: r["poses"][0]["joints"]["chest"].update(position=[0, 1]), "poses[0]"),
+    (lambda r: [j.update(position=[0, 1]) for j in r["poses"][2]["joints"].values()],
+     "positions"),
+    (lambda r: r["poses"][0].pop("joints"), "key_poses.poses[0]"),
+    (lambda r: r.update(path_seconds=[0.0, 1.0, 0.5]), "non-decreasing"),
+    (lambda r: r.update(fps=0), "fps"),
+])
+def test_malformed_key_poses_are_input_errors(change, needle):
+    record = _json(layers_record(ProjectLayers(key_poses=_sketched_motion())))
+    change(record["key_poses"])
+    with pytest.raises(InputError, match=needle.replace("[", r"\[").replace("]", r"\]")):
+        layers_from_record(record, {})
