@@ -4,6 +4,10 @@ Hand-written against the glTF 2.0 specification with numpy (no glTF library): th
 small (a JSON chunk and a binary chunk) and only the skinning subset is needed. The reader only
 decodes: node hierarchy with local matrices, the skin, and the merged triangle primitives of
 the skinned mesh nodes; turning that into a rest pose is ``sheetanim.template.rig_import``'s job.
+:func:`read_gltf_scene` decodes every node's rest TRS, every triangle primitive (skinned or
+carried by its node, with texture coordinates and material colour) and the animations
+(:class:`GltfAnimation`: keyframed samplers driving node translation, rotation and scale,
+sampled as the specification interpolates them); posing them is the caller's job.
 """
 
 from __future__ import annotations
@@ -13,26 +17,33 @@ import json
 import struct
 from dataclasses import dataclass
 from os import PathLike
-from pathlib import Path
 
 import numpy as np
 import trimesh
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
-from sheetanim.errors import InputError
+from sheetanim.io._gltf_document import (
+    CHUNK_BIN,
+    CHUNK_JSON,
+    COMPONENT_DTYPES,
+    GLB_MAGIC,
+    Document,
+    node_matrix,
+    node_parents,
+    node_trs,
+    read_document,
+    trs_matrices,
+)
 from sheetanim.io.atomic import write_atomically
 from sheetanim.rigged_mesh import RiggedMesh
 
-_GLB_MAGIC = 0x46546C67  # b"glTF"
-_CHUNK_JSON = 0x4E4F534A
-_CHUNK_BIN = 0x004E4942
+__all__ = ["GltfAnimation", "GltfChannel", "GltfPrimitive", "GltfScene", "GltfSkin",
+           "read_gltf", "read_gltf_animations", "read_gltf_scene", "trs_matrices", "write_gltf"]
+
 _ARRAY_BUFFER = 34962
 _ELEMENT_ARRAY_BUFFER = 34963
 _TRIANGLES = 4
 
-# componentType code -> numpy little-endian dtype (glTF 2.0 section 3.6.2.2)
-_COMPONENT_DTYPES = {5120: "<i1", 5121: "<u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
-_TYPE_SIZES = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,131 +83,6 @@ class GltfSkin:
     vertex_weights: np.ndarray
 
 
-class _Document:
-    """The JSON and buffers of one file, with accessor decoding."""
-
-    def __init__(self, path: Path, gltf: dict, buffers: list[bytes]) -> None:
-        self.path, self.gltf, self.buffers = path, gltf, buffers
-
-    def fail(self, message: str) -> InputError:
-        return InputError(message, path=self.path)
-
-    def item(self, kind: str, index: object) -> dict:
-        items = self.gltf.get(kind, [])
-        if not isinstance(index, int) or not 0 <= index < len(items) or not isinstance(
-                items[index], dict):
-            raise self.fail(f"{kind}[{index}] does not exist; expected an index below "
-                            f"{len(items)}")
-        return items[index]
-
-    def accessor(self, index: object) -> np.ndarray:
-        """Decode accessor ``index`` to a float64 or int64 array (count, components)."""
-        acc = self.item("accessors", index)
-        if "sparse" in acc:
-            raise self.fail(f"accessors[{index}]: sparse accessors are not supported")
-        ctype, atype, count = acc.get("componentType"), acc.get("type"), acc.get("count")
-        if ctype not in _COMPONENT_DTYPES or atype not in _TYPE_SIZES or not isinstance(count, int):
-            raise self.fail(f"accessors[{index}]: expected a known componentType, type and count")
-        dtype = np.dtype(_COMPONENT_DTYPES[ctype])
-        ncomp = _TYPE_SIZES[atype]
-        if "bufferView" not in acc:  # all zeros by the spec
-            out = np.zeros((count, ncomp), dtype=dtype)
-        else:
-            view = self.item("bufferViews", acc["bufferView"])
-            buf = self.buffers[self._buffer_index(view)]
-            start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
-            elem = dtype.itemsize * ncomp
-            stride = view.get("byteStride") or elem
-            end = start + stride * (count - 1) + elem if count else start
-            if end > view.get("byteOffset", 0) + view.get("byteLength", 0) or end > len(buf):
-                raise self.fail(f"accessors[{index}] reads past the end of its bufferView")
-            raw = np.frombuffer(buf, dtype=np.uint8, count=end - start, offset=start)
-            if stride == elem:
-                out = raw.view(dtype).reshape(count, ncomp)
-            else:
-                rows = np.lib.stride_tricks.as_strided(raw, (count, elem), (stride, 1))
-                out = np.ascontiguousarray(rows).view(dtype).reshape(count, ncomp)
-        if acc.get("normalized") and ctype != 5126:
-            info = np.iinfo(dtype)
-            return np.maximum(out.astype(np.float64) / info.max, -1.0)
-        return out.astype(np.float64 if ctype == 5126 else np.int64)
-
-    def _buffer_index(self, view: dict) -> int:
-        b = view.get("buffer")
-        if not isinstance(b, int) or not 0 <= b < len(self.buffers):
-            raise self.fail(f"bufferView refers to buffer {b}; the file has {len(self.buffers)}")
-        return b
-
-
-def _read_document(path: str | PathLike) -> _Document:
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("file not found; expected a glTF 2.0 .glb file", path=path)
-    data = path.read_bytes()
-    chunk_bin: bytes | None = None
-    if data[:4] == b"glTF":
-        if len(data) < 20:
-            raise InputError("truncated GLB header", path=path)
-        _, version, length = struct.unpack_from("<III", data, 0)
-        if version != 2 or length > len(data):
-            raise InputError(f"expected a GLB version 2 of {length} bytes, got version {version}"
-                             f" and {len(data)} bytes", path=path)
-        json_len, json_type = struct.unpack_from("<II", data, 12)
-        if json_type != _CHUNK_JSON or 20 + json_len > length:
-            raise InputError("expected the first GLB chunk to be JSON", path=path)
-        text = data[20:20 + json_len]
-        pos = 20 + json_len
-        if pos + 8 <= length:
-            bin_len, bin_type = struct.unpack_from("<II", data, pos)
-            if bin_type == _CHUNK_BIN and pos + 8 + bin_len <= length:
-                chunk_bin = data[pos + 8:pos + 8 + bin_len]
-    elif path.suffix.lower() == ".gltf":
-        text = data
-    else:
-        raise InputError("not a GLB file (no 'glTF' magic); expected a glTF 2.0 .glb file",
-                         path=path)
-    try:
-        gltf = json.loads(text.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"glTF JSON is not valid ({exc})", path=path) from None
-    if not isinstance(gltf, dict) or not str(gltf.get("asset", {}).get("version", "")).startswith(
-            "2"):
-        raise InputError("expected glTF JSON with asset.version '2.0'", path=path)
-    buffers = []
-    for i, buf in enumerate(gltf.get("buffers", [])):
-        uri = buf.get("uri")
-        if uri is None:
-            if chunk_bin is None or i != 0:
-                raise InputError(f"buffers[{i}] has no uri and there is no GLB binary chunk",
-                                 path=path)
-            buffers.append(chunk_bin)
-        elif uri.startswith("data:"):
-            buffers.append(base64.b64decode(uri.split(",", 1)[1]))
-        else:
-            ext = path.parent / uri
-            if not ext.is_file():
-                raise InputError(f"buffers[{i}] file {uri!r} not found beside it", path=path)
-            buffers.append(ext.read_bytes())
-    return _Document(path, gltf, buffers)
-
-
-def _node_matrix(doc: _Document, i: int, node: dict) -> np.ndarray:
-    if "matrix" in node:
-        m = np.asarray(node["matrix"], dtype=np.float64)
-        if m.shape != (16,):
-            raise doc.fail(f"nodes[{i}].matrix: expected 16 numbers")
-        return m.reshape(4, 4).T  # stored column-major
-    m = np.eye(4)
-    t = np.asarray(node.get("translation", (0, 0, 0)), dtype=np.float64)
-    q = np.asarray(node.get("rotation", (0, 0, 0, 1)), dtype=np.float64)  # xyzw, as scipy
-    s = np.asarray(node.get("scale", (1, 1, 1)), dtype=np.float64)
-    if t.shape != (3,) or q.shape != (4,) or s.shape != (3,) or not np.linalg.norm(q) > 0:
-        raise doc.fail(f"nodes[{i}]: expected translation (3), rotation (4), scale (3)")
-    m[:3, :3] = Rotation.from_quat(q).as_matrix() * s
-    m[:3, 3] = t
-    return m
-
-
 def read_gltf(path: str | PathLike) -> GltfSkin:
     """Decode the first skin of a glTF file and the triangles of every mesh node using it.
 
@@ -205,7 +91,7 @@ def read_gltf(path: str | PathLike) -> GltfSkin:
     InputError
         Missing file, not GLB/glTF 2.0, bad JSON, no skinned mesh, missing JOINTS_0/WEIGHTS_0.
     """
-    doc = _read_document(path)
+    doc = read_document(path)
     nodes = doc.gltf.get("nodes", [])
     if not doc.gltf.get("skins"):
         raise doc.fail("no skin; expected a skinned mesh (skins[] with JOINTS_0/WEIGHTS_0)")
@@ -219,14 +105,8 @@ def read_gltf(path: str | PathLike) -> GltfSkin:
             raise doc.fail("skins[0].inverseBindMatrices: expected one matrix per joint")
     else:
         ibm = np.tile(np.eye(4), (len(joints), 1, 1))
-    parents = np.full(len(nodes), -1, dtype=np.int64)
-    for i, node in enumerate(nodes):
-        for c in node.get("children", []):
-            if not isinstance(c, int) or not 0 <= c < len(nodes) or parents[c] >= 0:
-                raise doc.fail(f"nodes[{i}].children: expected indices of nodes without "
-                               "another parent")
-            parents[c] = i
-    matrices = np.stack([_node_matrix(doc, i, n) for i, n in enumerate(nodes)])
+    parents = node_parents(doc)
+    matrices = np.stack([node_matrix(doc, i, n) for i, n in enumerate(nodes)])
     names = tuple(n.get("name") or f"node{i}" for i, n in enumerate(nodes))
 
     positions, faces, vjoints, vweights = [], [], [], []
@@ -273,6 +153,261 @@ def read_gltf(path: str | PathLike) -> GltfSkin:
                     np.concatenate(faces), np.concatenate(vjoints), np.concatenate(vweights))
 
 
+_ANIMATED_PATHS = {"translation": 3, "rotation": 4, "scale": 3}
+_INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
+
+
+@dataclass(frozen=True, eq=False)
+class GltfChannel:
+    """One animated property of one node: a sampler's keyframes.
+
+    Parameters
+    ----------
+    node : int
+        Target node index.
+    path : str
+        ``'translation'``, ``'rotation'`` (xyzw quaternions) or ``'scale'``.
+    interpolation : str
+        ``'LINEAR'``, ``'STEP'`` or ``'CUBICSPLINE'``.
+    times : (K,) float64
+        Key times, seconds, increasing.
+    values : (K, C) float64 or (K, 3, C) float64
+        Key values (C = 3 or 4); for ``'CUBICSPLINE'`` in-tangent, value, out-tangent.
+    """
+
+    node: int
+    path: str
+    interpolation: str
+    times: np.ndarray
+    values: np.ndarray
+
+    def sample(self, time: float) -> np.ndarray:
+        """(C,) float64: the property at ``time`` seconds.
+
+        Held before the first key and after the last, interpolated between as glTF 2.0
+        section 3.11 says (rotations by slerp, cubic splines renormalised).
+        """
+        t, v = self.times, self.values
+        cubic = self.interpolation == "CUBICSPLINE"
+        keys = v[:, 1] if cubic else v
+        k = int(np.searchsorted(t, time, side="right")) - 1
+        if k < 0 or k >= len(t) - 1:
+            return self._unit(keys[0 if k < 0 else -1].copy())
+        span = t[k + 1] - t[k]
+        u = (time - t[k]) / span
+        if self.interpolation == "STEP":
+            return keys[k].copy()
+        if cubic:
+            u2, u3 = u * u, u * u * u
+            out = ((2 * u3 - 3 * u2 + 1) * keys[k] + (u3 - 2 * u2 + u) * span * v[k, 2]
+                   + (-2 * u3 + 3 * u2) * keys[k + 1] + (u3 - u2) * span * v[k + 1, 0])
+            return self._unit(out)
+        if self.path == "rotation":
+            return Slerp(t[k:k + 2], Rotation.from_quat(keys[k:k + 2]))([time]).as_quat()[0]
+        return (1 - u) * keys[k] + u * keys[k + 1]
+
+    def _unit(self, value: np.ndarray) -> np.ndarray:
+        return value / np.linalg.norm(value) if self.path == "rotation" else value
+
+
+@dataclass(frozen=True, eq=False)
+class GltfAnimation:
+    """One named animation (a clip): channels over node TRS.
+
+    Parameters
+    ----------
+    name : str
+    channels : tuple of GltfChannel
+    """
+
+    name: str
+    channels: tuple[GltfChannel, ...]
+
+    @property
+    def duration(self) -> float:
+        """Seconds from 0 to the last key of any channel."""
+        return max((float(c.times[-1]) for c in self.channels), default=0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class GltfPrimitive:
+    """One triangle primitive of a mesh node, in the node's (or the skin's bind) space.
+
+    Parameters
+    ----------
+    node : int
+        The mesh node carrying it.
+    skinned : bool
+        Whether the node is bound to skins[0] (then ``joints``/``weights`` apply and the
+        node's own transform does not, as the specification says).
+    positions, normals : (V, 3) float64
+        Normals are zeros where the file gives none.
+    uv : (V, 2) float64
+        TEXCOORD_0, zeros where the file gives none.
+    faces : (T, 3) int64
+    joints : (V, k) int64
+        Skin joint indices (into the skin's joints), k = 0 for an unskinned primitive.
+    weights : (V, k) float64
+    base_colour : (4,) float64
+        The material's base colour factor, linear RGBA.
+    texture : bytes or None
+        The encoded image (PNG/JPEG) of its base colour texture.
+    """
+
+    node: int
+    skinned: bool
+    positions: np.ndarray
+    normals: np.ndarray
+    uv: np.ndarray
+    faces: np.ndarray
+    joints: np.ndarray
+    weights: np.ndarray
+    base_colour: np.ndarray
+    texture: bytes | None
+
+
+@dataclass(frozen=True, eq=False)
+class GltfScene:
+    """Every node, triangle primitive and animation of a glTF file, decoded, not posed.
+
+    Parameters
+    ----------
+    node_names : tuple of str
+        ``N`` names (``node<i>`` where the file gives none).
+    node_parents : (N,) int64
+        ``-1`` for roots.
+    translations, rotations, scales : (N, 3), (N, 4) xyzw, (N, 3) float64
+        Each node's rest TRS (a ``matrix`` node's decomposed; animations target TRS nodes).
+    skin_joints : (K,) int64
+        Node of each joint of skins[0] (empty without a skin).
+    inverse_bind_matrices : (K, 4, 4) float64
+    primitives : tuple of GltfPrimitive
+    animations : tuple of GltfAnimation
+    """
+
+    node_names: tuple[str, ...]
+    node_parents: np.ndarray
+    translations: np.ndarray
+    rotations: np.ndarray
+    scales: np.ndarray
+    skin_joints: np.ndarray
+    inverse_bind_matrices: np.ndarray
+    primitives: tuple[GltfPrimitive, ...]
+    animations: tuple[GltfAnimation, ...]
+
+
+def _animations(doc: Document) -> tuple[GltfAnimation, ...]:
+    n_nodes = len(doc.gltf.get("nodes", []))
+    out = []
+    for a, anim in enumerate(doc.gltf.get("animations", [])):
+        samplers, channels = anim.get("samplers", []), []
+        for c, channel in enumerate(anim.get("channels", [])):
+            target, where = channel.get("target", {}), f"animations[{a}].channels[{c}]"
+            path, node = target.get("path"), target.get("node")
+            if path == "weights" or node is None:  # morph targets, or no target: nothing to pose
+                continue
+            s = channel.get("sampler")
+            if path not in _ANIMATED_PATHS or not isinstance(node, int) or not (
+                    0 <= node < n_nodes) or not isinstance(s, int) or not 0 <= s < len(samplers):
+                raise doc.fail(f"{where}: expected a node, a TRS path and a sampler index")
+            sampler = samplers[s]
+            interpolation = sampler.get("interpolation", "LINEAR")
+            times = doc.accessor(sampler.get("input"))[:, 0]
+            values = doc.accessor(sampler.get("output"))
+            width = _ANIMATED_PATHS[path]
+            per_key = 3 if interpolation == "CUBICSPLINE" else 1
+            if interpolation not in _INTERPOLATIONS or values.shape != (
+                    len(times) * per_key, width) or not len(times) or np.any(np.diff(times) <= 0):
+                raise doc.fail(f"{where}: expected {width}-component values for increasing "
+                               f"key times and an interpolation among {_INTERPOLATIONS}")
+            if per_key == 3:
+                values = values.reshape(len(times), 3, width)
+            channels.append(GltfChannel(node, path, interpolation, times, values))
+        out.append(GltfAnimation(str(anim.get("name") or f"animation{a}"), tuple(channels)))
+    return tuple(out)
+
+
+def read_gltf_animations(path: str | PathLike) -> tuple[GltfAnimation, ...]:
+    """The animations of a glTF file (empty when it has none), in file order.
+
+    Raises
+    ------
+    InputError
+        Missing or malformed file, a channel without a node, TRS path or sampler, or key
+        values that do not match their times.
+    """
+    return _animations(read_document(path))
+
+
+def _texture_bytes(doc: Document, material: dict) -> bytes | None:
+    info = material.get("pbrMetallicRoughness", {}).get("baseColorTexture")
+    if info is None:
+        return None
+    image = doc.item("images", doc.item("textures", info.get("index")).get("source"))
+    if "bufferView" in image:
+        view = doc.item("bufferViews", image["bufferView"])
+        start = view.get("byteOffset", 0)
+        return doc.buffers[doc.buffer_index(view)][start:start + view.get("byteLength", 0)]
+    uri = str(image.get("uri", ""))
+    if uri.startswith("data:"):
+        return base64.b64decode(uri.split(",", 1)[1])
+    beside = doc.path.parent / uri
+    return beside.read_bytes() if uri and beside.is_file() else None
+
+
+def _primitive(doc: Document, i: int, node: dict, prim: dict) -> GltfPrimitive:
+    attrs = prim.get("attributes", {})
+    pos = doc.accessor(attrs.get("POSITION"))
+    zeros = np.zeros((len(pos), 3))
+    normals = doc.accessor(attrs["NORMAL"]) if "NORMAL" in attrs else zeros
+    uv = doc.accessor(attrs["TEXCOORD_0"]) if "TEXCOORD_0" in attrs else zeros[:, :2]
+    skinned = node.get("skin") == 0 and "JOINTS_0" in attrs and "WEIGHTS_0" in attrs
+    joints = doc.accessor(attrs["JOINTS_0"]) if skinned else np.zeros((len(pos), 0))
+    weights = doc.accessor(attrs["WEIGHTS_0"]) if skinned else np.zeros((len(pos), 0))
+    idx = doc.accessor(prim["indices"]).reshape(-1) if "indices" in prim else np.arange(len(pos))
+    if pos.shape[1] != 3 or len(idx) % 3 or (idx.size and not 0 <= idx.min() <= idx.max() < len(
+            pos)) or not len(normals) == len(uv) == len(joints) == len(pos):
+        raise doc.fail(f"meshes[{node['mesh']}]: expected triangles and attributes of one count")
+    material = doc.item("materials", prim["material"]) if "material" in prim else {}
+    colour = material.get("pbrMetallicRoughness", {}).get("baseColorFactor", (1, 1, 1, 1))
+    return GltfPrimitive(i, bool(skinned), pos, normals, uv, idx.reshape(-1, 3).astype(np.int64),
+                         joints.astype(np.int64), weights, np.asarray(colour, np.float64),
+                         _texture_bytes(doc, material))
+
+
+def read_gltf_scene(path: str | PathLike) -> GltfScene:
+    """Decode a glTF file's nodes, triangle primitives and animations (see :class:`GltfScene`).
+
+    Raises
+    ------
+    InputError
+        Missing or malformed file, bad node hierarchy, accessors or animation channels.
+    """
+    doc = read_document(path)
+    nodes = doc.gltf.get("nodes", [])
+    trs = []
+    for i, node in enumerate(nodes):
+        if "matrix" in node:  # decomposed: a matrix node is never animated
+            m = node_matrix(doc, i, node)
+            s = np.linalg.norm(m[:3, :3], axis=0)
+            trs.append((m[:3, 3], Rotation.from_matrix(m[:3, :3] / s).as_quat(), s))
+        else:
+            trs.append(node_trs(doc, i, node))
+    t, r, s = (np.array([x[k] for x in trs]).reshape(len(nodes), -1) for k in range(3))
+    skins = doc.gltf.get("skins") or [{}]
+    joints = np.asarray(skins[0].get("joints", []), dtype=np.int64)
+    if "inverseBindMatrices" in skins[0]:
+        ibm = doc.accessor(skins[0]["inverseBindMatrices"]).reshape(-1, 4, 4).transpose(0, 2, 1)
+    else:
+        ibm = np.tile(np.eye(4), (len(joints), 1, 1))
+    prims = tuple(_primitive(doc, i, node, prim) for i, node in enumerate(nodes)
+                  if "mesh" in node
+                  for prim in doc.item("meshes", node["mesh"]).get("primitives", [])
+                  if prim.get("mode", _TRIANGLES) == _TRIANGLES)
+    names = tuple(n.get("name") or f"node{i}" for i, n in enumerate(nodes))
+    return GltfScene(names, node_parents(doc), t, r, s, joints, ibm, prims, _animations(doc))
+
+
 class _BinaryBuilder:
     """Packs arrays into one 4-byte aligned buffer, one bufferView and accessor per array."""
 
@@ -284,7 +419,7 @@ class _BinaryBuilder:
 
     def add(self, array: np.ndarray, ctype: int, atype: str, target: int | None,
             with_bounds: bool = False) -> int:
-        data = np.ascontiguousarray(array, dtype=_COMPONENT_DTYPES[ctype]).tobytes()
+        data = np.ascontiguousarray(array, dtype=COMPONENT_DTYPES[ctype]).tobytes()
         view = {"buffer": 0, "byteOffset": self.size, "byteLength": len(data)}
         if target is not None:
             view["target"] = target
@@ -366,7 +501,7 @@ def write_gltf(path: str | PathLike, mesh: RiggedMesh, *, name: str = "sheetanim
     text += b" " * ((-len(text)) % 4)
     binary = b"".join(b.chunks)
     total = 12 + 8 + len(text) + 8 + len(binary)
-    out = struct.pack("<III", _GLB_MAGIC, 2, total)
-    out += struct.pack("<II", len(text), _CHUNK_JSON) + text
-    out += struct.pack("<II", len(binary), _CHUNK_BIN) + binary
+    out = struct.pack("<III", GLB_MAGIC, 2, total)
+    out += struct.pack("<II", len(text), CHUNK_JSON) + text
+    out += struct.pack("<II", len(binary), CHUNK_BIN) + binary
     write_atomically(path, lambda handle: handle.write(out))

@@ -11,7 +11,7 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from sheetanim.errors import InputError
-from sheetanim.io.gltf import read_gltf, write_gltf
+from sheetanim.io.gltf import read_gltf, read_gltf_animations, read_gltf_scene, write_gltf
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.skeleton import Skeleton
 
@@ -239,3 +239,82 @@ def test_malformed_documents(tmp_path):
     path.write_bytes(_pack_glb(gltf, bytes(good[28 + json_len:])))
     with pytest.raises(InputError, match="JOINTS_0 and WEIGHTS_0"):
         read_gltf(path)
+
+
+def _with_animation(samplers: list[tuple[str, np.ndarray, np.ndarray]], node: int = 1,
+                    path: str = "rotation") -> bytes:
+    """The hand-made file plus one animation: one channel per (interpolation, times, values)."""
+    data = _hand_made_glb()
+    json_len = struct.unpack_from("<I", data, 12)[0]
+    gltf = json.loads(data[20:20 + json_len])
+    binary = bytearray(data[28 + json_len:])
+    channels, specs = [], []
+
+    def add(array, atype):
+        raw = np.ascontiguousarray(array, dtype="<f4").tobytes()
+        gltf["bufferViews"].append({"buffer": 0, "byteOffset": len(binary),
+                                    "byteLength": len(raw)})
+        binary.extend(raw + b"\0" * ((-len(raw)) % 4))
+        gltf["accessors"].append({"bufferView": len(gltf["bufferViews"]) - 1,
+                                  "componentType": 5126, "type": atype, "count": len(array)})
+        return len(gltf["accessors"]) - 1
+
+    for k, (interpolation, times, values) in enumerate(samplers):
+        specs.append({"input": add(times, "SCALAR"), "interpolation": interpolation,
+                      "output": add(values, "VEC4" if values.shape[1] == 4 else "VEC3")})
+        channels.append({"sampler": k, "target": {"node": node, "path": path}})
+    gltf["animations"] = [{"name": "Wave", "samplers": specs, "channels": channels}]
+    return _pack_glb(gltf, bytes(binary))
+
+
+def test_animation_channels_sample_as_the_specification(tmp_path):
+    q = Rotation.from_euler("z", [[0], [90]], degrees=True).as_quat()
+    path = tmp_path / "anim.glb"
+    path.write_bytes(_with_animation([("LINEAR", np.array([0.0, 1.0]), q)]))
+    (clip,) = read_gltf_animations(path)
+    assert clip.name == "Wave" and clip.duration == pytest.approx(1.0)
+    (channel,) = clip.channels
+    assert (channel.node, channel.path, channel.interpolation) == (1, "rotation", "LINEAR")
+    half = Rotation.from_quat(channel.sample(0.5)).as_euler("xyz", degrees=True)
+    np.testing.assert_allclose(half, [0, 0, 45], atol=1e-4)  # slerp, not a chord
+    np.testing.assert_allclose(channel.sample(-1.0), q[0], atol=1e-6)  # held at the ends
+    np.testing.assert_allclose(channel.sample(5.0), q[1], atol=1e-6)
+    moves = np.array([[0, 0, 0], [1, 0, 0], [3, 0, 0]], dtype=float)
+    path.write_bytes(_with_animation([("STEP", np.array([0.0, 1.0, 2.0]), moves)],
+                                     path="translation"))
+    (step,) = read_gltf_animations(path)[0].channels
+    np.testing.assert_allclose(step.sample(1.9), [1, 0, 0])
+    # Cubic spline: in-tangent, value, out-tangent per key; zero tangents ease in and out.
+    spline = np.array([[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0], [2, 0, 0], [0, 0, 0]],
+                      dtype=float)
+    path.write_bytes(_with_animation([("CUBICSPLINE", np.array([0.0, 1.0]), spline)],
+                                     path="translation"))
+    (cubic,) = read_gltf_animations(path)[0].channels
+    assert cubic.values.shape == (2, 3, 3)
+    np.testing.assert_allclose(cubic.sample(0.5), [1, 0, 0])
+    np.testing.assert_allclose(cubic.sample(0.25), [2 * (3 * 0.25**2 - 2 * 0.25**3), 0, 0])
+
+
+def test_scene_reader_and_malformed_animations(tmp_path):
+    path = tmp_path / "anim.glb"
+    path.write_bytes(_with_animation([("LINEAR", np.array([0.0, 1.0]), np.zeros((3, 4)))]))
+    with pytest.raises(InputError, match="4-component values for increasing key times"):
+        read_gltf_animations(path)
+    path.write_bytes(_with_animation([("LINEAR", np.array([0.0]), np.zeros((1, 3)))],
+                                     path="translation"))
+    scene = read_gltf_scene(path)
+    assert scene.node_names == ("Armature", "Root", "Tip", "Body")
+    np.testing.assert_allclose(scene.scales[0], [2, 2, 2])
+    np.testing.assert_allclose(scene.translations[2], [0, 0.5, 0])  # a matrix node, decomposed
+    assert len(scene.primitives) == 2 and all(p.skinned for p in scene.primitives)
+    assert scene.primitives[0].joints.shape == (3, 4) and scene.primitives[0].texture is None
+    assert [a.name for a in scene.animations] == ["Wave"]
+    np.testing.assert_array_equal(scene.skin_joints, [1, 2])
+
+
+def test_kaykit_clip_names(shared_data):
+    clips = read_gltf_animations(shared_data / "characters3d" / "kaykit_knight" / "Knight.glb")
+    names = [clip.name for clip in clips]
+    assert len(names) == 76 and {"Walking_A", "Cheer", "Jump_Full_Short"} <= set(names)
+    walk = clips[names.index("Walking_A")]
+    assert 0.5 < walk.duration < 3.0 and len(walk.channels) > 40
