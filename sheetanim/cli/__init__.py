@@ -24,6 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
         demo_command,
         init_command,
         motion_command,
+        pose_command,
         register_command,
         render_command,
     )
@@ -33,7 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Turn a character model sheet and a motion into hand-drawn 2D animation.")
     parser.add_argument("--version", action="version", version=f"sheetanim {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in (init_command, register_command, motion_command, render_command, demo_command):
+    for module in (init_command, register_command, motion_command, render_command, demo_command,
+                   pose_command):
         module.register(commands)
     return parser
 
