@@ -17,7 +17,7 @@ from PySide6.QtGui import QUndoStack
 from sheetanim.appearance import FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.io.bvh import BvhData
 from sheetanim.motion import SkeletonEdit
-from sheetanim.project import Project
+from sheetanim.project import Project, SketchedMotion
 from sheetanim.strokes import Stroke
 from sheetanim_gui import commands
 from sheetanim_gui.colour_layer import Patch
@@ -58,6 +58,7 @@ class Document(QObject):
     frameChanged = Signal(int)
     editsChanged = Signal()             # a pose correction was added or undone
     frameDrawingsChanged = Signal()     # strokes or details drawn over a generated frame
+    keyPosesChanged = Signal()          # a sketched key pose, the path or the timing changed
     pathChanged = Signal(object)
 
     project = _state_value("project")
@@ -72,6 +73,9 @@ class Document(QObject):
     frame = _state_value("frame")
     edits = _state_value("edits")
     frame_drawings = _state_value("frame_drawings")
+    key_poses = _state_value("key_poses")
+    has_motion = _state_value("has_motion")
+    keyed = _state_value("keyed")
 
     def __init__(self, parent: QObject | None = None,
                  state: DocumentState | None = None) -> None:
@@ -189,6 +193,12 @@ class Document(QObject):
                 f"Clear redrawn strokes at frame {frame + 1}", self._apply_frame_drawings,
                 self.frame_drawings, kept))
 
+    def set_key_poses(self, keys: SketchedMotion | None, text: str) -> None:
+        """Replace the sketched key poses by ``keys`` (one undoable action named ``text``)."""
+        if keys is not self.key_poses:
+            self.undo_stack.push(commands.SetValue(text, self._apply_key_poses,
+                                                   self.key_poses, keys))
+
     def set_frame(self, frame: int) -> None:
         """Go to ``frame`` (clamped); navigation, not an undoable action."""
         frame = self.state.clamped_frame(frame)
@@ -230,8 +240,14 @@ class Document(QObject):
     def _apply_registration(self, state: RegistrationState | None) -> None:
         self.state.registration = state
         self.registrationChanged.emit()
-        if self.motion_state is not None:
+        if self.has_motion:
             self.motionChanged.emit()  # retargeted onto the new skeleton
+
+    def _apply_key_poses(self, keys: SketchedMotion | None) -> None:
+        self.state.set_key_poses(keys)
+        self.keyPosesChanged.emit()
+        self.motionChanged.emit()
+        self.frameChanged.emit(self.frame)
 
     def _apply_motion(self, state: MotionState | None) -> None:
         self.state.set_motion(state)

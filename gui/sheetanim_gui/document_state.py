@@ -24,7 +24,13 @@ from sheetanim.appearance import FrameDetail, FrameDrawings, FrameRedraw
 from sheetanim.errors import InputError
 from sheetanim.io.bvh import BvhData
 from sheetanim.motion import Motion, SkeletonEdit, apply_skeleton_edits
-from sheetanim.project import STROKE_LAYERS, MotionReference, Project, ProjectLayers
+from sheetanim.project import (
+    STROKE_LAYERS,
+    MotionReference,
+    Project,
+    ProjectLayers,
+    SketchedMotion,
+)
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import ViewJoints
 from sheetanim.strokes import Stroke
@@ -138,6 +144,8 @@ class DocumentState:
         self.frame = 0
         self.edits: tuple[SkeletonEdit, ...] = ()
         self.frame_drawings = FrameDrawings()
+        self.key_poses: SketchedMotion | None = None
+        self._keyed: tuple[SketchedMotion, RiggedMesh, Motion] | None = None
         self._template: RiggedMesh | None = None
         self._edited: tuple[Motion, tuple[SkeletonEdit, ...], Motion] | None = None
 
@@ -170,6 +178,7 @@ class DocumentState:
         self.style = layers.style or DRAWN_STYLE
         self.edits = layers.edits
         self.frame_drawings = layers.frame_drawings
+        self.key_poses = layers.key_poses
         if project.registration is not None and project.registered_mesh is not None:
             self.registration = RegistrationState(dict(project.registration),
                                                   project.registered_mesh)
@@ -196,7 +205,7 @@ class DocumentState:
             **{layer: self.layers[layer] for layer in STROKE_LAYERS},
             paint={key: layer for key, layer in self.colours.items() if layer[..., 3].any()},
             frame_drawings=self.frame_drawings, edits=self.edits, style=self.style,
-            motion=motion)
+            motion=motion, key_poses=self.key_poses)
         reg = self.registration
         project = Project(name=self.project.name, views=dict(self.project.views),
                           joints=dict(self.joints),
@@ -245,8 +254,29 @@ class DocumentState:
             self._template = load_template()
         return self._template
 
+    @property
+    def keyed(self) -> bool:
+        """Whether sketched key poses make the motion (instead of a loaded BVH)."""
+        return self.key_poses is not None and bool(self.key_poses.poses)
+
+    @property
+    def has_motion(self) -> bool:
+        """Whether there is a motion: key poses or a loaded BVH."""
+        return self.keyed or self.motion_state is not None
+
     def base_motion(self) -> Motion | None:
-        """The loaded motion retargeted onto :meth:`mesh`'s skeleton, without corrections."""
+        """The motion on :meth:`mesh`'s skeleton, without corrections.
+
+        The key poses' motion when there are key poses, else the loaded BVH retargeted.
+        """
+        if self.keyed:
+            from sheetanim_gui.key_pose_track import keys_motion
+
+            mesh, cached = self.mesh(), self._keyed
+            if cached is None or cached[0] is not self.key_poses or cached[1] is not mesh:
+                cached = self._keyed = (self.key_poses, mesh,
+                                        keys_motion(self.key_poses, mesh.skeleton))
+            return cached[2]
         return None if self.motion_state is None else self.motion_state.retargeted(self.mesh())
 
     def motion(self) -> Motion | None:
@@ -313,7 +343,7 @@ class DocumentState:
         if not isinstance(edit, SkeletonEdit):
             raise InputError(f"expected a SkeletonEdit, got {type(edit).__name__}",
                              argument="edit")
-        if self.motion_state is None or edit.frame >= self.frame_count():
+        if not self.has_motion or edit.frame >= self.frame_count():
             raise InputError("a pose correction needs a loaded motion and a frame within it",
                              argument="edit")
         return self.edits + (edit,)
@@ -373,6 +403,11 @@ class DocumentState:
         self.registration = RegistrationState(self.registration.record,
                                               self.registration.mesh, outlines)
         return True
+
+    def set_key_poses(self, keys: SketchedMotion | None) -> None:
+        """Use the key poses ``keys``, the current frame kept within their motion."""
+        self.key_poses = keys
+        self.frame = self.clamped_frame(self.frame)
 
     def set_motion(self, state: MotionState | None) -> None:
         """Use the motion ``state``, the current frame kept within it."""

@@ -21,6 +21,7 @@ from sheetanim_gui.document import Document
 from sheetanim_gui.export import ExportSource, document_source
 from sheetanim_gui.export_dialog import ExportDialog
 from sheetanim_gui.jobs import Job, error_message
+from sheetanim_gui.key_pose_panel import KeyPosePanel
 from sheetanim_gui.motion_panel import MotionPanel
 from sheetanim_gui.preview import PreviewPanel
 from sheetanim_gui.recovery import AUTOSAVE_SECONDS, Recovery
@@ -75,6 +76,10 @@ class MainWindow(QMainWindow):
         self.motion_panel.loadRequested.connect(self.files.choose_motion)
         self.motion_panel.error.connect(self.show_error)
         self.timeline = Timeline(self.doc)
+        self.key_poses = KeyPosePanel(self.doc)
+        self.key_poses.error.connect(self.show_error)
+        self.key_poses.status.connect(lambda text: self.statusBar().showMessage(text, 5000))
+        self.preview.add_stage(self.key_poses.stage)
         self.controls = WindowLayout(self, self.files)
 
         self.canvas.status.connect(lambda text: self.statusBar().showMessage(text, 3000))

@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QSlider,
+    QStackedWidget,
     QVBoxLayout,
     QWidget,
 )
@@ -98,6 +99,15 @@ class PreviewPanel(QWidget):
         self.clear_redraws.setToolTip("Give this frame its generated strokes back")
         self.clear_redraws.clicked.connect(lambda: self.doc.clear_frame_redraws(self.doc.frame))
         self.clear_redraws.setEnabled(False)
+        self.sketching = QPushButton("Sketch Pose")
+        self.sketching.setCheckable(True)
+        self.sketching.setToolTip("Sketch a key pose as a stick figure over this frame "
+                                  "(Key Poses panel)")
+        self.sketching.toggled.connect(self.show_stage)
+        self.sketching.setEnabled(False)
+        self.stage: QWidget | None = None
+        self.stack = QStackedWidget()
+        self.stack.addWidget(self.display)
         controls = QHBoxLayout()
         for w in (self.front, self.side):
             controls.addWidget(w)
@@ -107,11 +117,12 @@ class PreviewPanel(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(6, 6, 6, 6)
         layout.addWidget(title)
-        layout.addWidget(self.display, 1)
+        layout.addWidget(self.stack, 1)
         layout.addLayout(controls)
         options = QHBoxLayout()
         options.addWidget(self.styled)
         options.addStretch(1)
+        options.addWidget(self.sketching)
         options.addWidget(self.clear_redraws)
         options.addWidget(self.correct)
         layout.addLayout(options)
@@ -125,6 +136,20 @@ class PreviewPanel(QWidget):
         doc.frameChanged.connect(lambda _: self.refresh())
         doc.editsChanged.connect(self._motion_changed)
 
+    def add_stage(self, stage: QWidget) -> None:
+        """Host the stick-figure ``stage``, shown over the frame while sketching."""
+        self.stage = stage
+        self.stack.addWidget(stage)
+        self.sketching.setEnabled(True)
+
+    def show_stage(self, on: bool) -> None:
+        """Show the stick-figure stage over the current frame (or the frame again)."""
+        if self.stage is None:
+            return
+        self.sketching.setChecked(on)
+        self.stage.background = self.display.image
+        self.stack.setCurrentWidget(self.stage if on else self.display)
+
     def set_azimuth(self, degrees: float) -> None:
         """Turn the preview camera to ``degrees`` (wrapped to -180..180)."""
         wrapped = (degrees + 180.0) % 360.0 - 180.0
@@ -136,7 +161,7 @@ class PreviewPanel(QWidget):
 
     def scene(self) -> PreviewScene | None:
         """The mesh and motion to preview, or None before a motion is loaded."""
-        if self._scene is None and self.doc.is_open and self.doc.motion_state is not None:
+        if self._scene is None and self.doc.is_open and self.doc.has_motion:
             self._scene = PreviewScene(self.doc.mesh(), self.doc.motion())
         return self._scene
 
@@ -159,7 +184,7 @@ class PreviewPanel(QWidget):
         """
         doc = self.doc
         if self._source is None and doc.is_open and doc.registration is not None \
-                and doc.motion_state is not None:
+                and doc.has_motion:
             from sheetanim_gui.export import document_source
 
             self._source = document_source(doc)
@@ -249,7 +274,7 @@ class PreviewPanel(QWidget):
         def done(item) -> None:
             self.binding -= 1
             self._pending_since = None  # set again by the refresh the new drawing causes
-            if doc.registration is registration and doc.motion_state is not None:
+            if doc.registration is registration and doc.has_motion:
                 doc.add_frame_drawing(item)
             else:
                 self.display.pending.clear()
@@ -317,6 +342,9 @@ class PreviewPanel(QWidget):
             self.display.pending.clear()
             self._pending_since = None
         self.display.update()
+        if self.stage is not None:
+            self.stage.background = self.display.image
+            self.stage.update()
         self.shown.emit(result)
 
     def _failed(self, message: str) -> None:

@@ -119,6 +119,10 @@ class WindowLayout:
         self._action("zoom_out", "Zoom &Out", lambda: self.canvas.scale(0.8, 0.8),
                      QKeySequence.ZoomOut)
         self._action("play", "&Play / Pause", window.timeline.play.toggle, "Ctrl+Space")
+        self._action("sketch", "&Sketch Key Pose", self.preview.sketching.toggle, "Ctrl+K",
+                     "Sketch a key pose as a stick figure over the preview")
+        self._action("export_bvh", "Export Key Poses as &BVH…", window.key_poses.choose_bvh,
+                     tip="Write the sketched key poses' motion as a BVH file")
         self._action("about", "&About sheetanim", window.show_about)
         self.tool_group = QActionGroup(window)
         for name, (label, key, tip) in TOOL_LABELS.items():
@@ -157,6 +161,8 @@ class WindowLayout:
             tools.addAction(self.actions[f"tool_{name}"])
         animation = bar.addMenu("&Animation")
         animation.addAction(self.actions["play"])
+        animation.addAction(self.actions["sketch"])
+        animation.addAction(self.actions["export_bvh"])
         animation.addAction(self.actions["export"])
         bar.addMenu("&Help").addAction(self.actions["about"])
 
@@ -235,9 +241,10 @@ class WindowLayout:
                          Qt.DockWidgetArea.BottomDockWidgetArea)
         for title, widget, area in (("Layers", self.layer_list, right),
                                     ("Motion", self.window.motion_panel, right),
+                                    ("Key Poses", self.window.key_poses, right),
                                     ("Timeline", self.window.timeline, bottom)):
             dock = QDockWidget(title, self.window)
-            dock.setObjectName(f"{title.lower()}Dock")
+            dock.setObjectName(f"{title.lower().replace(' ', '_')}Dock")
             dock.setWidget(widget)
             dock.setFeatures(QDockWidget.DockWidgetFeature.DockWidgetMovable
                              | QDockWidget.DockWidgetFeature.DockWidgetClosable)
