@@ -1,8 +1,10 @@
 """Export an animation: frames rendered (in parallel processes) and written, resumably.
 
 :func:`export_animation` renders an :class:`~sheetanim.animation.AnimationJob`'s frames and
-writes them (:mod:`sheetanim.io.frame_writers`): composited PNGs always, per-layer PNGs and
-SVGs on request, then MP4, GIF and a sprite sheet assembled from the PNGs.
+writes them (:mod:`sheetanim.io.frame_writers`): composited PNGs, per-layer PNGs, SVGs and
+OpenRaster files as asked; MP4 and GIF encoded while the frames render
+(:mod:`sheetanim.animation._stream`: in frame order, whichever process finished them, no PNG
+on the way); a sprite sheet and exposure sheet assembled from the PNGs after.
 
 * **Parallel.** ``workers > 1`` renders in this process and in worker processes
   (:mod:`sheetanim.animation._workers`: started for the export, or given warm), each taking
@@ -13,10 +15,13 @@ SVGs on request, then MP4, GIF and a sprite sheet assembled from the PNGs.
   fingerprint skips complete chunks and rewrites no complete frame; an interrupted chunk is
   rendered again from its start (its smoothing state must be rebuilt) and only its missing
   frames are written. Every file is written then renamed, so no half-written frame appears.
+  A video the previous run did not finish needs every frame again: from this export's PNGs
+  where it writes them, else the chunks are rendered again (their files are not rewritten).
 * **One export at a time.** The folder is locked while an export uses it
   (:mod:`sheetanim.io.folder_lock`): a second one is refused, naming the process that holds
   it; the lock of a process that died is taken over.
-* **Memory.** Frames stream: a worker holds one frame at a time, the parent only messages.
+* **Memory.** Frames stream: a worker holds one frame at a time; the parent holds the video
+  frames that came early, spilled to raw files past a budget.
 """
 
 from __future__ import annotations
@@ -34,18 +39,20 @@ from sheetanim import __version__
 from sheetanim._timing import timed
 from sheetanim.animation._exchange import assemble_exchange
 from sheetanim.animation._frames import AnimationJob
+from sheetanim.animation._stream import VideoStream
 from sheetanim.animation._workers import RenderWorkers, render_chunk
 from sheetanim.errors import InputError
 from sheetanim.io.folder_lock import folder_lock
 from sheetanim.io.frame_writers import (
     FORMATS,
+    VIDEO_FORMATS,
+    VideoWriter,
     check_video_fps,
     frame_path,
     read_frames,
     read_manifest,
     remove_stale_temporaries,
     write_manifest,
-    write_video,
 )
 from sheetanim.render import FrameRenderer
 
@@ -57,9 +64,11 @@ class ExportOptions:
     Parameters
     ----------
     formats : tuple of str
-        Among ``png`` (the composited sequence, always written), ``svg``, ``mp4``, ``gif``,
-        ``sprite`` (sheet and atlas JSON), ``ora`` (each frame's layers as OpenRaster),
-        ``xdts`` (the PNG cells' exposure sheet): :mod:`sheetanim.animation._exchange`.
+        Among ``png`` (the composited sequence), ``svg``, ``mp4``, ``gif``, ``sprite``
+        (sheet and atlas JSON), ``ora`` (each frame's layers as OpenRaster), ``xdts`` (the
+        PNG cells' exposure sheet): :mod:`sheetanim.animation._exchange`. The PNGs are
+        written when asked, and for ``layers``, ``sprite`` and ``xdts``, which are made of
+        them (:attr:`writes_png`); a video alone leaves none.
     layers : bool
         Also write ``lines/``, ``colour/``, ``details/`` PNG sequences.
     fps : float, optional
@@ -82,13 +91,33 @@ class ExportOptions:
         if bad:
             raise InputError(f"expected formats among {', '.join(FORMATS)}, got "
                              f"{', '.join(bad)}", argument="--format")
-        object.__setattr__(self, "formats", formats)
+        object.__setattr__(self, "formats", formats or ("png",))
         if self.fps is not None:
             object.__setattr__(self, "fps", check_video_fps(self.fps, "--fps"))
         if int(self.hold) != self.hold or not 1 <= self.hold <= 8:
             raise InputError(f"expected each drawing held 1 to 8 frames, got {self.hold!r}",
                              argument="hold")
         object.__setattr__(self, "hold", int(self.hold))
+
+    @property
+    def writes_png(self) -> bool:
+        """The composited PNG sequence is written (asked, or made into other files)."""
+        return self.layers or bool({"png", "sprite", "xdts"} & set(self.formats))
+
+    @property
+    def videos(self) -> tuple[str, ...]:
+        """The video formats asked, in :data:`~sheetanim.io.frame_writers.VIDEO_FORMATS`."""
+        return tuple(kind for kind in VIDEO_FORMATS if kind in self.formats)
+
+    @property
+    def frame_marker(self) -> str | None:
+        """The kind of file written last for each frame (its presence: the frame complete).
+
+        None when no file is written per frame (a video alone).
+        """
+        if self.writes_png:
+            return "composite"
+        return next((kind for kind in ("ora", "svg") if kind in self.formats), None)
 
 
 @dataclass(frozen=True)
@@ -104,15 +133,16 @@ class ExportReport:
     seconds : float
     stages : dict of str to float
         Seconds per stage, summed over workers (``geometry``, ``strokes``, ``colour``,
-        ``details``, ``raster``, ``write``), plus ``assemble`` (videos, sprite sheet).
+        ``details``, ``raster``, ``write``, ``video``: frames handed to the encoder), plus
+        ``assemble`` (the videos finished and verified, sprite sheet).
     outputs : tuple of str
         Whole-animation files written, relative to the folder.
     reused_share : float
         Share of drawn bones whose strokes the smoothing reused.
     files : tuple of str
-        The export's files, relative to the folder: every frame's composited PNG, then every
-        frame's SVG and OpenRaster file when ``svg`` and ``ora`` were asked, then ``outputs``
-        (the ``layers`` PNGs left out).
+        The export's files, relative to the folder: every frame's composited PNG when
+        written, then every frame's SVG and OpenRaster file when ``svg`` and ``ora`` were
+        asked, then ``outputs`` (the ``layers`` PNGs left out).
     """
 
     frames: int
@@ -142,7 +172,8 @@ def job_fingerprint(job: AnimationJob, options: ExportOptions) -> str:
     add(job.mesh.vertices, job.mesh.faces, job.mesh.weights, job.motion.rotations,
         job.motion.root_positions, job.motion.skeleton.rest_positions, job.camera, job.size,
         job.frame_range, job.smoothing, job.line_width, job.chunk_frames,
-        sorted(job.synthesis_options.items()), options.layers, sorted(options.formats))
+        sorted(job.synthesis_options.items()), options.layers, sorted(options.formats),
+        options.fps, options.hold)
     add(__version__)  # another release may draw the same job differently
     if job.style is not None:
         add(job.style.contour, job.style.spacing, job.style.average_overlap,
@@ -222,18 +253,24 @@ def _export_held(job: AnimationJob, folder: Path, options: ExportOptions,
     """:func:`export_animation` once the folder is held (``pool``: processes, None for one)."""
     remove_stale_temporaries(folder)
     fingerprint = job_fingerprint(job, options)
-    manifest = read_manifest(folder)
-    wanted = set(range(*job.frame_range))
-    done: set[int] = set()
-    if manifest is not None and manifest["fingerprint"] == fingerprint:
-        done = {f for f in manifest["done"] if f in wanted and
-                frame_path(folder, "composite", f).is_file()}
+    frames = range(*job.frame_range)
+    done, outputs = _resumed(folder, fingerprint, frames, options)
+    videos = [kind for kind in options.videos if f"animation.{kind}" not in outputs]
     chunks = job.chunks()
-    todo = [i for i, c in enumerate(chunks) if not set(c) <= done]
+    # A frame is needed for its files, or for a video when no PNG of it can be read back.
+    files_needed = options.frame_marker is not None
+    needed = {f for f in frames if (files_needed and f not in done)
+              or (videos and not options.writes_png)}
+    todo = [i for i, c in enumerate(chunks) if needed & set(c)]
     total = job.frame_count
     timings: dict[str, float] = {}
     counts = [0, 0]
     rendered = 0
+
+    def tick(frame: int) -> None:
+        needed.discard(frame)
+        if progress is not None:
+            progress(total - len(needed), total)
 
     def finished(frame: int, reused: int, drawn: int) -> None:
         nonlocal rendered
@@ -241,59 +278,106 @@ def _export_held(job: AnimationJob, folder: Path, options: ExportOptions,
         rendered += 1
         counts[0] += reused
         counts[1] += drawn
-        write_manifest(folder, fingerprint, job.frame_range, done)
-        if progress is not None:
-            progress(len(done), total)
+        if options.frame_marker is not None:
+            write_manifest(folder, fingerprint, job.frame_range, done, sorted(outputs))
+        tick(frame)
 
-    write_manifest(folder, fingerprint, job.frame_range, done)
+    write_manifest(folder, fingerprint, job.frame_range, done, sorted(outputs))
     if progress is not None:
-        progress(len(done), total)
-    if todo:
-        own = renderer is None
-        renderer = FrameRenderer() if own else renderer
-        try:
-            if pool is None or len(todo) == 1:
-                for i in todo:
-                    render_chunk(job, chunks[i], set(done), folder, options, renderer,
-                                 timings, finished)
-            elif isinstance(workers, RenderWorkers):
-                workers.run(job, folder, options, done, todo, timings, finished, renderer)
-            else:
-                with RenderWorkers(min(pool, len(todo)) - 1) as helpers:
-                    helpers.run(job, folder, options, done, todo, timings, finished, renderer)
-        finally:
-            if own:
-                renderer.close()
-    outputs: list[str] = []
+        progress(total - len(needed), total)
+    stream = _video_stream(job, folder, options, videos, {f for i in todo for f in chunks[i]})
+    video = None
+    if stream is not None:
+        def video(frame: int, rgb: np.ndarray) -> None:
+            stream.put(frame, rgb)
+            if frame in done:  # its files are there: the video was what it was needed for
+                tick(frame)
     try:
-        _assemble(job, folder, options, timings, outputs)
+        if todo:
+            _render(job, folder, options, workers, pool, renderer, chunks, todo, done,
+                    timings, finished, video)
+    except BaseException:
+        if stream is not None:
+            stream.abort()
+        raise
+    try:
+        with timed(timings, "assemble"):
+            if stream is not None:
+                stream.finish(outputs)
+            assemble_exchange(frames, folder, options.formats,
+                              options.fps or job.motion.fps * options.hold, options.hold,
+                              outputs)
     finally:  # the manifest lists the outputs verified, also when a later one failed
         write_manifest(folder, fingerprint, job.frame_range, done, outputs)
     reused_share = counts[0] / counts[1] if counts[1] else 0.0
-    kinds = ["composite"] + [kind for kind in ("svg", "ora") if kind in options.formats]
+    kinds = (["composite"] if options.writes_png else []) + [
+        kind for kind in ("svg", "ora") if kind in options.formats]
     files = [frame_path(folder, kind, f).relative_to(folder).as_posix() for kind in kinds
-             for f in range(*job.frame_range)]
+             for f in frames]
     return ExportReport(total, rendered, time.perf_counter() - start_time,
                         {k: round(v, 4) for k, v in timings.items()}, tuple(outputs),
                         reused_share, tuple(files + outputs))
 
 
-def _assemble(job: AnimationJob, folder: Path, options: ExportOptions, timings: dict,
-              outputs: list[str]) -> None:
-    """Videos and the sprite sheet from the composited PNGs.
+def _resumed(folder: Path, fingerprint: str, frames: range,
+             options: ExportOptions) -> tuple[set[int], list[str]]:
+    """What a previous run of the same export finished: its frames and its outputs.
 
-    Each appended to ``outputs`` once it is written and verified.
+    A frame counts when its last file is there (none without files per frame: nothing of
+    a video-only export outlives its run but the finished video).
     """
-    paths = [frame_path(folder, "composite", f) for f in range(*job.frame_range)]
+    manifest = read_manifest(folder)
+    if manifest is None or manifest["fingerprint"] != fingerprint:
+        return set(), []
+    marker = options.frame_marker
+    done = set() if marker is None else {
+        f for f in manifest["done"] if f in frames and frame_path(folder, marker, f).is_file()}
+    outputs = [name for name in manifest.get("outputs", [])
+               if name in {f"animation.{kind}" for kind in options.videos}
+               and (folder / name).is_file()]
+    return done, outputs
+
+
+def _video_stream(job: AnimationJob, folder: Path, options: ExportOptions,
+                  videos: Sequence[str], rendered: set[int]) -> VideoStream | None:
+    """The encoders of ``videos`` fed in frame order (None without any)."""
+    if not videos:
+        return None
     fps = options.fps or job.motion.fps * options.hold
-    with timed(timings, "assemble"):
-        for kind in ("mp4", "gif"):
-            if kind in options.formats:
-                write_video(folder / f"animation.{kind}", read_frames(paths), fps,
-                            hold=options.hold)
-                outputs.append(f"animation.{kind}")
-        assemble_exchange(range(*job.frame_range), folder, options.formats, fps,
-                          options.hold, outputs)
+    writers: list[VideoWriter] = []
+    try:
+        for kind in videos:
+            writers.append(VideoWriter(folder / f"animation.{kind}", fps, hold=options.hold))
+    except BaseException:
+        for writer in writers:
+            writer.abort()
+        raise
+    return VideoStream(writers, range(*job.frame_range), rendered,
+                       lambda f: next(read_frames([frame_path(folder, "composite", f)])),
+                       folder)
+
+
+def _render(job: AnimationJob, folder: Path, options: ExportOptions,
+            workers: int | RenderWorkers, pool: int | None, renderer: FrameRenderer | None,
+            chunks: list[range], todo: list[int], done: set[int], timings: dict,
+            finished: Callable[[int, int, int], None], video) -> None:
+    """Chunks ``todo`` rendered here, or over ``workers`` and here."""
+    own = renderer is None
+    renderer = FrameRenderer() if own else renderer
+    try:
+        if pool is None or len(todo) == 1:
+            for i in todo:
+                render_chunk(job, chunks[i], set(done), folder, options, renderer, timings,
+                             finished, video=video)
+        elif isinstance(workers, RenderWorkers):
+            workers.run(job, folder, options, done, todo, timings, finished, renderer, video)
+        else:
+            with RenderWorkers(min(pool, len(todo)) - 1) as helpers:
+                helpers.run(job, folder, options, done, todo, timings, finished, renderer,
+                            video)
+    finally:
+        if own:
+            renderer.close()
 
 
 def parse_frame_range(text: str | None, frames: int) -> tuple[int, int]:

@@ -28,8 +28,11 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
+
 from sheetanim._timing import timed
 from sheetanim.animation._frames import AnimationJob, FrameLayers, iter_animation_frames
+from sheetanim.animation._stream import RING_SLOTS, FrameRing, video_frame
 from sheetanim.errors import InputError, SheetanimError
 from sheetanim.io.frame_svg import write_frame_svg
 from sheetanim.io.frame_writers import frame_path, write_frame_layers
@@ -41,10 +44,10 @@ PARENT_POLL_S = 0.25
 
 
 def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int]) -> None:
-    """All of one frame's files, the composite last.
+    """All of one frame's files (``options``: an ExportOptions), the composite PNG last.
 
-    All of one frame's files (``options``: an ExportOptions); the composite last (see
-    :func:`~sheetanim.io.frame_writers.write_frame_layers`).
+    The composite PNG is written only when ``options.writes_png`` (see
+    :func:`~sheetanim.io.frame_writers.write_frame_layers`); a video needs none.
     """
     if "svg" in options.formats:
         write_frame_svg(frame_path(folder, "svg", layers.frame),
@@ -55,20 +58,28 @@ def write_frame(folder: Path, layers: FrameLayers, options, size: tuple[int, int
         write_openraster(frame_path(folder, "ora", layers.frame),
                          [(name, image) for name, image in stack if image is not None],
                          layers.composite)
-    extra = {k: v for k, v in layers.layers().items() if v is not None} if options.layers else {}
-    write_frame_layers(folder, layers.frame, layers.composite, extra)
+    if options.writes_png:
+        extra = ({k: v for k, v in layers.layers().items() if v is not None}
+                 if options.layers else {})
+        write_frame_layers(folder, layers.frame, layers.composite, extra)
 
 
 def render_chunk(job: AnimationJob, chunk: range, done: set[int], folder: Path, options,
                  renderer: FrameRenderer, timings: dict,
-                 report: Callable[[int, int, int], None], pipelined: bool = True) -> None:
+                 report: Callable[[int, int, int], None], pipelined: bool = True,
+                 video: Callable[[int, np.ndarray], None] | None = None) -> None:
     """Render one chunk from its start.
 
     Write the frames not in ``done``; ``report(frame, reused_bones, drawn_bones)`` after each.
+    ``video(frame, rgb)`` gets every frame of the chunk over white ((H, W, 3) uint8), those
+    in ``done`` too (their files are there, the video being made is not).
     """
     timings.setdefault("write", 0.0)
     for layers in iter_animation_frames(job, chunk, renderer=renderer, timings=timings,
                                         pipelined=pipelined):
+        if video is not None:
+            with timed(timings, "video"):
+                video(layers.frame, video_frame(layers.composite))
         if layers.frame in done:
             continue
         with timed(timings, "write"):
@@ -113,11 +124,13 @@ def _watch_parent(parent: int) -> None:
     threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
 
 
-def _worker_main(inbox, tasks, results, parent: int) -> None:
+def _worker_main(inbox, tasks, results, parent: int, index: int, free) -> None:
     """A worker process: a renderer, then chunks of every export it is sent.
 
     A worker process: a renderer, then for every export sent to ``inbox`` chunks from ``tasks``
     until a None; a None in ``inbox`` ends it, and so does the death of ``parent`` (a pid).
+    An export with videos names a shared-memory ring (``free``: its free slots) the worker
+    hands its frames through, as ``("video", index, frame, slot)`` messages.
     """
     _watch_parent(parent)
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
@@ -126,12 +139,19 @@ def _worker_main(inbox, tasks, results, parent: int) -> None:
     try:
         with one_thread_per_library(), FrameRenderer() as renderer:
             while (export := inbox.get()) is not None:
-                job, folder, options, done = export
+                job, folder, options, done, ring_name = export
+                ring = None if ring_name is None else FrameRing(
+                    ring_name, (job.size[1], job.size[0], 3), free)
+                video = None if ring is None else (
+                    lambda f, rgb, ring=ring: results.put(("video", index, f, ring.put(rgb))))
                 timings: dict[str, float] = {}
-                while (index := tasks.get()) is not None:
-                    render_chunk(job, job.chunks()[index], done, Path(folder), options,
+                while (chunk := tasks.get()) is not None:
+                    render_chunk(job, job.chunks()[chunk], done, Path(folder), options,
                                  renderer, timings,
-                                 lambda f, r, d: results.put(("frame", f, r, d)), False)
+                                 lambda f, r, d: results.put(("frame", f, r, d)), False,
+                                 video)
+                if ring is not None:
+                    ring.close()
                 results.put(("finished", timings))
     except BaseException as exc:  # reported to the parent, which raises
         results.put(("error", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
@@ -161,10 +181,12 @@ class RenderWorkers:
         context = mp.get_context("spawn")
         self._tasks, self._results = context.Queue(), context.Queue()
         self._inboxes = [context.Queue() for _ in range(self.count)]
+        self._free = [context.Semaphore(RING_SLOTS) for _ in range(self.count)]
         self._procs = [context.Process(target=_worker_main,
-                                       args=(inbox, self._tasks, self._results, os.getpid()),
-                                       daemon=True)
-                       for inbox in self._inboxes]
+                                       args=(inbox, self._tasks, self._results, os.getpid(), i,
+                                             free), daemon=True)
+                       for i, (inbox, free) in enumerate(zip(self._inboxes, self._free,
+                                                              strict=True))]
         for p in self._procs:
             p.start()
 
@@ -190,21 +212,41 @@ class RenderWorkers:
 
     def run(self, job: AnimationJob, folder: Path, options, done: set[int], todo: list[int],
             timings: dict, finished: Callable[[int, int, int], None],
-            renderer: FrameRenderer) -> None:
+            renderer: FrameRenderer,
+            video: Callable[[int, np.ndarray], None] | None = None) -> None:
         """Render chunks ``todo`` of ``job`` over the workers and this process.
 
         This process renders too: its imports, compiled kernels and GL context are warm,
         and its frames need no messages. ``finished(frame, reused, drawn)`` runs here for
-        every frame, whoever rendered it; the workers' ``timings`` are added to ``timings``.
+        every frame, whoever rendered it; ``video(frame, rgb)`` too, for every frame of the
+        chunks (:func:`render_chunk`), the workers' copied out of their shared-memory rings;
+        the workers' ``timings`` are added to ``timings``.
         """
         if not self._procs or not all(p.is_alive() for p in self._procs):
             self._stop(timeout=1)
             self._start()
+        helpers = min(self.count, len(todo))
+        rings = [] if video is None else [
+            FrameRing(None, (job.size[1], job.size[0], 3), free)
+            for free in self._free[:helpers]]
+        try:
+            self._run(job, folder, options, done, todo, timings, finished, renderer, video,
+                      rings)
+        finally:
+            for ring in rings:
+                ring.close()
+
+    def _run(self, job: AnimationJob, folder: Path, options, done: set[int], todo: list[int],
+             timings: dict, finished: Callable[[int, int, int], None],
+             renderer: FrameRenderer, video, rings: list[FrameRing]) -> None:
+        """:meth:`run` once the rings (one per helper, or none) are made."""
         for i in todo:
             self._tasks.put(i)
         helpers = min(self.count, len(todo))
-        for inbox in self._inboxes[:helpers]:
-            inbox.put((job, str(folder), options, set(done)))
+        for inbox, ring in zip(self._inboxes[:helpers], rings or [None] * helpers,
+                               strict=True):
+            inbox.put((job, str(folder), options, set(done),
+                       None if ring is None else ring.name))
         for _ in range(helpers):
             self._tasks.put(None)
         running = helpers
@@ -214,6 +256,9 @@ class RenderWorkers:
             kind = message[0]
             if kind == "frame":
                 finished(*message[1:])
+            elif kind == "video":
+                _, worker, frame, slot = message
+                video(frame, rings[worker].take(slot))
             elif kind == "finished":
                 running -= 1
                 for key, value in message[1].items():
@@ -221,13 +266,20 @@ class RenderWorkers:
             else:
                 raise SheetanimError(f"a render worker failed: {message[1]}")
 
-        def after_own_frame(frame: int, reused: int, drawn: int) -> None:
-            finished(frame, reused, drawn)
+        def drain() -> None:
             while True:  # the workers' frames so far, without waiting
                 try:
                     handle(self._results.get_nowait())
                 except queue.Empty:
                     return
+
+        def after_own_frame(frame: int, reused: int, drawn: int) -> None:
+            finished(frame, reused, drawn)
+            drain()
+
+        def own_video(frame: int, rgb: np.ndarray) -> None:
+            video(frame, rgb)
+            drain()  # also between frames only the video needs: the workers' rings free
 
         ok = False
         try:
@@ -241,7 +293,8 @@ class RenderWorkers:
                         self._tasks.put(None)
                         break
                     render_chunk(job, job.chunks()[index], set(done), folder, options,
-                                 renderer, timings, after_own_frame, False)
+                                 renderer, timings, after_own_frame, False,
+                                 None if video is None else own_video)
             while running:
                 try:
                     message = self._results.get(timeout=1.0)

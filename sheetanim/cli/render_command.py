@@ -19,8 +19,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser(
         "render", help="render a motion in the sheet's strokes, colours and details",
         description="Render a BVH motion with the registered character: PNG frames (with "
-                    "alpha) in DIR/frames/, and on request SVG frames, an MP4, a GIF, a sprite "
-                    "sheet and per-layer PNGs. Rerunning an interrupted render resumes it.")
+                    "alpha) in DIR/frames/, SVG frames, an MP4, a GIF (encoded while the "
+                    "frames render), a sprite sheet and per-layer PNGs, as --format asks. "
+                    "Rerunning an interrupted render resumes it.")
     p.add_argument("project", type=Path, metavar="NAME.sheetanim")
     p.add_argument("--motion", type=Path, metavar="FILE.bvh",
                    help="BVH motion, retargeted onto the character (needed unless --pose)")
@@ -37,7 +38,8 @@ def register(commands: argparse._SubParsersAction) -> None:
                    help="comma-separated: png, svg, mp4, gif, sprite (sheet + atlas JSON), "
                         "ora (OpenRaster layers per frame, for Krita/GIMP), xdts (exposure "
                         "sheet of the PNG cells, for OpenToonz/Tahoma2D/Clip Studio); "
-                        "default png")
+                        "default png. PNG frames are written only when png, sprite, xdts "
+                        "or --layers asks for them (mp4 alone leaves just the video)")
     p.add_argument("--camera", default="front", metavar="VIEW",
                    help="front, side, back, an azimuth in degrees, orbit or orbit:FROM:TO, "
                         "optionally @ELEVATION")

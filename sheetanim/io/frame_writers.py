@@ -4,8 +4,8 @@ PNG and SVG sequences, MP4, GIF, sprite sheets, and the export's progress manife
 
 Layout of an export folder ``DIR``::
 
-    DIR/frames/frame_000012.png    composited frame, RGBA with alpha (always written: the
-                                   videos and the sprite sheet are assembled from these)
+    DIR/frames/frame_000012.png    composited frame, RGBA with alpha (``png``; written too
+                                   for ``--layers``, ``sprite`` and ``xdts``, made from them)
     DIR/lines/frame_000012.png     each layer on its own, RGBA (``--layers``)
     DIR/colour/...  DIR/details/...
     DIR/svg/frame_000012.svg       colour regions under the strokes (:mod:`sheetanim.io.frame_svg`)
@@ -15,9 +15,10 @@ Layout of an export folder ``DIR``::
 
 Every file is written to a hidden temporary beside its target and renamed into place
 (:mod:`sheetanim.io.atomic`), so no half-written frame ever appears under its name. MP4 and GIF
-go through ffmpeg (the binary shipped in the ``imageio-ffmpeg`` wheel), one frame at a time; a
-video or sprite sheet is decoded back before it is renamed into place, so a failed encode is an
-error, never an empty file under the output's name.
+go through ffmpeg (the binary shipped in the ``imageio-ffmpeg`` wheel), one frame at a time as
+the frames come (:class:`VideoWriter`: an export encodes while it renders); a video or sprite
+sheet is decoded back before it is renamed into place, so a failed encode is an error, never
+an empty file under the output's name.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Iterable, Iterator, Sequence
+from contextlib import ExitStack
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -140,62 +142,130 @@ def exact_rate(fps: float) -> Fraction:
     return Fraction(check_video_fps(fps)).limit_denominator(1001)
 
 
-def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float, *,
-                hold: int = 1, background=(255, 255, 255), quality: int = 23) -> int:
-    """Stream frames into an MP4 (H.264) or GIF by the path's suffix; returns the count read.
+class VideoWriter:
+    """One MP4 (H.264) or GIF by the path's suffix, encoded as its frames come.
 
     Frames are composited over ``background`` (neither format keeps alpha well) and piped to
-    ffmpeg one at a time; each is a drawing shown ``hold`` frames at ``fps``. MP4: at exactly
+    ffmpeg one at a time as :meth:`write` gets them, so a video is encoded while the later
+    frames still render; each is a drawing shown ``hold`` frames at ``fps``. MP4: at exactly
     ``fps`` (:func:`exact_rate`), each drawing repeated ``hold`` times; ``quality`` is x264's
     CRF, odd sizes are padded by one pixel for 4:2:0 sampling. GIF: delays in whole
     hundredths, never under 20 ms (:func:`gif_timing`); one palette made for the whole
     animation (``palettegen``), looping.
-    """
-    import imageio_ffmpeg
 
-    target = Path(path)
-    kind = target.suffix.lower().lstrip(".")
-    if kind not in VIDEO_FORMATS:
-        raise InputError(f"expected a .mp4 or .gif path, got {target.name!r}", path=target)
-    step, gif_rate = gif_timing(fps, hold)
-    rate, repeat = (exact_rate(fps), int(hold)) if kind == "mp4" else (gif_rate, 1)
-    count = sent = 0
-    with atomic_path(target, suffix=target.suffix) as tmp:
-        writer = None
+    The video goes to a hidden temporary beside ``path``; :meth:`finish` decodes it back
+    (:func:`_verify_video`) and only then renames it into place; :meth:`abort` removes it.
+    """
+
+    def __init__(self, path: str | os.PathLike, fps: float, *, hold: int = 1,
+                 background=(255, 255, 255), quality: int = 23) -> None:
+        self.target = Path(path)
+        self.kind = self.target.suffix.lower().lstrip(".")
+        if self.kind not in VIDEO_FORMATS:
+            raise InputError(f"expected a .mp4 or .gif path, got {self.target.name!r}",
+                             path=self.target)
+        self._step, gif_rate = gif_timing(fps, hold)
+        self._rate, self._repeat = ((exact_rate(fps), int(hold)) if self.kind == "mp4"
+                                    else (gif_rate, 1))
+        self._background, self._quality = background, int(quality)
+        self.count = self._sent = 0
+        self._size: tuple[int, int] | None = None
+        self._writer = None
+        self._done = False
+        self._temporary = ExitStack()
+        self._tmp = self._temporary.enter_context(atomic_path(self.target,
+                                                              suffix=self.target.suffix))
+
+    def write(self, image: np.ndarray) -> None:
+        """Encode the next drawing: (H, W, 4) straight RGBA or (H, W, 3) RGB uint8."""
+        n = self.count
+        self.count += 1
+        if n % self._step and self.kind == "gif":
+            return
+        rgb = over_background(image, self._background)
+        if self.kind == "mp4" and (rgb.shape[0] % 2 or rgb.shape[1] % 2):
+            rgb = np.pad(rgb, ((0, rgb.shape[0] % 2), (0, rgb.shape[1] % 2), (0, 0)),
+                         mode="edge")
+        size = (rgb.shape[1], rgb.shape[0])
+        if self._writer is None:
+            self._size = size
+            self._writer = self._open(size)
+        elif size != self._size:
+            raise InputError(f"expected frames of one size {self._size}, frame {n} is {size}",
+                             argument="frames")
+        rgb = np.ascontiguousarray(rgb)
+        for _ in range(self._repeat):
+            _send(self._writer, rgb, self.target, self._sent)
+            self._sent += 1
+
+    def _open(self, size: tuple[int, int]):
+        import imageio_ffmpeg
+
+        if self.kind == "mp4":
+            writer = imageio_ffmpeg.write_frames(
+                str(self._tmp), size, fps=self._rate, codec="libx264", pix_fmt_out="yuv420p",
+                quality=None, macro_block_size=1,
+                output_params=["-crf", str(self._quality)], ffmpeg_log_level="error")
+        else:
+            writer = imageio_ffmpeg.write_frames(
+                str(self._tmp), size, fps=self._rate, codec="gif", pix_fmt_out=None,
+                quality=None, macro_block_size=1, ffmpeg_log_level="error",
+                output_params=["-filter_complex",
+                               "split[a][b];[a]palettegen[p];[b][p]paletteuse", "-loop", "0"])
+        writer.send(None)  # start the generator
+        return writer
+
+    def finish(self) -> int:
+        """Close the encoder, verify the video and rename it into place; the drawings read."""
+        self._ended()
         try:
-            for n, image in enumerate(frames):
-                count += 1
-                if n % step and kind == "gif":
-                    continue
-                rgb = over_background(image, background)
-                if kind == "mp4" and (rgb.shape[0] % 2 or rgb.shape[1] % 2):
-                    rgb = np.pad(rgb, ((0, rgb.shape[0] % 2), (0, rgb.shape[1] % 2), (0, 0)),
-                                 mode="edge")
-                if writer is None:
-                    size = (rgb.shape[1], rgb.shape[0])
-                    if kind == "mp4":
-                        writer = imageio_ffmpeg.write_frames(
-                            str(tmp), size, fps=rate, codec="libx264",
-                            pix_fmt_out="yuv420p", quality=None, macro_block_size=1,
-                            output_params=["-crf", str(int(quality))], ffmpeg_log_level="error")
-                    else:
-                        writer = imageio_ffmpeg.write_frames(
-                            str(tmp), size, fps=rate, codec="gif", pix_fmt_out=None,
-                            quality=None, macro_block_size=1, ffmpeg_log_level="error",
-                            output_params=["-filter_complex",
-                                           "split[a][b];[a]palettegen[p];[b][p]paletteuse",
-                                           "-loop", "0"])
-                    writer.send(None)  # start the generator
-                for _ in range(repeat):
-                    _send(writer, np.ascontiguousarray(rgb), target, sent)
-                    sent += 1
-        finally:
-            if writer is not None:
-                writer.close()
-        if count == 0:
-            raise InputError("no frames to write", argument="frames")
-        _verify_video(tmp, target, sent, size)
-    return count
+            self._close_encoder()
+            if self.count == 0:
+                raise InputError("no frames to write", argument="frames")
+            _verify_video(self._tmp, self.target, self._sent, self._size)
+        except BaseException as exc:
+            self._temporary.__exit__(type(exc), exc, exc.__traceback__)
+            raise
+        self._temporary.close()  # renames the temporary onto the target
+        return self.count
+
+    def abort(self) -> None:
+        """Stop the encoder and remove the temporary (nothing appears under the name).
+
+        Does nothing once the video was finished or aborted.
+        """
+        if self._done:
+            return
+        self._ended()
+        try:
+            self._close_encoder()
+        except Exception:  # already failing: the temporary goes either way
+            pass
+        error = InputError("video aborted", path=self.target)
+        self._temporary.__exit__(InputError, error, None)
+
+    def _ended(self) -> None:
+        if self._done:
+            raise InputError("the video was finished or aborted already", path=self.target)
+        self._done = True
+
+    def _close_encoder(self) -> None:
+        writer, self._writer = self._writer, None
+        if writer is not None:
+            writer.close()
+
+
+def write_video(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float, *,
+                hold: int = 1, background=(255, 255, 255), quality: int = 23) -> int:
+    """Stream ``frames`` into one :class:`VideoWriter`; returns the count read."""
+    writer = VideoWriter(path, fps, hold=hold, background=background, quality=quality)
+    try:
+        for image in frames:
+            writer.write(image)
+    except BaseException:
+        writer.abort()
+        raise
+    return writer.finish()
 
 
 def _send(writer, rgb: np.ndarray, target: Path, count: int) -> None:

@@ -222,8 +222,9 @@ def test_a_120_fps_clip_at_24_fps_has_a_fifth_of_the_frames_and_its_duration(pro
     out = tmp_path / "24"
     assert main(["render", str(folder), "--motion", str(bvh), "--out", str(out), "--fps", "24",
                  "--size", "64", "--format", "mp4,gif", "--no-progress"]) == 0
-    frames = len(list((out / "frames").iterdir()))
-    assert frames == round(source.frames / 5)
+    assert not (out / "frames").exists()  # a video alone leaves no PNG
+    start, frames = read_manifest(out)["frames"]
+    assert start == 0 and frames == round(source.frames / 5)
     duration = source.frames * source.frame_time
     assert _mp4_rate_and_frames(out / "animation.mp4") == (24.0, frames)
     with Image.open(out / "animation.gif") as gif:
@@ -233,7 +234,7 @@ def test_a_120_fps_clip_at_24_fps_has_a_fifth_of_the_frames_and_its_duration(pro
     twos = tmp_path / "twos"
     assert main(["render", str(folder), "--motion", str(bvh), "--out", str(twos), "--fps", "24",
                  "--on-twos", "--size", "64", "--format", "mp4", "--no-progress"]) == 0
-    drawings = len(list((twos / "frames").iterdir()))
+    drawings = read_manifest(twos)["frames"][1]
     assert drawings == round(source.frames / 10)
     assert _mp4_rate_and_frames(twos / "animation.mp4") == (24.0, 2 * drawings)
 
