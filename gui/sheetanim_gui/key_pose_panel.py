@@ -190,12 +190,15 @@ class KeyPosePanel(QWidget):
         lifted = self.lifted
         if lifted is not None:
             stage.lifted = dict(zip(lifted.names, lifted.uncorrected, strict=True))
-            stage.ambiguous = set(lifted.ambiguous)
+            # A bone drawn at (nearly) full length barely leaves the drawing's plane: which
+            # way it leans is no question worth a highlight.
+            stage.ambiguous = {n for n in lifted.ambiguous
+                               if (b := self.sketch.bone(n)) is not None and b.foreshortened}
             stage.corrected = self._moved_by_correction(lifted)
             text = "Lifted to 3D"
-            if lifted.ambiguous:
-                text += (f"; ambiguous (orange): {', '.join(lifted.ambiguous)} — draw over "
-                         f"the nearer end to settle")
+            if stage.ambiguous:
+                text += (f"; ambiguous (orange): {', '.join(sorted(stage.ambiguous))} — draw "
+                         f"over the nearer end to settle")
             if lifted.corrections:
                 text += "; the pose check offers: " + ", ".join(
                     f"{c.kind} {c.joint} ({c.degrees:.0f}° out of range)"

@@ -154,3 +154,64 @@ def test_four_key_poses_and_a_path_export_bvh(sketching, tmp_path):
     out = panel.export_bvh(tmp_path / "keys.bvh")
     bvh = read_bvh(out)
     assert bvh.frames == 46 and "left_wrist" in bvh.names
+
+
+def _thicken(stage, joint: str, strokes: int = 2) -> None:
+    """Short strokes over ``joint``: it is nearer the viewer."""
+    xy = stage.sketch.joints[joint]
+    for n in range(strokes):
+        d = np.array([4.0, 3.0]) if n % 2 else np.array([-3.0, 4.0])
+        a, b = stage.to_widget(*(xy + d)), stage.to_widget(*(xy - d))
+        drag(stage, [(a.x(), a.y()), (b.x(), b.y())])
+
+
+@pytest.mark.parametrize("accept", [True, False])
+def test_the_pose_checks_correction_is_offered_to_accept_or_refuse(sketching, accept):
+    doc, panel = sketching.doc, sketching.key_poses
+    _draw(panel.stage, _pose(0.6))
+    # The elbow drawn nearer than the wrist of a forearm reaching forward: out of range.
+    _thicken(panel.stage, "left_elbow")
+    assert panel.stage.sketch.thickness == {"left_elbow": 2}
+    lifted = panel.lifted
+    assert lifted.corrections and panel.accept.isEnabled() and panel.refuse.isEnabled()
+    assert panel.stage.corrected  # the bones the correction moves are ringed
+    assert "pose check offers" in panel.message.text()
+    panel.decide(accept)
+    assert not panel.accept.isEnabled() and not panel.stage.corrected
+    panel.add_key()
+    (pose,) = doc.key_poses.poses
+    np.testing.assert_allclose(pose.positions,
+                               lifted.positions if accept else lifted.uncorrected)
+    assert dict(pose.thickness) == {"left_elbow": 2}
+
+
+def test_key_poses_are_saved_restored_and_their_bvh_renders(registered, qtbot, tmp_path):
+    from sheetanim.cli import main
+
+    window = registered
+    doc, panel = window.doc, window.key_poses
+    window.preview.show_stage(True)
+    _add_keys(window, (0.0, 0.6, 1.2, 0.6))
+    panel.set_mode("path")
+    stage = panel.stage
+    drag(stage, [(stage.to_widget(x, 430).x(), stage.to_widget(x, 430).y())
+                 for x in np.linspace(120, 400, 30)])
+    assert doc.keyed and doc.motion().frames == 91  # the key poses make the motion
+    assert window.preview.scene().motion is doc.motion()
+    folder = tmp_path / "keys.sheetanim"
+    assert window.files.save_as(folder)
+    bvh = panel.export_bvh(tmp_path / "keys.bvh")
+    window.files.open_project(folder)
+    qtbot.waitUntil(lambda: not window.jobs, timeout=60000)
+    keys = doc.key_poses
+    assert [p.frame for p in keys.poses] == [0, 30, 60, 90] and len(keys.path) == 31
+    assert doc.motion().frames == 91 and window.timeline.marks.frames() == [0, 30, 60, 90]
+    assert panel.keys.count() == 4
+    out = tmp_path / "frames"
+    assert main(["render", str(folder), "--motion", str(bvh), "--out", str(out),
+                 "--frames", "0:3", "--size", "64", "--format", "png"]) == 0
+    frames = sorted((out / "frames").iterdir())
+    assert len(frames) == 3
+    import imageio.v3 as iio
+
+    assert (iio.imread(frames[1])[..., :3] < 128).any()  # the character is drawn
