@@ -30,54 +30,24 @@ import numpy as np
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # the 3D characters' true joints: tests/ground_truth_3d.py
 DATA = Path(os.environ.get("SHEETANIM_SHARED_DATA", ROOT.parent / "shared" / "data"))
 RESULTS = ROOT / "benchmarks" / "results"
 WORST_PICTURES = 6
 
-#: The KayKit rigs' bones (bone head positions) as canonical sheet joints; the head, neck
-#: and head top are left to joint placement (the sheet's head convention).
-KAYKIT_JOINTS = {
-    "pelvis": "hips", "spine": "spine", "chest": "chest",
-    **{f"{side}_{joint}": f"{bone}.{side[0]}" for side in ("left", "right")
-       for joint, bone in (("shoulder", "upperarm"), ("elbow", "lowerarm"),
-                           ("wrist", "wrist"), ("hand", "hand"), ("hip", "upperleg"),
-                           ("knee", "lowerleg"), ("ankle", "foot"), ("toe", "toes"))},
-}
-ROBOT_JOINTS = {
-    "pelvis": "Hips", "chest": "Torso", "neck": "Neck",
-    **{f"{side}_{joint}": f"{bone}.{side[0].upper()}" for side in ("left", "right")
-       for joint, bone in (("shoulder", "UpperArm"), ("elbow", "LowerArm"),
-                           ("wrist", "Palm2"), ("hip", "UpperLeg"), ("knee", "LowerLeg"),
-                           ("ankle", "Foot"))},
-}
-
 
 def _views_joints(folder: Path, names: dict[str, str], views) -> dict:
-    """ViewJoints of the front and side views from a ``views_joints.json``.
+    """ViewJoints of the front and side views from a ``views_joints.json``."""
+    from tests.ground_truth_3d import sheet_view_joints
 
-    Its pixels are the crop's; on the model sheet the side crop is right of the front one.
-    """
-    from sheetanim.sheet import ViewJoints
-    from sheetanim.skeleton import CANONICAL_JOINTS
-
-    record = json.loads((folder / "views_joints.json").read_text())
-    x0, _, x1, _ = record["crop_box_px"]
-    out = {}
-    for offset, view in ((0, "front"), (x1 - x0, "side")):
-        if view not in views:
-            continue
-        bones = record["views"][view]["joints_px"]
-        positions = np.full((len(CANONICAL_JOINTS), 2), np.nan)
-        for joint, bone in names.items():
-            if bone in bones:
-                x, y = bones[bone]["head_crop"]
-                positions[CANONICAL_JOINTS.index(joint)] = (x + offset, y)
-        out[view] = ViewJoints(view, CANONICAL_JOINTS, positions)
-    return out
+    return sheet_view_joints(json.loads((folder / "views_joints.json").read_text()), names,
+                             views)
 
 
 def sheets() -> dict[str, tuple[Path, object, tuple[str, ...] | None]]:
     """``{name: (image, joints (path, callable or None), views)}`` of every sheet found."""
+    from tests.ground_truth_3d import KAYKIT_JOINTS, ROBOT_JOINTS
+
     out = {"example": (ROOT / "examples" / "hero_sheet.png",
                        ROOT / "examples" / "hero_joints.json", None)}
     drawings = DATA / "drawings" / "animateddrawings"
