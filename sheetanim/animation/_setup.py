@@ -21,11 +21,15 @@ from dataclasses import replace
 import numpy as np
 
 from sheetanim.animation._frames import AnimationJob, scaled_style
+from sheetanim.animation._setup_cache import cached, fingerprint
 from sheetanim.appearance import (
     BoundDetails,
     FrameDrawings,
     bind_details,
+    bind_drawn_lines,
     fill_image,
+    interior_lines,
+    join_details,
     project_texture,
 )
 from sheetanim.errors import InputError
@@ -167,8 +171,12 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
         raise InputError(f"expected a framing among {', '.join(FRAMINGS)}, got {framing!r}",
                          argument="--framing")
     if path.metres_per_pixel is None:
-        path = fit_frame_range(replace(path, follow=framing == "follow"),
-                               _posed_frames(mesh, motion, start, stop), width, height)
+        path = cached(fingerprint("camera fit", mesh, motion.rotations[start:stop],
+                                  motion.root_positions[start:stop], path, framing, width,
+                                  height),
+                      lambda: fit_frame_range(replace(path, follow=framing == "follow"),
+                                              _posed_frames(mesh, motion, start, stop), width,
+                                              height))
     front = poses.get("front")
     if front is None:
         raise InputError("expected a registered front view", argument="project")
@@ -176,8 +184,31 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
     factor = sheet_metres_per_px / path.metres_per_pixel
     images = sheet_image if isinstance(sheet_image, Mapping) else (
         {} if sheet_image is None else dict.fromkeys(project.views, sheet_image))
-    style_at_sheet = sheet_style(project, style, images.get("front")) if lines else None
+    # What the sheet alone decides is kept between renders (seconds on a large sheet).
+    style_at_sheet, texture, bound = cached(
+        fingerprint("sheet set-up", project, images, style, colour, list(details), lines),
+        lambda: _sheet_setup(project, poses, images, style=style, colour=colour,
+                             details=details, lines=lines, renderer=renderer))
     job_style = scaled_style(style_at_sheet, factor) if style_at_sheet is not None else None
+    drawings = project.layers.frame_drawings
+    return AnimationJob(mesh, motion, path, (int(width), int(height)), (int(start), int(stop)),
+                        style=job_style, smoothing=smoothing, texture=texture, details=bound,
+                        redraws=FrameDrawings(drawings.redraws) if drawings.redraws else None,
+                        chunk_frames=chunk_frames)
+
+
+def _sheet_setup(project: Project, poses: dict[str, ViewPose],
+                 images: Mapping[str, np.ndarray], *, style: str | None, colour: bool,
+                 details: Sequence[tuple[str, Sequence[Stroke]]], lines: bool,
+                 renderer: FrameRenderer):
+    """What a render takes from the sheet alone, whatever the motion, camera and size.
+
+    :func:`job_from_project`'s parameters; returns ``(style_at_sheet, texture, bound)``:
+    the strokes captured at the sheet's scale (or None), the surface texture (or None) and
+    the bound details (or None).
+    """
+    mesh = project.registered_mesh
+    style_at_sheet = sheet_style(project, style, images.get("front")) if lines else None
     texture = None
     # The drawing itself on the surface, sampled per pixel (no per-vertex blur), each view
     # from its own image.
@@ -186,19 +217,23 @@ def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
     if fills:
         texture = project_texture(mesh, poses, fills, project.views, renderer)
     detail_sets = list(project.layers.details.items()) + list(details)
-    if style_at_sheet is not None and style_at_sheet.details:
+    own_strokes = bool(project.layers.strokes.get("front"))
+    if own_strokes and style_at_sheet is not None and style_at_sheet.details:
         detail_sets.append(("front", list(style_at_sheet.details)))
     drawings = project.layers.frame_drawings
     for item in drawings.redraws + drawings.details:
         if len(item.bound) and item.bound.faces.max() >= len(mesh.faces):
             raise InputError(f"strokes drawn on frame {item.frame + 1} are bound to another "
                              f"mesh than the registered one", argument="project")
-    bound = _bind_all(detail_sets, poses, mesh, renderer,
-                      [d.bound for d in drawings.details])
-    return AnimationJob(mesh, motion, path, (int(width), int(height)), (int(start), int(stop)),
-                        style=job_style, smoothing=smoothing, texture=texture, details=bound,
-                        redraws=FrameDrawings(drawings.redraws) if drawings.redraws else None,
-                        chunk_frames=chunk_frames)
+    carried = [d.bound for d in drawings.details]
+    if not own_strokes and images:
+        # The drawing's own lines inside the figure (eyes, collar, stripes), every view's,
+        # each stretch of surface from the view that sees it most squarely.
+        drawn = bind_drawn_lines({name: interior_lines(images[name], project.views[name])
+                                  for name in poses if name in images}, poses, mesh, renderer)
+        carried += [drawn] if drawn is not None else []
+    bound = _bind_all(detail_sets, poses, mesh, renderer, carried)
+    return style_at_sheet, texture, bound
 
 
 def _posed_frames(mesh, motion: Motion, start: int, stop: int,
@@ -227,19 +262,4 @@ def _bind_all(detail_sets, poses, mesh, renderer,
             raise InputError(f"details drawn on the {view!r} view, which is not registered",
                              argument="details")
         bound.append(bind_details(list(strokes), view, poses[view], mesh, renderer))
-    bound += [b for b in bound_already if len(b.widths)]
-    if not bound:
-        return None
-    if len(bound) == 1:
-        return bound[0]
-    offsets = np.cumsum([0] + [len(b.widths) for b in bound[:-1]])
-    return BoundDetails(
-        "+".join(b.view for b in bound),
-        np.concatenate([b.stroke_index + o for b, o in zip(bound, offsets, strict=True)]),
-        np.concatenate([b.faces for b in bound]),
-        np.concatenate([b.barycentric for b in bound]),
-        np.concatenate([b.offsets for b in bound]),
-        np.concatenate([b.pressure for b in bound]),
-        np.concatenate([b.widths * (bound[0].pixels_per_metre / b.pixels_per_metre)
-                        for b in bound]),
-        np.concatenate([b.colours for b in bound]), bound[0].pixels_per_metre)
+    return join_details(bound + list(bound_already))

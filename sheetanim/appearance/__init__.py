@@ -13,6 +13,12 @@ from sheetanim.appearance._details import (
     place_details,
     unproject,
 )
+from sheetanim.appearance._drawn_lines import (
+    bind_drawn_lines,
+    interior_lines,
+    join_details,
+    keep_samples,
+)
 from sheetanim.appearance._fidelity import (
     COLOUR_DELTA_E,
     RoundTripFidelity,
@@ -33,5 +39,6 @@ __all__ = [
     "FrameDetail", "FrameDrawings", "frame_number", "FrameRedraw", "place_details",
     "project_vertex_colours", "smooth_vertex_colours", "unproject", "VertexColours",
     "COLOUR_DELTA_E", "fidelity_picture", "palette_share", "round_trip_fidelity",
-    "RoundTripFidelity", "fill_image", "project_texture",
+    "RoundTripFidelity", "fill_image", "project_texture", "bind_drawn_lines",
+    "interior_lines", "join_details", "keep_samples",
 ]

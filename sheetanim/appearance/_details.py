@@ -5,8 +5,9 @@ strokes are resampled uniformly; each sample binds to the mesh surface it was dr
 visible face under the sample's pixel in the drawing's view (the nearest covered pixel's face
 for samples just off the figure), as barycentric coordinates plus a small offset in that
 face's own frame. In every frame a sample moves with its face, and is dropped when the surface
-point is hidden (depth test against the frame's depth buffer), so occlusion by moving parts
-and changing viewpoints is right; strokes split where samples are hidden.
+point is hidden (depth test against the frame's depth buffer) or its face turned away, so
+occlusion by moving parts and changing viewpoints is right; strokes split where samples are
+hidden.
 
 The paper binds each sample to its nearest mesh vertex and moves it by that vertex's motion;
 binding to the face is the same idea with sub-vertex precision, and it turns with the surface.
@@ -21,7 +22,7 @@ from typing import Protocol
 import numpy as np
 from scipy import ndimage
 
-from sheetanim.appearance._colour import visible_points
+from sheetanim.appearance._colour import towards_camera, visible_points
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
 from sheetanim.frozen_array import frozen_array
@@ -303,8 +304,12 @@ def place_details(bound: BoundDetails, geometry: FrameGeometry, mesh: RiggedMesh
     camera = geometry.camera
     tri = np.asarray(geometry.vertices, np.float64)[mesh.faces[bound.faces]]
     anchor = np.einsum("nk,nka->na", bound.barycentric, tri)
-    points3 = anchor + np.einsum("nab,na->nb", _face_frames(tri), bound.offsets)
+    frames = _face_frames(tri)
+    points3 = anchor + np.einsum("nab,na->nb", frames, bound.offsets)
     visible = visible_points(anchor, camera, geometry.buffers.depth, depth_tolerance)
+    # A face turned away hides its samples even where the depth test cannot tell (along the
+    # silhouette, where the neighbourhood's farthest depth is the background).
+    visible &= np.einsum("na,na->n", frames[:, 2], towards_camera(camera, anchor)) > 0.0
     px = camera.project(points3)
     visible &= np.all(np.isfinite(px), axis=1)
     scale = pixels_per_metre(camera, anchor.mean(axis=0)) / bound.pixels_per_metre
