@@ -1,5 +1,6 @@
 """Animation jobs: per-frame layers, redraws on frames, and resumable parallel export."""
 
+from sheetanim.animation._batch import BatchReport, ShotReport, check_shots, render_batch
 from sheetanim.animation._export import (
     ExportOptions,
     export_animation,
@@ -15,6 +16,7 @@ from sheetanim.animation._frames import (
 )
 from sheetanim.animation._redraws import bind_frame_detail, bind_frame_redraw
 from sheetanim.animation._render_project import (
+    project_job,
     project_motion,
     render_project,
     retimed_drawings,
@@ -24,9 +26,10 @@ from sheetanim.animation._sheet_pose import sheet_pose_job, sheet_pose_motion
 from sheetanim.animation._workers import RenderWorkers
 
 __all__ = [
-    "AnimationJob", "bind_frame_detail", "bind_frame_redraw", "export_animation",
-    "ExportOptions", "formats_from_text", "FrameCancelled", "FrameLayers",
+    "AnimationJob", "BatchReport", "bind_frame_detail", "bind_frame_redraw", "check_shots",
+    "export_animation", "ExportOptions", "formats_from_text", "FrameCancelled", "FrameLayers",
     "iter_animation_frames", "job_from_project", "layers_from_geometry", "parse_frame_range",
-    "project_motion", "registered_poses", "render_project", "RenderWorkers",
-    "retimed_drawings", "sheet_pose_job", "sheet_pose_motion", "view_images",
+    "project_job", "project_motion", "registered_poses", "render_batch", "render_project",
+    "RenderWorkers", "retimed_drawings", "sheet_pose_job", "sheet_pose_motion", "ShotReport",
+    "view_images",
 ]

@@ -23,6 +23,7 @@ from sheetanim.animation._export import (
     formats_from_text,
     parse_frame_range,
 )
+from sheetanim.animation._frames import AnimationJob
 from sheetanim.animation._setup import job_from_project, registered_poses, view_images
 from sheetanim.animation._workers import RenderWorkers
 from sheetanim.errors import InputError
@@ -137,6 +138,36 @@ def render_project(project: Project | str | os.PathLike, motion: Motion | str | 
         from sheetanim.io.project_file import load_project
 
         project = load_project(project)
+    with FrameRenderer() as renderer:
+        job, options = project_job(project, motion, renderer=renderer, size=size,
+                                   frames=frames, camera=camera, framing=framing, fps=fps,
+                                   on_twos=on_twos, style=style, formats=formats,
+                                   layers=layers, smoothing=smoothing)
+        setup = time.perf_counter() - started
+        report = export_animation(job, out, options, workers=workers, progress=progress,
+                                  renderer=renderer)
+    return replace(report, stages={"setup": round(setup, 4), **report.stages})
+
+
+def project_job(project: Project, motion: Motion | str | os.PathLike, *,
+                renderer: FrameRenderer, size: int | tuple[int, int] = 512,
+                frames: str | tuple[int, int] | None = None,
+                camera: str | CameraPath = "front", framing: str = "shot",
+                fps: float | None = None, on_twos: bool = False, style: str | None = None,
+                formats: str | Sequence[str] = ("png",), layers: bool = False,
+                smoothing: bool | SmoothingOptions = True
+                ) -> tuple[AnimationJob, ExportOptions]:
+    """The job and export options :func:`render_project` renders, without rendering.
+
+    Parameters are :func:`render_project`'s (``project`` loaded already); ``renderer``
+    makes the job's set-up (colour projection). :func:`sheetanim.animation.render_batch`
+    builds each shot with it, so a shot's frames are those of ``render_project``.
+
+    Returns
+    -------
+    job : AnimationJob
+    options : ExportOptions
+    """
     source = _source_motion(project, motion)
     motion = resample(source, _drawing_rate(source, fps, on_twos))
     project = retimed_drawings(project, motion.fps / source.fps)
@@ -150,13 +181,9 @@ def render_project(project: Project | str | os.PathLike, motion: Motion | str | 
         smoothing = SmoothingOptions()
     hold = 2 if on_twos else 1
     options = ExportOptions(formats_from_text(formats), layers, motion.fps * hold, hold)
-    with FrameRenderer() as renderer:
-        # Each view's colours from its own image (two images of any sizes, or one sheet).
-        job = job_from_project(project, motion, size=(int(width), int(height)), frames=span,
-                               camera=path, style=style, smoothing=smoothing or None,
-                               sheet_image=view_images(project) or None,
-                               renderer=renderer, framing=framing)
-        setup = time.perf_counter() - started
-        report = export_animation(job, out, options, workers=workers, progress=progress,
-                                  renderer=renderer)
-    return replace(report, stages={"setup": round(setup, 4), **report.stages})
+    # Each view's colours from its own image (two images of any sizes, or one sheet).
+    job = job_from_project(project, motion, size=(int(width), int(height)), frames=span,
+                           camera=path, style=style, smoothing=smoothing or None,
+                           sheet_image=view_images(project) or None,
+                           renderer=renderer, framing=framing)
+    return job, options

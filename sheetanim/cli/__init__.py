@@ -21,6 +21,7 @@ from sheetanim.errors import SheetanimError
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
     from sheetanim.cli import (
+        batch_command,
         demo_command,
         init_command,
         motion_command,
@@ -35,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"sheetanim {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module in (init_command, register_command, motion_command, render_command, demo_command,
-                   pose_command):
+                   batch_command, pose_command):
         module.register(commands)
     return parser
 
