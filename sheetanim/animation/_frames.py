@@ -45,11 +45,13 @@ from sheetanim.render import (  # noqa: F401  (FrameCancelled re-exported)
     FrameCancelled,
     FrameGeometry,
     FrameRenderer,
+    RegionOutlines,
+    RegionPalette,
     SurfaceTexture,
     camera_for_frame,
-    colour_regions,
     composite_layers,
     iter_frame_geometry,
+    region_outlines,
     stop_if_cancelled,
 )
 from sheetanim.rigged_mesh import RiggedMesh
@@ -183,6 +185,20 @@ class AnimationJob:
         object.__setattr__(self, "size", (width, height))
         object.__setattr__(self, "frame_range", (start, stop))
 
+    @cached_property
+    def palette(self) -> RegionPalette | None:
+        """The drawing's fill colours, for the colour regions of vector frames.
+
+        From the texture's images, or the vertex colours; None without a colour layer.
+        Made on first use, once a job (each worker process makes its own).
+        """
+        if self.texture is not None:
+            return RegionPalette.from_images(self.texture.images)
+        if self.colours is not None:
+            rgb = np.clip(np.rint(self.colours.colours[:, :3] * 255), 0, 255)
+            return RegionPalette.from_images([rgb.astype(np.uint8)[None]])
+        return None
+
     @property
     def has_colour(self) -> bool:
         """The job makes a colour layer (from vertex colours or the texture)."""
@@ -225,6 +241,8 @@ class FrameLayers:
         Bones with curves in the frame.
     geometry : FrameGeometry
         Kept for measurements (flicker); not needed to write the frame.
+    palette : RegionPalette, optional
+        The job's fill colours (:attr:`AnimationJob.palette`), for :attr:`colour_regions`.
     """
 
     frame: int
@@ -236,6 +254,7 @@ class FrameLayers:
     reused_bones: int
     drawn_bones: int
     geometry: FrameGeometry = field(repr=False)
+    palette: RegionPalette | None = field(default=None, repr=False)
 
     @cached_property
     def composite(self) -> np.ndarray:
@@ -246,12 +265,16 @@ class FrameLayers:
         return {"lines": self.lines, "colour": self.colour, "details": self.details}
 
     @cached_property
-    def colour_regions(self) -> list[tuple[np.ndarray, list[np.ndarray]]] | None:
-        """The colour layer as flat-coloured polygons for vector output; None without one.
+    def colour_regions(self) -> RegionOutlines | None:
+        """The colour layer's regions as curves sharing their borders, for vector output.
 
-        ``((4,) RGBA, [(n, 2) float64 polygons])`` each, in painting order (even-odd fill).
+        (:func:`sheetanim.render.region_outlines` by the job's palette); None without a
+        colour layer or where it covers nothing.
         """
-        return None if self.colour is None else colour_regions(self.colour)
+        if self.colour is None:
+            return None
+        palette = self.palette or RegionPalette.from_images([self.colour[..., :3]])
+        return region_outlines(self.colour, palette)
 
 
 def curve_strokes(curves: Sequence[BoneCurve], width: float = 2.0,
@@ -401,7 +424,8 @@ def _frame_layers(job: AnimationJob, geometry: FrameGeometry, state, synthesize,
         details = (render_strokes(detail_strokes, job.size) if job.details is not None
                    else None)
         layers = FrameLayers(f, lines, colour, details, strokes, detail_strokes, reused,
-                             len(geometry.curves.by_bone()), geometry)
+                             len(geometry.curves.by_bone()), geometry,
+                             job.palette if job.has_colour else None)
         _ = layers.composite
     return layers, state
 

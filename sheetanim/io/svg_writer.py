@@ -23,6 +23,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from sheetanim.errors import InputError
+from sheetanim.io._svg_numbers import format_numbers
 from sheetanim.io.atomic import atomic_path
 from sheetanim.strokes import Stroke, stroke_outline
 
@@ -40,8 +41,9 @@ def _hex(colour: np.ndarray) -> str:
 
 
 def _path_data(points: np.ndarray, closed: bool) -> str:
-    parts = [f"{_number(x)} {_number(y)}" for x, y in points]
-    return "M " + parts[0] + " L " + " ".join(parts[1:]) + (" Z" if closed else "")
+    points = np.asarray(points, np.float64)
+    head, rest = format_numbers(points[:1]), format_numbers(points[1:])
+    return "M " + head + " L " + rest + (" Z" if closed else "")
 
 
 def format_strokes_svg(strokes: Sequence[Stroke], size: tuple[float, float], *,
@@ -81,7 +83,7 @@ def format_strokes_svg(strokes: Sequence[Stroke], size: tuple[float, float], *,
         colour, opacity = _hex(stroke.colour), _number(float(stroke.colour[3]))
         if mode == "centreline":
             mean_width = max(stroke.width * float(stroke.pressure.mean()), 0.05)
-            pressure = " ".join(_number(p) for p in stroke.pressure)
+            pressure = format_numbers(stroke.pressure)
             lines.append(
                 f'    <path id="stroke{n}" d="{_path_data(stroke.points, False)}" fill="none" '
                 f'stroke="{colour}" stroke-opacity="{opacity}" '

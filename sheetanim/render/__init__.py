@@ -13,17 +13,17 @@ from sheetanim.render._frame_geometry import (
     stop_if_cancelled,
 )
 from sheetanim.render._framing import fit_frame_range
-from sheetanim.render._region_outlines import colour_regions
+from sheetanim.render._region_outlines import RegionOutlines, RegionPalette, region_outlines
 from sheetanim.render._renderer import FrameBuffers, FrameRenderer
 from sheetanim.render._skinning import bone_transforms, skin
 from sheetanim.render._texture import SurfaceTexture
 
 __all__ = [
-    "bone_transforms", "BoneCurve", "camera_for_frame", "CameraPath", "colour_regions",
-    "composite_layers",
+    "bone_transforms", "BoneCurve", "camera_for_frame", "CameraPath", "composite_layers",
     "contact_sheet_frames", "draw_bone_curves", "drawn_box", "extract_bone_curves",
     "fit_frame_range", "FrameBuffers", "FrameCancelled", "FrameCurves", "frame_geometry",
     "FrameGeometry", "FrameRenderer", "iter_frame_geometry", "motion_contact_sheet",
-    "OCCLUDING", "parse_camera_spec", "premultiplied_to_straight", "skin",
+    "OCCLUDING", "parse_camera_spec", "premultiplied_to_straight", "region_outlines",
+    "RegionOutlines", "RegionPalette", "skin",
     "stop_if_cancelled", "SurfaceTexture",
 ]

@@ -172,3 +172,51 @@ def test_layers_from_a_drafts_geometry_equal_the_frame_rendered_whole(example):
         layers_from_geometry(job, draft)
     with pytest.raises(InputError, match="within"):
         layers_from_geometry(replace(job, frame_range=(0, 3)), draft.geometry)
+
+
+def test_a_turned_arms_colour_regions_cover_the_figure_in_its_colours(example):
+    """The forearm folded in front of the shirt: regions without seams, in the PNG's colours."""
+    from scipy.spatial.transform import Rotation
+
+    from sheetanim.animation._setup import job_from_project
+    from sheetanim.animation._sheet_pose import sheet_pose_motion
+    from sheetanim.motion import Motion
+    from sheetanim.render._camera_paths import CameraPath
+    from tests.render.test_region_outlines import raster
+
+    project, image, renderer = example
+    pose = sheet_pose_motion(project, "front")
+    rotations = pose.rotations.copy()
+    for joint, euler in (("left_shoulder", (0, 0, -20)), ("left_elbow", (0, -110, 0))):
+        j = pose.skeleton.names.index(joint)
+        turn = Rotation.from_euler("xyz", euler, degrees=True)
+        rotations[0, j] = (Rotation.from_quat(rotations[0, j]) * turn).as_quat()
+    motion = Motion(pose.skeleton, rotations, pose.root_positions, pose.fps)
+    job = job_from_project(project, motion, size=(256, 256), camera=CameraPath.fixed(0.0),
+                           sheet_image=image, smoothing=None, renderer=renderer)
+    frame = next(iter_animation_frames(job, range(1), renderer=renderer))
+    regions = frame.colour_regions
+    drawn = raster(regions, (256, 256))
+    inside = frame.colour[..., 3] >= 128
+    interior = cv2_erode(inside)
+    assert not (drawn >= 250).all(axis=2)[interior].any()  # no seam between regions
+    palette = {tuple(c) for c in job.palette.colours.tolist()}
+    assert {tuple(c) for c in regions.colours.tolist()} <= palette
+    # Where a region is painted, the PNG frame's colour layer has that colour (within the
+    # palette's merging of shades, Delta E 12).
+    png = frame.colour[..., :3].astype(int)
+    for colour in regions.colours[1:]:
+        here = (drawn == colour).all(axis=2) & interior
+        if here.sum() > 50:
+            assert np.median(np.abs(png[here] - colour).max(axis=1)) <= 24, colour
+    skin = next(c for c in regions.colours[1:] if c[0] > 200 and c[1] > 150)
+    shirt = next(c for c in regions.colours[1:] if c[0] > 150 and c[1] < 90)
+    rows, cols = np.nonzero((drawn == shirt).all(axis=2))
+    box = (drawn[rows.min():rows.max(), cols.min():cols.max()] == skin).all(axis=2)
+    assert box.sum() > 100  # the forearm over the shirt is its own region
+
+
+def cv2_erode(mask):
+    import cv2
+
+    return cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
