@@ -10,6 +10,9 @@ import pytest
 from tests.shared_files import SHARED_DATA
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+# Renders in tests set up afresh and leave nothing in the user's cache (tests of the cache
+# name their own folder).
+os.environ.setdefault("SHEETANIM_CACHE", "off")
 
 
 @pytest.fixture(scope="session")
