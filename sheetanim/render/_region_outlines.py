@@ -10,8 +10,7 @@ from the drawing once and looked up per pixel:
    the palette, painted as drawn (the colour of their own bin), and every 4-bit colour maps
    to the nearest of them in Lab (a 4096-entry lookup table).
 2. **Labels, per frame**: each covered pixel's palette index by the table, then a 5 px
-   median against the single-pixel speckle of blended fills (the silhouette stays the
-   render's).
+   median against the speckle of blended fills (the silhouette stays the render's).
 3. **Arrangement**: the label image traced once along the cracks between pixels
    (:func:`sheetanim.render._region_tracing.trace_chains`): every border between two
    regions is one chain, cut where three regions meet.
@@ -38,9 +37,11 @@ from sheetanim.frozen_array import frozen_array
 from sheetanim.render._region_tracing import (
     bezier_handles,
     colour_histogram,
+    covered_box,
     link_loops,
     palette_labels,
     simplify_chains,
+    take_filtered,
     trace_chains,
 )
 
@@ -132,15 +133,17 @@ class RegionPalette:
         if layer.dtype != np.uint8 or layer.ndim != 3 or layer.shape[2] != 4:
             raise InputError(f"expected an (H, W, 4) uint8 layer, got {layer.dtype} "
                              f"{layer.shape}", argument="colour")
-        x, y, w, h = cv2.boundingRect((layer[..., 3] >= 128).view(np.uint8))
-        labels = palette_labels(layer, self.lookup, (x, y, x + w, y + h))
-        if w and h and SPECKLE_PX > 1 and len(self.colours) > 1:
-            inside = labels >= 0
-            smooth = cv2.medianBlur((labels + 1).astype(np.uint8), SPECKLE_PX).astype(
-                np.int32) - 1
-            keep = inside & (smooth >= 0)
-            labels = np.where(keep, smooth, labels)
-        return labels, (x, y)
+        labels, origin, _ = self._labels_and_area(layer)
+        return labels, origin
+
+    def _labels_and_area(self, layer: np.ndarray):
+        """:meth:`labels` and the pixels of each palette colour, (P,) int64."""
+        box = covered_box(np.ascontiguousarray(layer[..., 3]))
+        labels = palette_labels(layer, self.lookup, box)
+        filtered = (cv2.medianBlur((labels + 1).astype(np.uint8), SPECKLE_PX) if labels.size
+                    else np.zeros(labels.shape, np.uint8))
+        area = take_filtered(labels, filtered)
+        return labels, (int(box[0]), int(box[1])), area[:len(self.colours)]
 
 
 def _lab(rgb: np.ndarray) -> np.ndarray:
@@ -236,8 +239,12 @@ def region_outlines(colour: np.ndarray, palette: RegionPalette, *,
     RegionOutlines or None
         None where the layer covers no pixel.
     """
-    labels, (x0, y0) = palette.labels(colour)
-    if not labels.size or labels.max() < 0:
+    layer = np.asarray(colour)
+    if layer.dtype != np.uint8 or layer.ndim != 3 or layer.shape[2] != 4:
+        raise InputError(f"expected an (H, W, 4) uint8 layer, got {layer.dtype} "
+                         f"{layer.shape}", argument="colour")
+    labels, (x0, y0), area = palette._labels_and_area(layer)
+    if not area.any():
         return None
     corners, offsets_in, left, right, closed = trace_chains(labels)
     points, offsets = simplify_chains(corners, offsets_in, closed, float(tolerance_px))
@@ -246,7 +253,6 @@ def region_outlines(colour: np.ndarray, palette: RegionPalette, *,
     shift = np.array([x0 - 1.0, y0 - 1.0])
     points = points + shift
     handles = handles + np.tile(shift, 2)
-    area = np.bincount(labels[labels >= 0], minlength=len(palette.colours))
     order = np.array([k for k in np.argsort(-area, kind="stable") if area[k]], np.int32)
     loops, loop_offsets, region_offsets = link_loops(corners, offsets_in, left, right,
                                                      np.concatenate([[-1], order]).astype(

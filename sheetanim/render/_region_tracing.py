@@ -47,15 +47,6 @@ def _has_crack(labels, y, x, d):
 
 
 @numba.njit(cache=True, nogil=True)
-def _degree(labels, y, x):
-    n = 0
-    for d in range(4):
-        if _has_crack(labels, y, x, d):
-            n += 1
-    return n
-
-
-@numba.njit(cache=True, nogil=True)
 def _visited(horizontal, vertical, y, x, d):
     """The visited flag's array and index of the crack leaving ``(y, x)`` along ``d``."""
     if d == 0:
@@ -119,9 +110,12 @@ def trace_chains(labels):
     vertical = np.zeros((height + 1, width + 1), np.bool_)
     junction = np.zeros((height + 1, width + 1), np.bool_)
     cracks = 0
-    for y in range(height + 1):
-        for x in range(width + 1):
-            degree = _degree(padded, y, x)
+    # Corners on the padded image's rim touch background only: degree 0.
+    for y in range(1, height):
+        for x in range(1, width):
+            nw, ne = padded[y - 1, x - 1], padded[y - 1, x]
+            sw, se = padded[y, x - 1], padded[y, x]
+            degree = (nw != ne) + (sw != se) + (nw != sw) + (ne != se)
             junction[y, x] = degree > 2
             cracks += degree
     cracks //= 2
@@ -159,6 +153,23 @@ def trace_chains(labels):
 
 
 @numba.njit(cache=True, nogil=True)
+def covered_box(alpha):
+    """``(x0, y0, x1, y1)`` of the pixels with ``alpha >= 128``; all 0 where none are."""
+    height, width = alpha.shape
+    x0, y0, x1, y1 = width, height, 0, 0
+    for y in range(height):
+        for x in range(width):
+            if alpha[y, x] >= 128:
+                x0 = min(x0, x)
+                x1 = max(x1, x + 1)
+                y0 = min(y0, y)
+                y1 = y + 1
+    if x1 == 0:
+        return 0, 0, 0, 0
+    return x0, y0, x1, y1
+
+
+@numba.njit(cache=True, nogil=True)
 def palette_labels(colour, lookup, box):
     """(h, w) int32 labels of ``colour[y0:y1, x0:x1]``: ``lookup`` of each 4-bit RGB.
 
@@ -173,6 +184,22 @@ def palette_labels(colour, lookup, box):
                     colour[y, x, 2] >> 4)
                 out[y - y0, x - x0] = lookup[key]
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def take_filtered(labels, filtered):
+    """``labels`` (in place) replaced by ``filtered - 1`` inside, where that is a label.
+
+    The median's result, shifted by one for uint8; the silhouette stays the render's.
+    """
+    area = np.zeros(256, np.int64)
+    for y in range(labels.shape[0]):
+        for x in range(labels.shape[1]):
+            if labels[y, x] >= 0:
+                if filtered[y, x] > 0:
+                    labels[y, x] = filtered[y, x] - 1
+                area[labels[y, x]] += 1
+    return area
 
 
 @numba.njit(cache=True, nogil=True)
