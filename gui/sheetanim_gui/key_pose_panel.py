@@ -366,6 +366,10 @@ class KeyPosePanel(QWidget):
         self.export.setEnabled(bool(poses))
         self.stage.path = np.zeros((0, 2)) if keys is None else np.asarray(keys.path)
         self.stage.path_keys = self._path_keys(keys)
+        frame = self._target_frame()
+        before = [q for q in poses if q.frame < frame]
+        self.stage.onion = {} if not before else dict(zip(before[-1].names, before[-1].drawn,
+                                                          strict=True))
         self.stage.caption = self._caption()
         self.stage.update()
 

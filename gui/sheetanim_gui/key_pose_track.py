@@ -128,10 +128,12 @@ def moved_pose(keys: SketchedMotion, frame: int, to: int) -> SketchedMotion:
 
 
 def next_frame(keys: SketchedMotion | None, frame: int) -> int:
-    """Where a new key goes: ``frame`` when free, else one key spacing after the last."""
-    if keys is None or not keys.poses:
-        return frame
-    if keys.pose_at(frame) is None and frame > keys.poses[-1].frame:
+    """Where a new key goes: ``frame`` when it holds none, else one key spacing after the last.
+
+    So keys drawn one after another at the end of the timeline come one a second (by
+    default), and a key drawn at a free frame between two goes in between.
+    """
+    if keys is None or keys.pose_at(frame) is None:
         return frame
     return keys.poses[-1].frame + max(int(round(keys.seconds_per_key * keys.fps)), 1)
 

@@ -73,7 +73,14 @@ class MotionPanel(QWidget):
     def refresh(self) -> None:
         """Show the document's motion and joint mapping."""
         state = self.doc.motion_state
-        self.table.setEnabled(state is not None)
+        self.table.setEnabled(state is not None and not self.doc.keyed)
+        if self.doc.keyed:
+            motion = self.doc.motion()
+            self.file.setText(f"<b>Sketched key poses</b> ({len(self.doc.key_poses.poses)}) · "
+                              f"{motion.frames} frames at {motion.fps:g} fps")
+            self.unmapped.setText("The key poses make the motion; delete them (Key Poses) to "
+                                  "animate with the loaded BVH again.")
+            return
         if state is None:
             self.file.setText("No motion loaded")
             self.unmapped.setText("Load a BVH motion, or drop one on the window.")

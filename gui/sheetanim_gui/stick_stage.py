@@ -50,6 +50,8 @@ class StickStage(QWidget):
         self.lifted: dict[str, np.ndarray] = {}
         self.ambiguous: set[str] = set()
         self.corrected: set[str] = set()
+        #: the key pose before this one as drawn, joint -> (x, y) stage pixels (onion skin)
+        self.onion: dict[str, np.ndarray] = {}
         self.caption = ""
         self.live: Recognition | None = None
         self._press: np.ndarray | None = None
@@ -124,11 +126,14 @@ class StickStage(QWidget):
         p.fillRect(self.rect(), QColor(236, 236, 238))
         t = self.target()
         p.fillRect(t, QColor(255, 255, 255))
+        p.setClipRect(t)
         if self.background is not None:
             p.setOpacity(0.35)
             p.drawImage(t, self.background)
             p.setOpacity(1.0)
         self._paint_reference(p, t)
+        self._paint_legend(p, t)
+        self._paint_onion(p)
         self._paint_path(p)
         self._paint_bones(p)
         self._paint_live(p)
@@ -139,6 +144,25 @@ class StickStage(QWidget):
             p.drawText(t.adjusted(6, 4, -6, -4), Qt.AlignmentFlag.AlignBottom
                        | Qt.AlignmentFlag.AlignLeft, self.caption)
         p.end()
+
+    def _paint_legend(self, p: QPainter, t: QRectF) -> None:
+        p.setFont(QFont(p.font().family(), 8))
+        y = t.top() + 14
+        for text, ink in (("full length", FULL_INK), ("foreshortened", SHORT_INK),
+                          ("ambiguous", AMBIGUOUS_INK), ("corrected", CORRECTION_INK)):
+            p.setPen(QPen(ink, 4, Qt.PenStyle.SolidLine, Qt.PenCapStyle.RoundCap))
+            p.drawLine(QPointF(t.right() - 100, y), QPointF(t.right() - 86, y))
+            p.setPen(QColor(70, 70, 80))
+            p.drawText(QPointF(t.right() - 80, y + 4), text)
+            y += 14
+
+    def _paint_onion(self, p: QPainter) -> None:
+        p.setPen(QPen(QColor(120, 150, 200, 110), 2, Qt.PenStyle.SolidLine,
+                      Qt.PenCapStyle.RoundCap))
+        for parent, child in self.sketch.reference.bones:
+            if parent in self.onion and child in self.onion:
+                p.drawLine(self.to_widget(*self.onion[parent]),
+                           self.to_widget(*self.onion[child]))
 
     def _paint_bones(self, p: QPainter) -> None:
         joints = self.sketch.joints
