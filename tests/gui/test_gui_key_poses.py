@@ -215,3 +215,41 @@ def test_key_poses_are_saved_restored_and_their_bvh_renders(registered, qtbot, t
     import imageio.v3 as iio
 
     assert (iio.imread(frames[1])[..., :3] < 128).any()  # the character is drawn
+
+
+def test_the_part_being_drawn_is_named_while_dragging(sketching):
+    from PySide6.QtCore import QPointF, Qt
+    from PySide6.QtGui import QMouseEvent
+
+    stage = sketching.key_poses.stage
+    _draw(stage, _pose(), order=ORDER[:1])  # the torso
+    chest = stage.sketch.joints["chest"]
+
+    def send(kind, xy, buttons=Qt.MouseButton.LeftButton):
+        p = stage.to_widget(*xy)
+        button = Qt.MouseButton.NoButton if kind == QMouseEvent.Type.MouseMove \
+            else Qt.MouseButton.LeftButton
+        QApplication.sendEvent(stage, QMouseEvent(kind, p, stage.mapToGlobal(p), button,
+                                                  buttons, Qt.KeyboardModifier.NoModifier))
+
+    send(QMouseEvent.Type.MouseButtonPress, chest)
+    named = []
+    for xy in (chest + (0, -20), chest + (25, -5), chest + (-25, -5)):
+        send(QMouseEvent.Type.MouseMove, xy)
+        named.append(stage.live.child)
+        stage.grab()  # paints the live stroke and the highlight on the reference
+    send(QMouseEvent.Type.MouseButtonRelease, chest + (-25, -5), Qt.MouseButton.NoButton)
+    assert named == ["neck", "left_shoulder", "right_shoulder"]
+    assert stage.live is None and stage.sketch.bone("right_shoulder") is not None
+
+
+def test_dragging_a_key_mark_on_the_timeline_moves_the_key(sketching):
+    doc, marks = sketching.doc, sketching.timeline.marks
+    _add_keys(sketching, (0.2, 0.8))
+    y = marks.height() / 2
+    drag(marks, [(marks.x_of(30), y), (marks.x_of(10), y)])
+    assert [p.frame for p in doc.key_poses.poses] == [0, 10] and doc.frame == 10
+    drag(marks, [(marks.x_of(5), y), (marks.x_of(5), y)])  # not on a mark: go there
+    assert doc.frame == 5 and [p.frame for p in doc.key_poses.poses] == [0, 10]
+    doc.undo_stack.undo()
+    assert [p.frame for p in doc.key_poses.poses] == [0, 30]
