@@ -22,8 +22,9 @@ import numpy as np
 
 from sheetanim.errors import InputError
 
-#: How much longer than its true length a stroke may be drawn before it is clamped (a share).
-LENGTH_TOLERANCE = 0.05
+#: Pixels a stroke may run past its bone's true length before it is cut to it (the pen's
+#: last pixel of wobble is no stretch worth a flag).
+LENGTH_SLACK_PX = 0.5
 #: Bones drawn within this share of their true length count as full length (not foreshortened).
 FULL_LENGTH = 0.93
 
@@ -116,7 +117,7 @@ class DrawnBone:
     """A bone of the sketch: its joints and how its drawn length compares with the true one.
 
     ``drawn`` and ``true`` are stage pixels; ``clamped`` when the stroke was longer than the
-    true length (beyond :data:`LENGTH_TOLERANCE`) and cut to it; ``full`` when drawn at
+    true length (by more than :data:`LENGTH_SLACK_PX`) and cut to it; ``full`` when drawn at
     (nearly) its true length, else it is foreshortened.
     """
 
@@ -322,7 +323,7 @@ class StickSketch:
         """The bone from ``a`` (parent) to ``b`` (child), its new end clamped to the length."""
         true = self.reference.pixel_length(child)
         drawn = float(np.linalg.norm(b - a))
-        clamped = drawn > (1.0 + LENGTH_TOLERANCE) * true
+        clamped = drawn > true + LENGTH_SLACK_PX
         if drawn < 1e-6:
             return Recognition("rejected", message="the stroke has no length")
         if clamped:

@@ -197,6 +197,15 @@ def test_key_poses_are_saved_restored_and_their_bvh_renders(registered, qtbot, t
     drag(stage, [(stage.to_widget(x, 430).x(), stage.to_widget(x, 430).y())
                  for x in np.linspace(120, 400, 30)])
     assert doc.keyed and doc.motion().frames == 91  # the key poses make the motion
+    # The character's own skeleton is the reference: its bone lengths lift the figure.
+    sk, ref = doc.registration.mesh.skeleton, panel.sketch.reference
+    rest = dict(zip(sk.names, sk.rest_positions, strict=True))
+    pose = doc.key_poses.poses[1]
+    lifted = dict(zip(pose.names, pose.positions, strict=True))
+    for parent, child in ref.bones:
+        true = np.linalg.norm(rest[child] - rest[parent])
+        assert np.isclose(ref.lengths[child], true)
+        assert np.isclose(np.linalg.norm(lifted[child] - lifted[parent]), true, rtol=0.02), child
     assert window.preview.scene().motion is doc.motion()
     folder = tmp_path / "keys.sheetanim"
     assert window.files.save_as(folder)
@@ -218,7 +227,7 @@ def test_key_poses_are_saved_restored_and_their_bvh_renders(registered, qtbot, t
 
 
 def test_the_part_being_drawn_is_named_while_dragging(sketching):
-    from PySide6.QtCore import QPointF, Qt
+    from PySide6.QtCore import Qt
     from PySide6.QtGui import QMouseEvent
 
     stage = sketching.key_poses.stage
