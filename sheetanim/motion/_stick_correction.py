@@ -28,7 +28,7 @@ _SKELETON = canonical_skeleton()
 _ORDER = ("left_elbow", "right_elbow", "left_knee", "right_knee",
           "left_shoulder", "right_shoulder", "left_hip", "right_hip", "neck", "chest", "spine")
 #: Radians a joint may lie out of its range before the check corrects it.
-CORRECTION_TOLERANCE = np.radians(3.0)
+CORRECTION_TOLERANCE = np.radians(10.0)
 
 
 @dataclass(frozen=True)

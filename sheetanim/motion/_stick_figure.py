@@ -25,7 +25,8 @@ STICK_JOINTS: tuple[str, ...] = (
     "left_shoulder", "left_elbow", "left_wrist", "right_shoulder", "right_elbow", "right_wrist",
     "left_hip", "left_knee", "left_ankle", "right_hip", "right_knee", "right_ankle",
 )
-#: Two joints closer than this, pixels, lie on one point (a mis-snapped stroke).
+#: A joint closer than this to the joint its bone starts from, pixels, lies on the same point
+#: (a mis-snapped stroke; joints of different bones may cross).
 SAME_POINT_PX = 0.5
 _PARENTS = canonical_skeleton().parents
 
@@ -61,9 +62,9 @@ class StickFigure:
     Raises
     ------
     InputError
-        An unknown, repeated or missing joint, a point that is not finite, two joints on one
-        point (closer than :data:`SAME_POINT_PX`) or a negative thickness, naming the frame
-        and the joint.
+        An unknown, repeated or missing joint, a point that is not finite, a bone's two joints
+        on one point (closer than :data:`SAME_POINT_PX`) or a negative thickness, naming the
+        frame and the joint.
     """
 
     names: tuple[str, ...]
@@ -170,11 +171,12 @@ def _check_points(names: tuple[str, ...], points: np.ndarray, thickness: np.ndar
         name = names[int(np.argmax(thickness < 0))]
         raise InputError(f"{where}: joint {name} has a negative stroke count",
                          argument="thickness")
-    gaps = np.linalg.norm(points[:, None] - points[None], axis=-1)
-    gaps[np.tri(len(names), dtype=bool)] = np.inf
-    if np.min(gaps, initial=np.inf) < SAME_POINT_PX:
-        a, b = np.unravel_index(int(np.argmin(gaps)), gaps.shape)
-        x, y = points[b]
-        raise InputError(f"{where}: joints {names[a]} and {names[b]} lie on one point "
-                         f"({x:g}, {y:g}); each joint needs a point of its own",
-                         argument="points")
+    parents = stick_parent_names(names)
+    for i, parent in enumerate(parents):
+        if parent is None:
+            continue
+        if np.linalg.norm(points[i] - points[names.index(parent)]) < SAME_POINT_PX:
+            x, y = points[i]
+            raise InputError(f"{where}: joints {parent} and {names[i]} lie on one point "
+                             f"({x:g}, {y:g}); each joint needs a point of its own",
+                             argument="points")

@@ -15,7 +15,7 @@ Pose frame: metres, x right, y up, z toward the viewer (the drawing's camera), p
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +24,13 @@ from sheetanim.errors import InputError
 from sheetanim.frozen_array import frozen_array
 from sheetanim.motion._stick_correction import PoseCorrection, correct_pose
 from sheetanim.motion._stick_figure import StickFigure
-from sheetanim.motion._stick_search import SearchResult, search_signs
+from sheetanim.motion._stick_search import (
+    COHERENCE_WEIGHT,
+    SearchResult,
+    choose_signs,
+    score_patterns,
+    top_poses,
+)
 from sheetanim.motion._stick_thickness import thickness_signs
 from sheetanim.skeleton import CANONICAL_JOINTS, canonical_skeleton
 
@@ -32,6 +38,8 @@ from sheetanim.skeleton import CANONICAL_JOINTS, canonical_skeleton
 LAYERS: tuple[str, ...] = ("thickness", "ranges", "coherence")
 #: A bone drawn longer than its true length by more than this share is refused.
 LENGTH_TOLERANCE = 0.15
+#: Candidate poses per key that the sequence's coherence chooses among.
+SEQUENCE_CANDIDATES = 32
 _SKELETON = canonical_skeleton()
 
 
@@ -188,41 +196,125 @@ def lift_stick_figure(
     InputError
         Unknown layers, bad lengths or scale, or an overlong bone (naming frame and joint).
     """
-    unknown = set(layers) - set(LAYERS)
-    if unknown:
-        raise InputError(f"unknown layers {sorted(unknown)}; expected some of {LAYERS}",
-                         argument="layers")
-    lengths = true_lengths(figure, bone_lengths)
-    scale = drawing_scale(figure, lengths, pixels_per_metre, tolerance)
-    origin = figure.points[0]
-    xy = (figure.points - origin) / scale
-    xy[:, 1] *= -1.0  # y up
-    drawn = np.minimum(figure.drawn_lengths / scale, lengths)
-    depth = np.sqrt(np.maximum(lengths**2 - drawn**2, 0.0))
-    fixed = thickness_signs(figure) if "thickness" in layers else np.zeros(len(figure), np.int8)
+    drawn = _Drawn.of(figure, bone_lengths, pixels_per_metre, layers, tolerance)
+    patterns = score_patterns(figure, drawn.xy, drawn.depth, drawn.fixed,
+                              use_ranges="ranges" in layers)
     reference = _reference(figure, previous) if "coherence" in layers else None
-    found = search_signs(figure, xy, depth, fixed, reference,
-                         use_ranges="ranges" in layers)
+    return _finish(figure, drawn, choose_signs(figure, patterns, reference), correct)
+
+
+@dataclass(frozen=True, eq=False)
+class _Drawn:
+    """A figure's scale, picture-plane points (n, 2) m, bone depths (n,) m, thickness signs."""
+
+    scale: float
+    xy: np.ndarray
+    depth: np.ndarray
+    fixed: np.ndarray
+
+    @classmethod
+    def of(cls, figure: StickFigure, bone_lengths: Mapping[str, float] | None,
+           pixels_per_metre: float | None, layers: Collection[str], tolerance: float) -> _Drawn:
+        unknown = set(layers) - set(LAYERS)
+        if unknown:
+            raise InputError(f"unknown layers {sorted(unknown)}; expected some of {LAYERS}",
+                             argument="layers")
+        if not isinstance(figure, StickFigure):
+            raise InputError(f"expected a StickFigure, got {type(figure).__name__}",
+                             argument="figure")
+        lengths = true_lengths(figure, bone_lengths)
+        scale = drawing_scale(figure, lengths, pixels_per_metre, tolerance)
+        xy = (figure.points - figure.points[0]) / scale
+        xy[:, 1] *= -1.0  # y up
+        drawn = np.minimum(figure.drawn_lengths / scale, lengths)
+        depth = np.sqrt(np.maximum(lengths**2 - drawn**2, 0.0))
+        fixed = (thickness_signs(figure) if "thickness" in layers
+                 else np.zeros(len(figure), np.int8))
+        return cls(scale, xy, depth, fixed)
+
+
+def _finish(figure: StickFigure, drawn: _Drawn, found: SearchResult, correct: bool
+            ) -> LiftedPose:
     positions = found.positions
     corrections: tuple[PoseCorrection, ...] = ()
     if correct:
-        positions, corrections = correct_pose(figure, positions, found.signs, fixed)
-    return LiftedPose(figure.names, positions, _ambiguous(figure, found), corrections,
-                      found.positions, found.settled_by, origin, scale, figure.frame)
+        positions, corrections = correct_pose(figure, positions, found.signs, drawn.fixed)
+    ambiguous = tuple(n for n, how in zip(figure.names, found.settled_by, strict=True)
+                      if how == "ambiguous")
+    return LiftedPose(figure.names, positions, ambiguous, corrections, found.positions,
+                      found.settled_by, figure.points[0], drawn.scale, figure.frame)
 
 
-def lift_stick_figures(figures: Collection[StickFigure], **options) -> tuple[LiftedPose, ...]:
-    """Lift figures in time order, each with the one before as its coherence reference.
+def lift_stick_figures(
+    figures: Sequence[StickFigure],
+    *,
+    bone_lengths: Mapping[str, float] | Sequence[Mapping[str, float]] | None = None,
+    pixels_per_metre: float | None = None,
+    layers: Collection[str] = LAYERS,
+    correct: bool = True,
+    tolerance: float = LENGTH_TOLERANCE,
+) -> tuple[LiftedPose, ...]:
+    """Lift key figures in time order, coherent over the whole sequence.
 
-    ``options`` are :func:`lift_stick_figure`'s (``previous`` excepted).
+    With the coherence layer, each figure's best poses by thickness and ranges
+    (:data:`SEQUENCE_CANDIDATES` of them) are chained by dynamic programming (Viterbi) so the
+    sum of range scores and of bone turns between consecutive keys is least: a key drawn
+    ambiguously takes the reading its neighbours, before and after, agree with. Options are
+    :func:`lift_stick_figure`'s; ``bone_lengths`` may also be one mapping per figure.
     """
-    if "previous" in options:
-        raise InputError("the previous pose of each figure is the one lifted before it",
-                         argument="previous")
-    out: list[LiftedPose] = []
-    for figure in figures:
-        out.append(lift_stick_figure(figure, previous=out[-1] if out else None, **options))
+    figures = tuple(figures)
+    if bone_lengths is None or isinstance(bone_lengths, Mapping):
+        lengths = [bone_lengths] * len(figures)
+    else:
+        lengths = list(bone_lengths)
+        if len(lengths) != len(figures):
+            raise InputError(f"expected one bone-length mapping or {len(figures)}, got "
+                             f"{len(lengths)}", argument="bone_lengths")
+    drawn = [_Drawn.of(f, b, pixels_per_metre, layers, tolerance)
+             for f, b in zip(figures, lengths, strict=True)]
+    patterns = [score_patterns(f, d.xy, d.depth, d.fixed, use_ranges="ranges" in layers)
+                for f, d in zip(figures, drawn, strict=True)]
+    if "coherence" not in layers or len(figures) < 2:
+        return tuple(_finish(f, d, choose_signs(f, p, None), correct)
+                     for f, d, p in zip(figures, drawn, patterns, strict=True))
+    chosen = _chain(figures, patterns)
+    out = []
+    for f, d, p, pose in zip(figures, drawn, patterns, chosen, strict=True):
+        # Coherence with the chained pose itself, weighted to win where ranges tie.
+        out.append(_finish(f, d, choose_signs(f, p, pose, weight=1.0), correct))
     return tuple(out)
+
+
+def _chain(figures: tuple[StickFigure, ...], patterns: list) -> list[np.ndarray]:
+    """The sequence of candidate poses with the least range score plus bone turns."""
+    candidates = [top_poses(f, p, SEQUENCE_CANDIDATES)
+                  for f, p in zip(figures, patterns, strict=True)]
+    cost = candidates[0][1].copy()
+    back = []
+    for (before, _), (after, score), f_before, f_after in zip(
+            candidates[:-1], candidates[1:], figures[:-1], figures[1:], strict=True):
+        total = cost[:, None] + COHERENCE_WEIGHT * _turns(f_before, before, f_after, after)
+        back.append(np.argmin(total, axis=0))
+        cost = total.min(axis=0) + score
+    pick = [int(np.argmin(cost))]
+    for step in reversed(back):
+        pick.append(int(step[pick[-1]]))
+    pick.reverse()
+    return [candidates[i][0][k] for i, k in enumerate(pick)]
+
+
+def _turns(figure_a: StickFigure, poses_a: np.ndarray, figure_b: StickFigure,
+           poses_b: np.ndarray) -> np.ndarray:
+    """(A, B) summed angles, radians, between the shared bones of two sets of poses."""
+    shared = [n for n in figure_b.names[1:] if n in figure_a.names]
+
+    def bones(figure: StickFigure, poses: np.ndarray) -> np.ndarray:
+        index = np.array([figure.index(n) for n in shared])
+        vectors = poses[:, index] - poses[:, figure.parents[index]]
+        return vectors / np.maximum(np.linalg.norm(vectors, axis=-1, keepdims=True), 1e-12)
+
+    cos = np.einsum("abk,cbk->acb", bones(figure_a, poses_a), bones(figure_b, poses_b))
+    return np.arccos(np.clip(cos, -1.0, 1.0)).sum(axis=-1)
 
 
 def _reference(figure: StickFigure, previous: LiftedPose | None) -> np.ndarray | None:
@@ -237,8 +329,3 @@ def _reference(figure: StickFigure, previous: LiftedPose | None) -> np.ndarray |
         if name in previous.names:
             out[i] = previous.position(name)
     return out
-
-
-def _ambiguous(figure: StickFigure, found: SearchResult) -> tuple[str, ...]:
-    return tuple(n for n, how in zip(figure.names, found.settled_by, strict=True)
-                 if how == "ambiguous")

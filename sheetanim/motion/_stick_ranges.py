@@ -9,6 +9,9 @@ clavicles) takes no rotation of its own, so its range is added to its drawn chil
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
+
 import numpy as np
 
 from sheetanim.motion._retarget import world_rotations_from_points
@@ -30,6 +33,7 @@ def euler_xyz(matrices: np.ndarray) -> np.ndarray:
 
 #: Bend sine above which a limb's bend plane twists its upper bone and hinge.
 BENT_SINE = 0.15
+_LATERAL = frozenset({"pelvis", "spine", "chest", "neck", "head"})
 _HINGE_OF = {"left_shoulder": "left_elbow", "right_shoulder": "right_elbow",
              "left_elbow": "left_elbow", "right_elbow": "right_elbow",
              "left_hip": "left_knee", "right_hip": "right_knee",
@@ -96,58 +100,90 @@ def _rest_hinge_normal(skeleton: Skeleton, joint: int) -> np.ndarray:
     return _unit(_cross(skeleton.offsets[joint], lower))
 
 
+@dataclass(frozen=True, eq=False)
+class _Step:
+    """How :func:`quick_world_rotations` poses one joint: copy, twist to a lateral, or arc."""
+
+    joint: int
+    parent: int
+    kind: str
+    start: tuple[str, ...] = ()
+    target: str = ""
+    rest_bone: np.ndarray | None = None
+    rest_frame: np.ndarray | None = None  # transposed rest frame of the twist
+    hinge: tuple[str, str, str] = ()  # grand, hinge, end joints of the limb's bend
+
+
+@functools.lru_cache(maxsize=64)
+def _plan(skeleton: Skeleton, drawn: frozenset[str]) -> tuple[_Step, ...]:
+    rest = skeleton.rest_positions
+    steps = []
+    for j, name in enumerate(skeleton.names):
+        p = int(skeleton.parents[j])
+        target = int(skeleton.primary_child[j])
+        while target >= 0 and skeleton.names[target] not in drawn:
+            target = int(skeleton.primary_child[target])
+        if name not in drawn or target < 0:
+            steps.append(_Step(j, p, "copy"))
+            continue
+        start: tuple[str, ...] = (name,)
+        start_rest = rest[j]
+        if p < 0:
+            start = ("left_hip", "right_hip")
+            start_rest = rest[[skeleton.index(n) for n in start]].mean(axis=0)
+        rest_bone = _unit(rest[target] - start_rest)
+        kind, secondary, hinge = "arc", None, ()
+        if name in _LATERAL:
+            kind, secondary = "lateral", np.array([1.0, 0.0, 0.0])
+        elif name in _HINGE_OF:
+            h = skeleton.index(_HINGE_OF[name])
+            limb = (skeleton.names[int(skeleton.parents[h])], skeleton.names[h],
+                    skeleton.names[int(skeleton.primary_child[h])])
+            if all(n in drawn for n in limb):
+                hinge, secondary = limb, _rest_hinge_normal(skeleton, h)
+        frame = None if secondary is None else _frame(rest_bone, secondary).T
+        steps.append(_Step(j, p, kind, start, skeleton.names[target], rest_bone, frame, hinge))
+    return tuple(steps)
+
+
 def quick_world_rotations(skeleton: Skeleton, points: dict[str, np.ndarray]) -> np.ndarray:
     """(F, J, 3, 3) world rotations as :func:`stick_world_rotations`, lean, for scoring.
 
     Each drawn joint turns its bone onto the drawn one; trunk joints twist to their lateral
     references, the upper bone and hinge of a bent limb to its bend plane (hard switch at
     :data:`BENT_SINE`; a straight limb takes the smallest turn from its parent), every other
-    joint the smallest turn. Pure numpy: thousands of candidate joints a pose.
+    joint the smallest turn. Pure numpy, its plan cached per set of drawn joints: thousands
+    of candidate joints a pose.
     """
     frames = len(next(iter(points.values())))
-    rest = skeleton.rest_positions
     lateral = lateral_references(points)
     world = np.empty((frames, len(skeleton), 3, 3))
-    x_axis = np.array([1.0, 0.0, 0.0])
-    for j, name in enumerate(skeleton.names):
-        p = int(skeleton.parents[j])
-        parent = np.broadcast_to(np.eye(3), (frames, 3, 3)) if p < 0 else world[:, p]
-        target = _drawn_child(skeleton, j, points)
-        if name not in points or target is None:
-            world[:, j] = parent
+    normals: dict[tuple[str, ...], np.ndarray] = {}
+    for step in _plan(skeleton, frozenset(points)):
+        parent = np.broadcast_to(np.eye(3), (frames, 3, 3)) if step.parent < 0 \
+            else world[:, step.parent]
+        if step.kind == "copy":
+            world[:, step.joint] = parent
             continue
-        start, start_rest = points[name], rest[j]
-        if p < 0:
-            start = 0.5 * (points["left_hip"] + points["right_hip"])
-            hips = [skeleton.index("left_hip"), skeleton.index("right_hip")]
-            start_rest = rest[hips].mean(axis=0)
-        bone = _unit(points[skeleton.names[target]] - start)
-        rest_bone = _unit(rest[target] - start_rest)
-        if name in lateral:
-            world[:, j] = _frame(bone, lateral[name]) @ _frame(rest_bone, x_axis).T
+        start = points[step.start[0]] if len(step.start) == 1 \
+            else 0.5 * (points[step.start[0]] + points[step.start[1]])
+        bone = _unit(points[step.target] - start)
+        if step.kind == "lateral":
+            name = skeleton.names[step.joint]
+            world[:, step.joint] = _frame(bone, lateral[name]) @ step.rest_frame
             continue
-        world[:, j] = _arc(parent @ rest_bone, bone) @ parent
-        hinge = _HINGE_OF.get(name)
-        if hinge is None or hinge not in points:
+        world[:, step.joint] = _arc(parent @ step.rest_bone, bone) @ parent
+        if not step.hinge:
             continue
-        h = skeleton.index(hinge)
-        end = skeleton.names[int(skeleton.primary_child[h])]
-        grand = skeleton.names[int(skeleton.parents[h])]
-        if end not in points or grand not in points:
-            continue
-        normal = _cross(_unit(points[hinge] - points[grand]), _unit(points[end] - points[hinge]))
-        bent = np.linalg.norm(normal, axis=-1) > BENT_SINE
-        rest_normal = _rest_hinge_normal(skeleton, h)
-        twisted = _frame(bone, normal) @ _frame(rest_bone, rest_normal).T
-        world[bent, j] = twisted[bent]
+        if step.hinge not in normals:
+            grand, hinge, end = (points[n] for n in step.hinge)
+            normals[step.hinge] = _cross(_unit(hinge - grand), _unit(end - hinge))
+        normal = normals[step.hinge]
+        bent = np.einsum("fi,fi->f", normal, normal) > BENT_SINE**2
+        if np.any(bent):
+            twisted = _frame(bone[bent], normal[bent]) @ step.rest_frame
+            world[bent, step.joint] = twisted
     return world
-
-
-def _drawn_child(skeleton: Skeleton, joint: int, points: dict[str, np.ndarray]) -> int | None:
-    child = int(skeleton.primary_child[joint])
-    while child >= 0 and skeleton.names[child] not in points:
-        child = int(skeleton.primary_child[child])
-    return None if child < 0 else child
 
 
 def local_angles(skeleton: Skeleton, world: np.ndarray) -> np.ndarray:
@@ -177,14 +213,35 @@ def effective_limits(skeleton: Skeleton, drawn: tuple[str, ...]) -> tuple[np.nda
     return np.maximum(lower, -np.pi), np.minimum(upper, np.pi)
 
 
-def range_excess(angles: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """(F, J) radians each joint's local angles (F, J, 3) lie outside its range, summed."""
+def _wrap(angles: np.ndarray) -> np.ndarray:
+    return (angles + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def outside_range(angles: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(...) radians 'XYZ' angles (..., 3) lie outside their range, summed over the axes."""
     return np.sum(np.maximum(lower - angles, 0.0) + np.maximum(angles - upper, 0.0), axis=-1)
 
 
+def within_range(angles: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The 'XYZ' angles (..., 3) of the same rotations that lie nearer their range.
+
+    Every rotation has two 'XYZ' triples, ``(x, y, z)`` and ``(x + pi, pi - y, z + pi)``;
+    :func:`euler_xyz` gives the one with ``|y| <= 90`` degrees, but an elbow flexes about
+    its middle axis by up to 150.
+    """
+    other = _wrap(angles * [1.0, -1.0, 1.0] + [np.pi, np.pi, np.pi])
+    better = outside_range(other, lower, upper) < outside_range(angles, lower, upper)
+    return np.where(better[..., None], other, angles)
+
+
+def range_excess(angles: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(F, J) radians each joint's local angles (F, J, 3) lie outside its range, summed."""
+    return outside_range(within_range(angles, lower, upper), lower, upper)
+
+
 def clamp_angles(angles: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """``angles`` (..., 3) moved to the nearest boundary of the range."""
-    return np.clip(angles, lower, upper)
+    """The same rotations' angles (..., 3) moved to the nearest boundary of the range."""
+    return np.clip(within_range(angles, lower, upper), lower, upper)
 
 
 def xyz_matrix(angles: np.ndarray) -> np.ndarray:

@@ -4,9 +4,11 @@ The trunk's foreshortened bones (chest, neck, head, shoulders, hips) and each li
 bone, lower bone, hand or foot) take every sign pattern; a limb's joint ranges depend only on
 its own pattern and the trunk's, so each trunk pattern is scored with the best pattern of each
 limb: ``2^trunk x 2^limb`` candidate poses, posed and checked at once. Scores add the radians
-by which joints leave their ranges, the balance (the centre of the joints over the feet, in
-depth) and the angle of each bone from the previous key pose. A bone is settled by the first
-layer whose best pose with the bone flipped scores worse by :data:`MARGIN`; else ambiguous.
+by which joints leave their ranges, two weak priors that break the ranges' ties (the joints'
+local angles against their spread over the bundled default motions, the trunk's lean against
+an upright posture's: neck forward, chest slightly back) and the angle of each bone from the
+previous key pose. A bone is settled by the first layer whose best pose with the bone flipped
+scores worse by :data:`MARGIN`; else ambiguous.
 """
 
 from __future__ import annotations
@@ -19,8 +21,9 @@ from sheetanim.motion._stick_figure import StickFigure
 from sheetanim.motion._stick_ranges import (
     effective_limits,
     local_angles,
+    outside_range,
     quick_world_rotations,
-    range_excess,
+    within_range,
 )
 from sheetanim.skeleton import canonical_skeleton
 
@@ -31,11 +34,39 @@ _LIMBS = (("left_elbow", "left_wrist", "left_hand"), ("right_elbow", "right_wris
 MIN_DEPTH = 0.01
 #: Score difference (radians of range, or its equivalent) that settles a sign.
 MARGIN = 0.02
-#: Score per metre of the joints' centre off the feet, in depth.
-BALANCE_WEIGHT = 0.5
 #: Score per radian of a bone's turn from the previous key pose.
-COHERENCE_WEIGHT = 0.05
+COHERENCE_WEIGHT = 0.2
 _MAX_TRUNK, _MAX_LIMB = 7, 3
+#: Score per squared spread of a joint's local angles from the bundled motions' mean.
+PRIOR_WEIGHT = 0.01
+_PRIORS: dict = {}
+#: Score per squared spread of the trunk's lean from an upright posture's.
+POSTURE_WEIGHT = 0.03
+_LEANS = (("chest", "pelvis", "left_hip", "right_hip", -5.0),
+          ("neck", "chest", "left_shoulder", "right_shoulder", 15.0),
+          ("head", "neck", "left_shoulder", "right_shoulder", 5.0))
+_LEAN_SPREAD = np.radians(10.0)
+
+
+def _prior(names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(J, 3) mean and spread of local angles over the bundled default motions."""
+    if names not in _PRIORS:
+        from sheetanim.motion._default_motions import DEFAULT_MOTIONS
+
+        index = [_SKELETON.index(n) for n in names]
+        lower, upper = effective_limits(_SKELETON, names)
+        angles = []
+        for make in DEFAULT_MOTIONS.values():
+            positions = make(fps=10.0).positions[:, index]
+            positions = positions - positions[:, :1]
+            points = {n: positions[:, i] for i, n in enumerate(names)}
+            world = quick_world_rotations(_SKELETON, points)
+            angles.append(within_range(local_angles(_SKELETON, world), lower, upper))
+        angles = np.concatenate(angles)
+        spread = np.maximum(angles.std(axis=0), np.radians(15))
+        spread[0] = np.inf  # the pelvis faces anywhere
+        _PRIORS[names] = (angles.mean(axis=0), spread)
+    return _PRIORS[names]
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,15 +147,45 @@ def _coherence(figure: StickFigure, xy: np.ndarray, z: np.ndarray,
     return out
 
 
-def _balance(figure: StickFigure, z: np.ndarray) -> np.ndarray:
-    """(F,) metres in depth between the joints' mean and the ankles' mean."""
-    feet = [figure.index("left_ankle"), figure.index("right_ankle")]
-    return np.abs(z.mean(axis=1) - z[:, feet].mean(axis=1))
+@dataclass(frozen=True, eq=False)
+class Patterns:
+    """Every sign pattern of one figure, posed and scored by ranges of motion.
+
+    Parameters
+    ----------
+    xy : (n, 2) float64
+    trunk : list of int
+        The trunk's searched bones; ``limbs`` each limb's.
+    limbs : list of list of int
+    trunk_rows : (T, t) int8
+        Sign patterns of the trunk's searched bones; ``limb_rows`` each limb's.
+    limb_rows : list of (L, l) int8
+    signs : (T, W, n) int8
+        Candidate ``(trunk pattern, limb pattern column)``: each limb takes its pattern
+        ``column % L``.
+    z : (T, W, n) float64
+        Joint depths of each candidate.
+    rom : (T, W, 5) float64
+        Range-of-motion score of the trunk and of each limb of each candidate.
+    fixed : (n,) int8
+    depth : (n,) float64
+    """
+
+    xy: np.ndarray
+    trunk: list[int]
+    limbs: list[list[int]]
+    trunk_rows: np.ndarray
+    limb_rows: list[np.ndarray]
+    signs: np.ndarray
+    z: np.ndarray
+    rom: np.ndarray
+    fixed: np.ndarray
+    depth: np.ndarray
 
 
-def search_signs(figure: StickFigure, xy: np.ndarray, depth: np.ndarray, fixed: np.ndarray,
-                 reference: np.ndarray | None, *, use_ranges: bool = True) -> SearchResult:
-    """The best sign pattern by ranges of motion, balance and coherence.
+def score_patterns(figure: StickFigure, xy: np.ndarray, depth: np.ndarray, fixed: np.ndarray,
+                   *, use_ranges: bool = True) -> Patterns:
+    """Pose and score every sign pattern of ``figure``.
 
     Parameters
     ----------
@@ -135,14 +196,8 @@ def search_signs(figure: StickFigure, xy: np.ndarray, depth: np.ndarray, fixed: 
         Size of each bone's depth change, metres.
     fixed : (n,) int8
         Signs the thickness layer settled (0 where it did not).
-    reference : (n, 3) float64 or None
-        The previous key pose (NaN for joints it lacks), for coherence.
     use_ranges : bool
-        Score ranges of motion and balance (else coherence alone decides).
-
-    Returns
-    -------
-    SearchResult
+        Score ranges of motion (else every pattern scores 0).
     """
     trunk, limbs = _free_bones(figure, depth, fixed)
     trunk_rows = _patterns(len(trunk))
@@ -154,25 +209,73 @@ def search_signs(figure: StickFigure, xy: np.ndarray, depth: np.ndarray, fixed: 
     signs[:, :, trunk] = trunk_rows[:, None, :]
     for limb, rows in zip(limbs, limb_rows, strict=True):
         signs[:, :, limb] = rows[np.arange(width) % len(rows)][None]
-    signs = signs.reshape(-1, n)
-    z = _candidate_z(figure, depth, signs)
-    turn = COHERENCE_WEIGHT * _coherence(figure, xy, z, reference)
+    z = _candidate_z(figure, depth, signs.reshape(-1, n))
     rom = _range_scores(figure, xy, z) if use_ranges else np.zeros((len(z), 5))
+    return Patterns(xy, trunk, limbs, trunk_rows, limb_rows, signs,
+                    z.reshape(t_count, width, n), rom.reshape(t_count, width, 5), fixed, depth)
+
+
+def search_signs(figure: StickFigure, xy: np.ndarray, depth: np.ndarray, fixed: np.ndarray,
+                 reference: np.ndarray | None, *, use_ranges: bool = True) -> SearchResult:
+    """The best sign pattern by ranges of motion and coherence with ``reference``.
+
+    ``reference`` (n, 3) is the previous key pose (NaN for joints it lacks) or None; the
+    other parameters are :func:`score_patterns`'s.
+    """
+    patterns = score_patterns(figure, xy, depth, fixed, use_ranges=use_ranges)
+    return choose_signs(figure, patterns, reference)
+
+
+def choose_signs(figure: StickFigure, patterns: Patterns, reference: np.ndarray | None,
+                 weight: float = COHERENCE_WEIGHT) -> SearchResult:
+    """The best of scored ``patterns`` with coherence to ``reference`` at ``weight``."""
+    t_count, width, n = patterns.signs.shape
+    z = patterns.z.reshape(-1, n)
+    turn = weight * _coherence(figure, patterns.xy, z, reference)
     groups = _bone_groups(figure)
     coherence = np.stack([turn[:, groups == g].sum(axis=1) for g in range(5)], axis=1)
-    rom = rom.reshape(t_count, width, 5)
     coherence = coherence.reshape(t_count, width, 5)
-    sizes = [len(r) for r in limb_rows]
-    z_grid = z.reshape(t_count, width, n)
-    best = _choose(rom + coherence, z_grid, figure, use_ranges, sizes)
-    plain = _choose(rom, z_grid, figure, use_ranges, sizes, best.trunk)
-    chosen = signs.reshape(t_count, width, n)[best.trunk, 0].copy()
-    for limb, k in zip(limbs, best.limbs, strict=True):
-        chosen[limb] = signs.reshape(t_count, width, n)[best.trunk, k, limb]
-    settled = _settled(figure, depth, fixed, trunk, limbs, trunk_rows, limb_rows, chosen,
-                       best, plain)
-    positions = np.column_stack([xy, _candidate_z(figure, depth, chosen[None])[0]])
+    sizes = [len(r) for r in patterns.limb_rows]
+    best = _choose(patterns.rom + coherence, sizes)
+    plain = _choose(patterns.rom, sizes, best.trunk)
+    chosen = patterns.signs[best.trunk, 0].copy()
+    for limb, k in zip(patterns.limbs, best.limbs, strict=True):
+        chosen[limb] = patterns.signs[best.trunk, k, limb]
+    settled = _settled(figure, patterns, chosen, best, plain)
+    positions = np.column_stack([patterns.xy,
+                                 _candidate_z(figure, patterns.depth, chosen[None])[0]])
     return SearchResult(chosen, positions, settled)
+
+
+def top_poses(figure: StickFigure, patterns: Patterns, count: int
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The ``count`` best-scoring poses (count, n, 3) by ranges alone, and their scores.
+
+    The best trunk patterns each combine the two best patterns of every limb.
+    """
+    sizes = [len(r) for r in patterns.limb_rows]
+    limb = _limb_scores(patterns.rom, sizes)
+    totals = patterns.rom[:, 0, 0] + limb.min(axis=1).sum(axis=1)
+    poses, scores = [], []
+    for t in np.argsort(totals)[:max(1, count // 4)]:
+        options = [np.argsort(limb[t, :, k])[:min(2, size)] for k, size in enumerate(sizes)]
+        for combo in np.stack(np.meshgrid(*options, indexing="ij"), -1).reshape(-1, 4):
+            z = patterns.z[t, 0].copy()
+            score = patterns.rom[t, 0, 0]
+            for k, (bones, column) in enumerate(zip(_limb_columns(figure), combo, strict=True)):
+                z[bones] = patterns.z[t, column, bones]
+                score += limb[t, column, k]
+            poses.append(z)
+            scores.append(score)
+    order = np.argsort(scores)[:count]
+    z = np.array(poses)[order]
+    xy = np.broadcast_to(patterns.xy, (len(z),) + patterns.xy.shape)
+    return np.concatenate([xy, z[..., None]], axis=-1), np.array(scores)[order]
+
+
+def _limb_columns(figure: StickFigure) -> list[list[int]]:
+    """Each limb's joints in the figure (all its bones, searched or not)."""
+    return [[figure.index(n) for n in limb if n in figure.names] for limb in _LIMBS]
 
 
 def _bone_groups(figure: StickFigure) -> np.ndarray:
@@ -187,9 +290,30 @@ def _range_scores(figure: StickFigure, xy: np.ndarray, z: np.ndarray) -> np.ndar
               for i, name in enumerate(figure.names)}
     world = quick_world_rotations(_SKELETON, points)
     lower, upper = effective_limits(_SKELETON, figure.names)
-    excess = range_excess(local_angles(_SKELETON, world), lower, upper)
+    angles = within_range(local_angles(_SKELETON, world), lower, upper)
+    mean, spread = _prior(figure.names)
+    excess = outside_range(angles, lower, upper) + PRIOR_WEIGHT * np.sum(
+        ((angles - mean) / spread) ** 2, axis=-1)
     groups = _joint_groups(figure)
-    return np.stack([excess[:, groups == g].sum(axis=1) for g in range(5)], axis=1)
+    scores = np.stack([excess[:, groups == g].sum(axis=1) for g in range(5)], axis=1)
+    scores[:, 0] += POSTURE_WEIGHT * _posture(figure, xy, z)
+    return scores
+
+
+def _posture(figure: StickFigure, xy: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """(F,) squared standard deviations of the trunk's lean from an upright posture's."""
+    points = np.concatenate([np.broadcast_to(xy, (len(z),) + xy.shape), z[..., None]], axis=-1)
+    at = {n: points[:, i] for i, n in enumerate(figure.names)}
+    up = np.array([0.0, 1.0, 0.0])
+    out = np.zeros(len(z))
+    for bone, parent, left, right, mean in _LEANS:
+        forward = np.cross(at[left] - at[right], up)
+        forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-12)
+        direction = at[bone] - at[parent]
+        sine = np.sum(direction * forward, -1) / np.maximum(
+            np.linalg.norm(direction, axis=-1), 1e-12)
+        out += ((np.arcsin(np.clip(sine, -1, 1)) - np.radians(mean)) / _LEAN_SPREAD) ** 2
+    return out
 
 
 @dataclass(frozen=True)
@@ -200,29 +324,27 @@ class _Choice:
     limb_scores: np.ndarray  # (W, 4) scores of each limb's patterns under the chosen trunk
 
 
-def _choose(scores: np.ndarray, z: np.ndarray, figure: StickFigure, use_ranges: bool,
-            sizes: list[int], trunk: int | None = None) -> _Choice:
-    """Best trunk pattern (or ``trunk``) with each limb's best pattern under it."""
-    t_count = scores.shape[0]
+def _limb_scores(scores: np.ndarray, sizes: list[int]) -> np.ndarray:
+    """(T, W, 4) each limb's scores, infinite in columns past its pattern count."""
     limb = scores[:, :, 1:].copy()
     for k, size in enumerate(sizes):
         limb[:, size:, k] = np.inf
+    return limb
+
+
+def _choose(scores: np.ndarray, sizes: list[int], trunk: int | None = None) -> _Choice:
+    """Best trunk pattern (or ``trunk``) with each limb's best pattern under it."""
+    limb = _limb_scores(scores, sizes)
     pick = np.argmin(limb, axis=1)  # (T, 4)
     totals = scores[:, 0, 0] + np.take_along_axis(limb, pick[:, None], axis=1)[:, 0].sum(axis=1)
-    if use_ranges:
-        posed = z[:, 0].copy()
-        for k, name_group in enumerate(_LIMBS):
-            cols = [figure.index(n) for n in name_group if n in figure.names]
-            posed[:, cols] = z[np.arange(t_count), pick[:, k]][:, cols]
-        totals = totals + BALANCE_WEIGHT * _balance(figure, posed)
     trunk = int(np.argmin(totals)) if trunk is None else trunk
     return _Choice(trunk, tuple(int(k) for k in pick[trunk]), totals, limb[trunk])
 
 
-def _settled(figure: StickFigure, depth: np.ndarray, fixed: np.ndarray, trunk: list[int],
-             limbs: list[list[int]], trunk_rows: np.ndarray, limb_rows: list[np.ndarray],
-             chosen: np.ndarray, best: _Choice, plain: _Choice) -> tuple[str, ...]:
+def _settled(figure: StickFigure, patterns: Patterns, chosen: np.ndarray, best: _Choice,
+             plain: _Choice) -> tuple[str, ...]:
     """Which layer settled each bone's sign."""
+    depth, fixed = patterns.depth, patterns.fixed
     out = ["root"] + ["drawing" if depth[j] <= MIN_DEPTH else "ambiguous"
                       for j in range(1, len(figure))]
     for j in range(1, len(figure)):
@@ -234,10 +356,10 @@ def _settled(figure: StickFigure, depth: np.ndarray, fixed: np.ndarray, trunk: l
         other = scores[rows[:, column] != sign]
         return float(np.min(other, initial=np.inf) - np.min(same, initial=np.inf))
 
-    for c, j in enumerate(trunk):
-        out[j] = _layer(gap(plain.totals, trunk_rows, c, chosen[j]),
-                        gap(best.totals, trunk_rows, c, chosen[j]))
-    for k, (limb, rows) in enumerate(zip(limbs, limb_rows, strict=True)):
+    for c, j in enumerate(patterns.trunk):
+        out[j] = _layer(gap(plain.totals, patterns.trunk_rows, c, chosen[j]),
+                        gap(best.totals, patterns.trunk_rows, c, chosen[j]))
+    for k, (limb, rows) in enumerate(zip(patterns.limbs, patterns.limb_rows, strict=True)):
         for c, j in enumerate(limb):
             out[j] = _layer(gap(plain.limb_scores[:len(rows), k], rows, c, chosen[j]),
                             gap(best.limb_scores[:len(rows), k], rows, c, chosen[j]))
