@@ -79,8 +79,8 @@ class RegionPalette:
         object.__setattr__(self, "lookup", frozen_array(lookup, np.int32))
 
     @classmethod
-    def from_images(cls, images: Sequence[np.ndarray], *, min_share: float = 0.002,
-                    merge_delta_e: float = 12.0) -> RegionPalette:
+    def from_images(cls, images: Sequence[np.ndarray], *, min_share: float = 0.001,
+                    merge_delta_e: float = 8.0) -> RegionPalette:
         """The palette of a texture's images (see the module's notes).
 
         Parameters

@@ -203,7 +203,7 @@ def test_a_turned_arms_colour_regions_cover_the_figure_in_its_colours(example):
     palette = {tuple(c) for c in job.palette.colours.tolist()}
     assert {tuple(c) for c in regions.colours.tolist()} <= palette
     # Where a region is painted, the PNG frame's colour layer has that colour (within the
-    # palette's merging of shades, Delta E 12).
+    # palette's merging of shades, Delta E 8).
     png = frame.colour[..., :3].astype(int)
     for colour in regions.colours[1:]:
         here = (drawn == colour).all(axis=2) & interior

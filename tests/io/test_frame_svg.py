@@ -44,7 +44,10 @@ def test_neighbours_are_written_with_the_same_numbers():
 
 
 def test_the_rasterised_svg_looks_like_the_layer():
-    cairosvg = pytest.importorskip("cairosvg")
+    try:
+        import cairosvg
+    except (ImportError, OSError):  # not installed, or no cairo library on the system
+        pytest.skip("cairosvg cannot rasterise here")
     import imageio.v3 as iio
 
     layer = three_colours(noise=2)
