@@ -159,10 +159,14 @@ class KeyPosePanel(QWidget):
         self.path_mode.setChecked(mode == "path")
 
     def _stroke_added(self, got) -> None:
-        self.message.setText(got.message or got.kind)
         self.status.emit(got.message or got.kind)
         if got.kind != "rejected":
             self._lift()
+        if self.lifted is None:  # what the stroke was taken for, and what is left to draw
+            rest = len(self.sketch.missing())
+            self.message.setText((got.message or got.kind).replace("_", " ")
+                                 + (f" · {rest} bones to go" if rest and self.sketch.bones
+                                    else ""))
 
     def undo_last_stroke(self) -> None:
         """Take the last stroke off the stage."""

@@ -204,6 +204,10 @@ class StickStage(QWidget):
             p.setPen(QPen(REFUSED_INK if live is not None and live.kind == "rejected"
                           else SHORT_INK, 2, Qt.PenStyle.DashLine))
             p.drawLine(start, end)
+        target = self.sketch.snap(self._drag[-1])
+        if target is not None:  # the stroke would end on this joint
+            p.setPen(QPen(FULL_INK, 2))
+            p.drawEllipse(self.to_widget(*self.sketch.joints[target]), 9, 9)
         if live is not None:
             p.setPen(QColor(30, 30, 36))
             p.drawText(end + QPointF(10, -8), live.message or live.kind)

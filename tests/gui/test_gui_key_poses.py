@@ -3,6 +3,8 @@ put on the timeline, edited with undo, exported as BVH, rendered, and saved in t
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from PySide6.QtWidgets import QApplication
@@ -140,6 +142,7 @@ def test_four_key_poses_and_a_path_export_bvh(sketching, tmp_path):
     stage.clock = lambda: next(clock)
     drag(stage, [(stage.to_widget(x, 420).x(), stage.to_widget(x, 420).y())
                  for x in np.linspace(80, 440, 68)])
+    stage.clock = time.perf_counter  # the scripted clock is spent
     assert len(doc.key_poses.path) == 69 and doc.key_poses.path_seconds[-1] > 3.9
     assert len(stage.path_keys) == 4
     panel.time_acted()  # slow at the end: the later keys further apart
