@@ -203,15 +203,24 @@ def _paper_fringe(rgb: np.ndarray, inside: np.ndarray, figure_height_px: float) 
     return near_paper & (band | small[labels])
 
 
+def view_lines(crop: np.ndarray, view: SheetView) -> np.ndarray:
+    """(h, w) bool: the view's ink lines inside its mask, at the drawing's own line width.
+
+    What :func:`view_fill` takes out of the fills (and the carried lines draw back).
+    ``crop`` is the view's box of the sheet, RGB over white.
+    """
+    inside = view.mask
+    line_width = line_width_px(crop, view.height_px, inside)
+    return inside & line_mask(crop, view.height_px, width_px=line_width)
+
+
 def view_fill(crop: np.ndarray, view: SheetView) -> np.ndarray:
     """(h, w) bool: the view's fill pixels, inside its mask off the ink lines and paper.
 
     ``crop`` is the view's box of the sheet, RGB over white.
     """
     inside = view.mask
-    line_width = line_width_px(crop, view.height_px, inside)
-    return (inside & ~line_mask(crop, view.height_px, width_px=line_width)
-            & ~_paper_fringe(crop, inside, view.height_px))
+    return inside & ~view_lines(crop, view) & ~_paper_fringe(crop, inside, view.height_px)
 
 
 def colour_from_sheet(image: np.ndarray,

@@ -5,11 +5,14 @@ the lines drawn *inside* the figure are not outline and synthesis never draws th
 carried as details (:mod:`sheetanim.appearance._details`), in the drawing's own width and
 colour:
 
-1. **Found.** Each view's box is vectorised as the ``line_art`` style is
+1. **Found.** The ink the texture takes out of each view's fills
+   (:func:`~sheetanim.appearance._colour.view_lines`, solid dark shapes such as an eye
+   included) is vectorised as the ``line_art`` style is
    (:func:`sheetanim.strokes.style_strokes`: the ink's centre lines with their width and
-   colour). The stretches within the outline's band (the drawn outline, a line width inside
-   the view's mask) are outline, and so are those along an occluding contour of the view's
-   registered pose (an arm drawn in front of the body): synthesis draws both in every frame.
+   colour); flecks of grain are dropped. The stretches within the outline's band (the drawn
+   outline, a line width inside the view's mask) are outline, and so are those along an
+   occluding contour of the view's registered pose (an arm drawn in front of the body):
+   synthesis draws both in every frame.
    What is left, cut into runs, is the view's interior lines.
 2. **Bound.** Each run is bound to the surface under it in its view's registered pose
    (:func:`~sheetanim.appearance.bind_details_to_surface`).
@@ -31,7 +34,12 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
-from sheetanim.appearance._colour import towards_camera, visible_points
+from sheetanim.appearance._colour import (
+    _rgb_over_white,
+    towards_camera,
+    view_lines,
+    visible_points,
+)
 from sheetanim.appearance._details import BoundDetails, bind_details_to_surface
 from sheetanim.camera import Camera
 from sheetanim.errors import InputError
@@ -39,7 +47,7 @@ from sheetanim.registration import ViewPose
 from sheetanim.render import OCCLUDING, FrameRenderer, extract_bone_curves, skin
 from sheetanim.rigged_mesh import RiggedMesh
 from sheetanim.sheet import SheetView
-from sheetanim.strokes import Stroke, style_strokes
+from sheetanim.strokes import Stroke, coverage, line_ink_mask, style_strokes
 
 #: Least band (pixels) either side of an outline's or contour's centre that counts as it.
 OUTLINE_REACH_PX = 2.5
@@ -54,6 +62,18 @@ CRUMB_WIDTHS = 2.0
 #: squarely by more than this many degrees: the front's lines are the drawing's main ones, and
 #: a side view's face is registered less surely (its eye lands on the cheek).
 FRONT_MARGIN_DEG = 20.0
+#: Ink shapes at least this wide (pixels) are solid shapes (an eye), not lines.
+SOLID_INK_PX = 9
+#: Solid shapes are ink when no channel is brighter than this (a dark orange is crayon).
+SOLID_INK_VALUE = 90
+#: A view is a line drawing, whose inner lines are carried, when its lines run within
+#: INKED_OUTLINE_PX of at least this share of its outline's centre line (the test by which
+#: ``sheetanim.animation`` draws a sheet with its own lines).
+INKED_OUTLINE_SHARE = 0.65
+INKED_OUTLINE_PX = 3.0
+#: A short stroke (under :data:`CRUMB_WIDTHS` of its width) inked thinner than this share of
+#: the lines' width is grain, not a dot (an eye is inked as boldly as the lines).
+CRUMB_BOLDNESS = 0.75
 #: How far behind another view's visible surface a sample still counts as seen by it, metres.
 SEEN_DEPTH_M = 0.01
 
@@ -104,18 +124,40 @@ def _lookup(grid: np.ndarray, points: np.ndarray, fill: float) -> np.ndarray:
     return out
 
 
-def _outline_band(strokes: Sequence[Stroke], dist: np.ndarray) -> float:
-    """How far inside the mask's edge (pixels) the drawn outline reaches.
+def _outline_band(strokes: Sequence[Stroke], dist: np.ndarray) -> tuple[float, float]:
+    """How far inside the mask's edge (pixels) the drawn outline's centre and band reach.
 
     The traced mask holds the ink and a pixel or two of growth, so the outline's centre line
-    runs a few pixels inside its edge: the median depth of the samples near the edge, plus
-    half a line width (at least :data:`OUTLINE_REACH_PX`).
+    runs a few pixels inside its edge: the median depth of the samples near the edge; its
+    band reaches half a line width (at least :data:`OUTLINE_REACH_PX`) further in.
     """
     width = line_width(strokes)
     depth = np.concatenate([_lookup(dist, s.points, 0.0) for s in strokes])
     near = depth[(depth > 0) & (depth <= 2.0 * width + 2.0 * OUTLINE_REACH_PX)]
     inset = float(np.median(near)) if len(near) >= 10 else 0.5 * width
-    return inset + max(0.5 * width, OUTLINE_REACH_PX)
+    return inset, inset + max(0.5 * width, OUTLINE_REACH_PX)
+
+
+def _inset_loops(dist: np.ndarray, inset: float) -> list[np.ndarray]:
+    """Closed (n, 2) loops ``inset`` pixels inside the mask's edge (``dist``'s level set)."""
+    level = (dist >= max(inset, 1.0)).astype(np.uint8)
+    contours, _ = cv2.findContours(level, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    return [np.vstack([c[:, 0], c[:1, 0]]).astype(np.float64) for c in contours if len(c) >= 3]
+
+
+def _line_ink(crop: np.ndarray, view: SheetView) -> np.ndarray:
+    """(h, w) bool: the ink to vectorise in a view's box (RGB over white).
+
+    The thin dark lines the ``line_art`` style finds, and the solid shapes among the ink
+    the texture takes out of the fills (:func:`~sheetanim.appearance._colour.view_lines`
+    opened by :data:`SOLID_INK_PX`: a solid black eye, which the thin-line detector sees
+    only as a ring; its thin lines and their antialiased fringes, which would join an eye
+    to the hairline above it, are left to the thin-line detector).
+    """
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (SOLID_INK_PX, SOLID_INK_PX))
+    dark = view_lines(crop, view) & (crop.max(axis=2) <= SOLID_INK_VALUE)
+    solid = cv2.morphologyEx(dark.astype(np.uint8), cv2.MORPH_OPEN, kernel)
+    return line_ink_mask(crop) | (solid > 0)
 
 
 def interior_lines(image: np.ndarray, view: SheetView) -> tuple[Stroke, ...]:
@@ -130,7 +172,8 @@ def interior_lines(image: np.ndarray, view: SheetView) -> tuple[Stroke, ...]:
     Returns
     -------
     tuple of Stroke
-        In source-image pixels; widths, pressures and colours as drawn. Stretches within
+        In source-image pixels; widths, pressures and colours as drawn; none when the
+        view's lines do not outline the figure (:data:`INKED_OUTLINE_SHARE`). Stretches within
         the outline's band (:func:`_outline_band`) are left out, and so are crumbs cut from
         longer lines (:data:`CRUMB_WIDTHS`).
     """
@@ -143,14 +186,25 @@ def interior_lines(image: np.ndarray, view: SheetView) -> tuple[Stroke, ...]:
                          argument="image")
     x0, y0, x1, y1 = (int(v) for v in view.box)
     origin = np.array([x0, y0], np.float64)
-    crop = np.ascontiguousarray(image[y0:y1, x0:x1])
-    strokes = style_strokes("line_art", np.asarray(view.contour) - origin, image=crop)
+    crop = _rgb_over_white(np.ascontiguousarray(image[y0:y1, x0:x1]))
+    # The very ink the texture takes out of the fills (a solid black eye included), so what
+    # the colour layer loses the lines draw back.
+    strokes = style_strokes("line_art", np.asarray(view.contour) - origin,
+                            ink=_line_ink(crop, view), image=crop)
     if not strokes:
         return ()
     dist, _ = _inside_distance(view)
-    band = _outline_band(strokes, dist)
+    inset, band = _outline_band(strokes, dist)
+    if coverage(strokes, _inset_loops(dist, inset), tolerance_px=INKED_OUTLINE_PX) \
+            < INKED_OUTLINE_SHARE:
+        # Not a line drawing (flat fills, a toon render, crayon): its dark specks and
+        # shading edges are no lines of the character.
+        return ()
+    boldest_crumb = CRUMB_BOLDNESS * line_width(strokes)
     out: list[Stroke] = []
     for stroke in strokes:
+        if stroke.length < CRUMB_WIDTHS * stroke.width and stroke.width < boldest_crumb:
+            continue  # a fleck of crayon grain, not a dot drawn as boldly as the lines
         keep = _lookup(dist, stroke.points, 0.0) > band
         for run in _runs(stroke, keep, CRUMB_WIDTHS * stroke.width):
             out.append(Stroke(run.points + origin, run.pressure, run.width, run.colour))

@@ -8,6 +8,7 @@ from sheetanim.strokes._frame_strokes import (
     joined_curves,
     sheet_scale_camera,
 )
+from sheetanim.strokes._line_art import line_ink_mask
 from sheetanim.strokes._metrics import coverage, fidelity, style_distance
 from sheetanim.strokes._raster import render_strokes, stroke_outline
 from sheetanim.strokes._sampling import resample_stroke
@@ -25,7 +26,7 @@ from sheetanim.strokes._temporal_smoothing import FramePose, SmoothingOptions, s
 
 __all__ = [
     "bundled_style", "capture_strokes", "coverage", "DEFAULT_SPACING_PX", "fidelity",
-    "frame_strokes", "FramePose", "joined_curves", "MAX_PART_PX", "render_strokes",
+    "frame_strokes", "FramePose", "joined_curves", "line_ink_mask", "MAX_PART_PX", "render_strokes",
     "resample_stroke", "sampled_boundaries", "sheet_scale_camera", "smooth_frame",
     "SmoothingOptions", "Stroke", "stroke_outline", "StrokeStyle", "style_distance",
     "STYLE_NAMES", "style_strokes", "summarize_flicker", "synthesis_tables", "synthesize_curve",
