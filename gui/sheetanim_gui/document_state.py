@@ -1,10 +1,12 @@
 """The open project as plain data: what the application edits, without Qt.
 
 :class:`DocumentState` holds a project's views, joints, strokes, details, colour layers,
-stroke style, registration, motion, current frame and what was drawn over generated frames
+stroke style, registration, motion, current frame, what was drawn over generated frames
 (:class:`~sheetanim.appearance.FrameDrawings`: redrawn strokes and details, bound to the
-registered mesh). It opens a :class:`~sheetanim.project.Project`, gives it back
-(:meth:`DocumentState.snapshot`), saves it, derives the corrected motion, checks each user
+registered mesh) and the key poses sketched as stick figures
+(:class:`~sheetanim.project.SketchedMotion`), which make the motion when there are any. It
+opens a :class:`~sheetanim.project.Project`, gives it back (:meth:`DocumentState.snapshot`),
+saves it, derives the corrected motion, checks each user
 action before it is recorded and applies its changes. It emits nothing and records nothing:
 :class:`sheetanim_gui.document.Document` wraps it with Qt signals and an undo stack.
 Coordinates are source-image pixels.

@@ -157,3 +157,33 @@ def test_a_project_saved_before_typed_layers_opens(tmp_path):
     assert painted.shape == (120, 240, 4) and painted[..., 3].any()
     # Its BVH (motions/walk.bvh beside the project) is not there: the project opens without.
     assert state.motion_state is None and state.snapshot().layers.motion is None
+
+
+def test_the_stick_figure_modules_import_no_qt():
+    code = ("import sys, sheetanim_gui.stick_sketch, sheetanim_gui.key_pose_track; "
+            "print(sorted(m for m in sys.modules if m.startswith(('PySide6', 'shiboken'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=REPO)
+    assert out.stdout.strip() == "[]"
+
+
+def test_sketched_key_poses_make_the_motion_and_are_saved(hero, tmp_path):
+    from dataclasses import replace
+
+    from tests.gui.test_key_pose_track import _keys
+
+    state = DocumentState()
+    state.open(hero)
+    state.set_motion(state.motion_with(WALK, read_bvh(WALK)))
+    walk_frames = state.frame_count()
+    state.set_key_poses(_keys())
+    assert state.keyed and state.frame_count() == 61
+    assert state.motion().skeleton is state.mesh().skeleton
+    assert state.motion() is state.motion()  # made once per change
+    state.frame = 60
+    again = DocumentState()
+    again.open(load_project(state.save(tmp_path / "keys.sheetanim")))
+    assert [p.frame for p in again.key_poses.poses] == [0, 30, 60]
+    assert again.frame_count() == 61 and again.motion_state.path == str(WALK)
+    again.set_key_poses(replace(again.key_poses, poses=()))
+    assert not again.keyed and again.frame_count() == walk_frames  # the BVH again
