@@ -55,6 +55,12 @@ DEFAULT_STYLE = "long"
 #: with DEFAULT_STYLE (a sheet of flat colours without outlines, a faint or broken outline).
 SHEET_LINES_COVERAGE = 0.65
 DEFAULT_SMOOTHING = SmoothingOptions()
+#: Most contour samples a style is captured at: on a large sheet the synthesis spacing grows
+#: (the outline's length over this many), so a frame's stroke synthesis costs what the figure
+#: asks, not what the sheet's resolution does (at DEFAULT_SPACING_PX a 2000 px sheet's outline
+#: had twice the samples of a 1000 px one, and the synthesis about four times the work). The
+#: bundled example's front outline has 777 samples at DEFAULT_SPACING_PX: it is unchanged.
+MAX_CONTOUR_SAMPLES = 800
 #: Camera framings of a render (:func:`job_from_project`'s ``framing``, ``--framing``).
 FRAMINGS = ("shot", "follow")
 
@@ -91,13 +97,14 @@ def sheet_style(project: Project, style: str | None = None,
     else the bundled style ``style`` (default :data:`DEFAULT_STYLE`).
     """
     contour = project.views["front"].contour
+    spacing = style_spacing(contour)
     own = project.layers.strokes.get("front")
     if own and style in (None, "drawn"):
-        return capture_strokes(own, contour, spacing=DEFAULT_SPACING_PX)
+        return capture_strokes(own, contour, spacing=spacing)
     if style in (None, "drawn") and sheet_image is not None:
         # No strokes drawn over the sheet: the sheet's own lines are the animator's strokes
         # (a scanned drawing animates in its own pen), where they outline the figure.
-        lines = bundled_style("line_art", contour, image=sheet_image)
+        lines = bundled_style("line_art", contour, image=sheet_image, spacing=spacing)
         loop = np.vstack([lines.contour, lines.contour[:1]])
         if coverage([c.stroke for c in lines.strokes], [loop],
                     tolerance_px=3.0) >= SHEET_LINES_COVERAGE:
@@ -106,7 +113,19 @@ def sheet_style(project: Project, style: str | None = None,
     if name not in STYLE_NAMES:
         raise InputError(f"expected a style among {', '.join(STYLE_NAMES)}, got {name!r}",
                          argument="--style")
-    return bundled_style(name, contour, image=sheet_image)
+    return bundled_style(name, contour, image=sheet_image, spacing=spacing)
+
+
+def style_spacing(contour: np.ndarray) -> float:
+    """Contour sample spacing to capture a style at, sheet pixels.
+
+    :data:`~sheetanim.strokes.DEFAULT_SPACING_PX`, or the closed ``contour``'s ((m, 2)
+    float64) length over :data:`MAX_CONTOUR_SAMPLES` where that is longer.
+    """
+    points = np.asarray(contour, np.float64)
+    length = float(np.linalg.norm(np.diff(np.vstack([points, points[:1]]), axis=0),
+                                  axis=1).sum())
+    return max(DEFAULT_SPACING_PX, length / MAX_CONTOUR_SAMPLES)
 
 
 def job_from_project(project: Project, motion: Motion, *, size: tuple[int, int],
