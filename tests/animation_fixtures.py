@@ -73,3 +73,14 @@ def two_image_sheet(folder: Path) -> tuple[Path, Path, Path]:
     joints["side"] = {n: [(x - split) / 2, y / 2] for n, (x, y) in joints["side"].items()}
     (folder / "joints.json").write_text(json.dumps(joints))
     return folder / "front.png", folder / "side.png", folder / "joints.json"
+
+
+def registered_folder(parent: Path) -> Path:
+    """The bundled example as a registered project folder under ``parent``, by the commands."""
+    from sheetanim.cli import main
+
+    folder = parent / "hero.sheetanim"
+    if main(["init", str(EXAMPLES / "hero_sheet.png"), "-o", str(folder), "--joints",
+             str(EXAMPLES / "hero_joints.json")]) != 0 or main(["register", str(folder)]) != 0:
+        raise RuntimeError("the bundled example did not initialise and register")
+    return folder

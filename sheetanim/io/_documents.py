@@ -1,4 +1,4 @@
-"""Text documents (JSON, YAML) read strictly: UTF-8 only, nesting and sizes capped.
+"""Text documents (JSON, YAML, XML) read strictly: UTF-8 only, nesting and sizes capped.
 
 Every reader of a JSON or YAML file goes through these, so a hostile or broken file ends in
 one :class:`~sheetanim.errors.InputError` naming the file (and line), never in a
@@ -9,10 +9,14 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import xml.etree.ElementTree as ElementTree
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import defusedxml
+import defusedxml.ElementTree as SafeElementTree
 import numpy as np
 import yaml
 
@@ -23,6 +27,9 @@ MAX_NESTING = 64
 #: Largest document read, in bytes (a project's contours are the biggest: a few MB).
 MAX_BYTES = 256 * 1024 * 1024
 _NESTING_CHUNK = 1 << 22
+# Encodings whose name a UTF-8 file may declare (ASCII is a subset).
+_UTF8_NAMES = (b"utf-8", b"utf8", b"us-ascii", b"ascii")
+_ENCODING = re.compile(rb"(?:\xef\xbb\xbf)?\s*<\?xml[^>]*?\bencoding\s*=\s*[\"']([^\"']*)[\"']")
 
 
 def read_text(path: str | os.PathLike, what: str) -> str:
@@ -91,6 +98,35 @@ def parse_json(text: str, path: str | os.PathLike | None, what: str,
     except (ValueError, RecursionError) as error:  # e.g. a 5000-digit integer
         raise InputError(f"not valid JSON in the {what}: {str(error)[:120]}",
                          path=path) from None
+
+
+def parse_xml(data: bytes, path: str | os.PathLike | None, what: str) -> Any:
+    """The root element of UTF-8 XML ``data``, parsed by defusedxml.
+
+    Raises
+    ------
+    InputError
+        Not UTF-8 or declaring another encoding (Python's parser would try any codec the
+        declaration names: rot13, zlib...), entity declarations or external references
+        (refused as unsafe), or XML that is not well-formed (with its line).
+    """
+    decode_utf8(data, path, what)
+    declared = _ENCODING.match(data)
+    if declared and declared.group(1).lower().replace(b"_", b"-") not in _UTF8_NAMES:
+        name = declared.group(1)[:20].decode("ascii", "replace")
+        raise InputError(f"the XML declaration names the encoding {name!r}; expected UTF-8",
+                         path=path, line=1)
+    try:
+        return SafeElementTree.fromstring(data, forbid_dtd=False, forbid_entities=True,
+                                          forbid_external=True)
+    except defusedxml.DefusedXmlException as error:
+        raise InputError(f"refused unsafe XML ({error})", path=path) from error
+    except (LookupError, ValueError) as error:  # an encoding expat cannot use
+        raise InputError(f"expected UTF-8 XML: {error}", path=path) from None
+    except ElementTree.ParseError as error:
+        line = error.position[0] if getattr(error, "position", None) else None
+        raise InputError(f"expected well-formed XML: {error}", path=path,
+                         line=line) from error
 
 
 def parse_yaml(text: str, path: str | os.PathLike | None, what: str) -> Any:

@@ -26,17 +26,14 @@ from __future__ import annotations
 import json
 import os
 import re
-import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-import defusedxml
-import defusedxml.ElementTree as SafeElementTree
 import numpy as np
 
 from sheetanim.errors import InputError
-from sheetanim.io._documents import decode_utf8, parse_json, read_bytes, read_text
+from sheetanim.io._documents import parse_json, parse_xml, read_bytes, read_text
 from sheetanim.io._svg_paths import MAX_VALUE, NUMBER, parse_number
 from sheetanim.io.atomic import write_atomically
 from sheetanim.motion import StickFigure, stick_parent_names
@@ -148,24 +145,14 @@ def stick_figures_record(file: StickFigureFile) -> dict[str, Any]:
 
 def write_stick_figures(path: str | os.PathLike, file: StickFigureFile) -> None:
     """Write ``file`` as stick-figure JSON (atomically)."""
-    write_atomically(path, json.dumps(stick_figures_record(file), indent=1).encode("utf-8"))
+    data = json.dumps(stick_figures_record(file), indent=1).encode("utf-8")
+    write_atomically(path, lambda handle: handle.write(data))
 
 
 def parse_stick_svg(data: bytes, *, source: str | os.PathLike | None = None
                     ) -> StickFigureFile:
     """The stick figures of SVG bytes; ``source`` names them in messages."""
-    decode_utf8(data, source, "stick-figure SVG")
-    try:
-        root = SafeElementTree.fromstring(data, forbid_dtd=False, forbid_entities=True,
-                                          forbid_external=True)
-    except defusedxml.DefusedXmlException as error:
-        raise InputError(f"refused unsafe XML ({error})", path=source) from error
-    except (LookupError, ValueError) as error:
-        raise InputError(f"expected UTF-8 XML: {error}", path=source) from None
-    except ElementTree.ParseError as error:
-        line = error.position[0] if getattr(error, "position", None) else None
-        raise InputError(f"expected well-formed XML: {error}", path=source,
-                         line=line) from error
+    root = parse_xml(data, source, "stick-figure SVG")
     if _local(root.tag) != "svg":
         raise InputError(f"expected an <svg> root element, got <{_local(root.tag)}>",
                          path=source)

@@ -25,15 +25,12 @@ from __future__ import annotations
 import math
 import os
 import re
-import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 
-import defusedxml
-import defusedxml.ElementTree as SafeElementTree
 import numpy as np
 
 from sheetanim.errors import InputError
-from sheetanim.io._documents import decode_utf8, read_bytes
+from sheetanim.io._documents import parse_xml, read_bytes
 from sheetanim.io._svg_paths import MAX_VALUE, NUMBER, SkipElement, count_chords, parse_number
 from sheetanim.io._svg_paths import path_polylines as _path_polylines
 from sheetanim.strokes import Stroke
@@ -63,9 +60,6 @@ _NAMED_COLOURS = {
 _UNITS = {"": 1.0, "px": 1.0, "pt": 96 / 72, "pc": 16.0, "mm": 96 / 25.4, "cm": 96 / 2.54,
           "in": 96.0}
 _NUMBERS = re.compile(NUMBER)
-# Encodings whose name a UTF-8 file may declare (ASCII is a subset).
-_UTF8_NAMES = (b"utf-8", b"utf8", b"us-ascii", b"ascii")
-_ENCODING = re.compile(rb"(?:\xef\xbb\xbf)?\s*<\?xml[^>]*?\bencoding\s*=\s*[\"']([^\"']*)[\"']")
 _TRANSFORM = re.compile(r"\s*,?\s*(matrix|translate|scale|rotate|skewX|skewY)\s*\(([^)]*)\)")
 
 
@@ -118,18 +112,7 @@ def parse_strokes_svg(data: bytes, *, source: str | None = None,
                          argument="chord_px")
     if not data.strip():
         raise InputError("the SVG is empty", path=source)
-    _check_utf8(data, source)
-    try:
-        root = SafeElementTree.fromstring(data, forbid_dtd=False, forbid_entities=True,
-                                          forbid_external=True)
-    except defusedxml.DefusedXmlException as error:
-        raise InputError(f"refused unsafe XML ({error})", path=source) from error
-    except (LookupError, ValueError) as error:  # an encoding expat cannot use
-        raise InputError(f"expected UTF-8 XML: {error}", path=source) from None
-    except ElementTree.ParseError as error:
-        line = error.position[0] if getattr(error, "position", None) else None
-        raise InputError(f"expected well-formed XML: {error}", path=source,
-                         line=line) from error
+    root = parse_xml(data, source, "SVG")
     if _local_name(root.tag) != "svg":
         raise InputError(f"expected an <svg> root element, got <{_local_name(root.tag)}>",
                          path=source)
@@ -142,19 +125,6 @@ def parse_strokes_svg(data: bytes, *, source: str | None = None,
     width, height = (_length(root.get(k), None) for k in ("width", "height"))
     size = None if width is None or height is None else np.array([width, height])
     return SvgStrokes(tuple(reader.strokes), tuple(reader.warnings), view_box, size)
-
-
-def _check_utf8(data: bytes, source: str | None) -> None:
-    """Refuse SVG that is not UTF-8 (a byte-order mark allowed) or declares another encoding.
-
-    Python's XML parser would try any codec the declaration names (rot13, zlib...).
-    """
-    decode_utf8(data, source, "SVG")
-    declared = _ENCODING.match(data)
-    if declared and declared.group(1).lower().replace(b"_", b"-") not in _UTF8_NAMES:
-        name = declared.group(1)[:20].decode("ascii", "replace")
-        raise InputError(f"the XML declaration names the encoding {name!r}; expected UTF-8",
-                         path=source, line=1)
 
 
 @dataclass(frozen=True)

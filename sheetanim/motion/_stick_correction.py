@@ -2,9 +2,10 @@
 
 Joints are checked from the hinges (elbows, knees) through the ball joints (shoulders, hips)
 to the trunk (neck, chest), since turning a joint's subtree never changes the joints below
-it. A joint out of its range first has the depth sign of the bone it turns swapped, where a
-thickness cue had set that sign against the ranges; if that does not bring it into range, its
-subtree is turned about it to the nearest boundary of the range (a boundary correction).
+it. A joint out of its range first has the depth sign of the bone it turns (or of the bone
+below that) swapped, where a thickness cue had set that sign against the ranges; if that does
+not bring it into range, its subtree is turned about it to the nearest boundary of the range
+(a boundary correction).
 """
 
 from __future__ import annotations
@@ -107,13 +108,11 @@ def correct_pose(figure: StickFigure, positions: np.ndarray, signs: np.ndarray,
         if bone is None or excess[j] <= CORRECTION_TOLERANCE:
             continue
         degrees = float(np.degrees(excess[j]))
-        if fixed[bone] != 0:
-            swapped = _swapped(figure, pose, bone)
-            trial = _excess(figure, swapped)
-            if trial[0][j] <= CORRECTION_TOLERANCE:
-                done.append(PoseCorrection(joint, "swap", degrees))
-                pose, (excess, angles, world) = swapped, trial
-                continue
+        swap = _swap(figure, pose, bone, fixed, j)
+        if swap is not None:
+            done.append(PoseCorrection(joint, "swap", degrees))
+            pose, (excess, angles, world) = swap
+            continue
         parent = int(_SKELETON.parents[j])
         parent_world = world[parent] if parent >= 0 else np.eye(3)
         target = parent_world @ xyz_matrix(clamp_angles(angles[j], lower[j], upper[j]))
@@ -124,6 +123,25 @@ def correct_pose(figure: StickFigure, positions: np.ndarray, signs: np.ndarray,
         done.append(PoseCorrection(joint, "clamp", degrees))
         excess, angles, world = _excess(figure, pose)
     return pose, tuple(done)
+
+
+def _swap(figure: StickFigure, pose: np.ndarray, bone: int, fixed: np.ndarray, joint: int
+          ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]] | None:
+    """The pose with a thickness-set sign swapped that brings ``joint`` into range, or None.
+
+    The bone ``joint`` turns is tried, then the bone below it: a shoulder or hip takes the
+    twist its elbow's or knee's bend asks for, so a forearm or shin drawn the wrong way shows
+    as the upper joint out of range.
+    """
+    below = [k for k in range(len(figure)) if figure.parents[k] == bone]
+    for candidate in [bone, *below[:1]]:
+        if fixed[candidate] == 0:
+            continue
+        swapped = _swapped(figure, pose, candidate)
+        trial = _excess(figure, swapped)
+        if trial[0][joint] <= CORRECTION_TOLERANCE:
+            return swapped, trial
+    return None
 
 
 def _swapped(figure: StickFigure, pose: np.ndarray, bone: int) -> np.ndarray:

@@ -116,8 +116,8 @@ def true_lengths(figure: StickFigure, bone_lengths: Mapping[str, float] | None) 
     given = dict(bone_lengths or {})
     for name, value in given.items():
         if name not in figure.names or name == figure.names[0]:
-            raise InputError(f"frame {figure.frame}: bone length given for {name!r}, which "
-                             "ends no bone of the figure", argument="bone_lengths")
+            raise InputError(f"frame {figure.frame}: joint {name}: a bone length is given but "
+                             "the figure draws no bone ending there", argument="bone_lengths")
         if not (isinstance(value, (int, float, np.number)) and np.isfinite(value) and value > 0):
             raise InputError(f"frame {figure.frame}: joint {name}: expected a positive bone "
                              f"length in metres, got {value!r}", argument="bone_lengths")
