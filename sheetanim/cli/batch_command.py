@@ -56,6 +56,8 @@ class _ShotBars:
                 file=self.stream, bar_format=self.FORMAT, mininterval=0.1, dynamic_ncols=True)
         else:
             bar.update(done - bar.n)
+        if done >= total:  # the shot's videos may take a moment more: its frames are done
+            bar.close()
 
     def close(self) -> None:
         for bar in self.bars.values():
