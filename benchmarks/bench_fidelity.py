@@ -7,7 +7,8 @@ LPC townsman, Sita front-only) and the bundled example: trace, register, then re
 view's registered pose through its own camera (:func:`sheetanim.animation.sheet_pose_job`,
 what ``sheetanim render --pose sheet`` writes) and hold it over the drawn view
 (:func:`sheetanim.appearance.round_trip_fidelity`): silhouette IoU, line recall and
-precision, colour share. A frame of the front pose turned 30 degrees has no drawing to be
+precision (of all lines, and of the interior lines alone: "in rec", "in pre"), colour share.
+A frame of the front pose turned 30 degrees has no drawing to be
 held against: its palette share (fill pixels within Delta E 10 of a drawn fill colour;
 blurred fill boundaries are colours nobody drew) is reported beside it.
 
@@ -187,7 +188,7 @@ def main(argv=None) -> int:
                 results[name] = {"error": str(error)}
             print(f"{name}: {time.perf_counter() - start:.1f} s", file=sys.stderr)
     print(f"{'sheet':18s} {'view':5s} {'IoU':>6s} {'recall':>6s} {'prec':>6s} {'colour':>6s} "
-          f"{'reg IoU':>7s} {'30deg palette':>13s}")
+          f"{'in rec':>6s} {'in pre':>6s} {'reg IoU':>7s} {'30deg palette':>13s}")
     rows = []
     for name, result in results.items():
         if "error" in result:
@@ -198,6 +199,7 @@ def main(argv=None) -> int:
                 else float("nan")
             print(f"{name:18s} {view:5s} {r['iou']:6.3f} {r['line_recall']:6.3f} "
                   f"{r['line_precision']:6.3f} {r['colour_share']:6.3f} "
+                  f"{r['interior_recall']:6.3f} {r['interior_precision']:6.3f} "
                   f"{r['registration_iou']:7.3f} {turned:13.3f}")
     worst = sorted(rows, reverse=True)[:WORST_PICTURES]
     for _, name, view in worst:

@@ -74,6 +74,8 @@ INKED_OUTLINE_PX = 3.0
 #: A short stroke (under :data:`CRUMB_WIDTHS` of its width) inked thinner than this share of
 #: the lines' width is grain, not a dot (an eye is inked as boldly as the lines).
 CRUMB_BOLDNESS = 0.75
+#: Samples drawn farther than this (pixels of their view) off the registered mesh are dropped.
+OFF_SURFACE_PX = 4.0
 #: How far behind another view's visible surface a sample still counts as seen by it, metres.
 SEEN_DEPTH_M = 0.01
 
@@ -339,7 +341,8 @@ def bind_drawn_lines(lines: Mapping[str, Sequence[Stroke]], poses: Mapping[str, 
     BoundDetails or None
         None when no view has a line left. The stretches along each pose's occluding
         contours are cut away first (:func:`off_contours`); a sample is kept from the view
-        that sees its surface most squarely among those that see it.
+        that sees its surface most squarely among those that see it, and only when it was
+        drawn on the registered mesh (within :data:`OFF_SURFACE_PX`).
     """
     missing = sorted(set(lines) - set(poses))
     if missing:
@@ -365,5 +368,8 @@ def bind_drawn_lines(lines: Mapping[str, Sequence[Stroke]], poses: Mapping[str, 
                  - (FRONT_MARGIN_DEG if other == "front" else 0.0)
                  for other, (v, cam, buf) in seen.items()}
         best = np.min(np.stack(list(angle.values())), axis=0)
-        kept.append(keep_samples(b, angle[name] <= best))
+        # A line drawn where the registered mesh does not reach (a part it lost) would
+        # float beside the figure in every other frame.
+        on_surface = np.linalg.norm(b.offsets, axis=1) * b.pixels_per_metre <= OFF_SURFACE_PX
+        kept.append(keep_samples(b, (angle[name] <= best) & on_surface))
     return join_details(kept)

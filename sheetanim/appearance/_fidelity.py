@@ -9,7 +9,8 @@ what registration, colour projection and stroke synthesis lost:
 * **line recall**: share of the drawing's line pixels with a frame line pixel within one line
   width, and **line precision**, the reverse. Lines are found in both images by one detector
   (:func:`sheetanim.appearance.line_mask` at the drawing's own line width), so a frame drawn
-  in the sheet's pen scores as that pen;
+  in the sheet's pen scores as that pen; **interior** recall and precision count only the
+  lines well inside the outline (eyes, a collar, stripes);
 * **colour share**: share of the drawing's fill pixels (inside the mask, off its lines) whose
   colour in the frame's colour layer is within CIE76 Delta E :data:`COLOUR_DELTA_E` (OpenCV's
   Lab) of the drawing's; for a frame in another pose, which has no drawing to be held
@@ -30,6 +31,8 @@ from sheetanim.errors import InputError
 #: Largest CIE76 colour difference at which a fill pixel counts as reproduced (about what
 #: tells two flat fills apart at a glance).
 COLOUR_DELTA_E = 10.0
+#: Lines farther than this many line widths inside the drawn outline are interior lines.
+INTERIOR_WIDTHS = 2.0
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,10 @@ class RoundTripFidelity:
         Drawn fill pixels whose frame colour is within :data:`COLOUR_DELTA_E`.
     line_width_px : int
         The drawing's line width, the detector's closing and the lines' tolerance.
+    interior_recall, interior_precision : float
+        The same for the lines inside the figure only, farther than
+        :data:`INTERIOR_WIDTHS` line widths from the drawn outline (eyes, a collar, stripes:
+        the lines the outline's synthesis does not draw).
     """
 
     iou: float
@@ -54,6 +61,8 @@ class RoundTripFidelity:
     line_precision: float
     colour_share: float
     line_width_px: int
+    interior_recall: float = 1.0
+    interior_precision: float = 1.0
 
     def to_record(self) -> dict[str, float]:
         return {k: (round(v, 4) if isinstance(v, float) else v) for k, v in asdict(self).items()}
@@ -130,9 +139,13 @@ def round_trip_fidelity(drawing: np.ndarray, mask: np.ndarray, frame: np.ndarray
     fill = mask & ~drawn_lines
     delta = colour_agreement(drawn_rgb, frame if colour is None else colour)
     share = float(np.count_nonzero(delta[fill] <= COLOUR_DELTA_E) / max(fill.sum(), 1))
+    depth = cv2.distanceTransform(np.pad(mask, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
+    inner = depth > INTERIOR_WIDTHS * width
     return RoundTripFidelity(silhouette_iou(mask, ours),
                              near_share(drawn_lines, frame_lines, width),
-                             near_share(frame_lines, drawn_lines, width), share, int(width))
+                             near_share(frame_lines, drawn_lines, width), share, int(width),
+                             near_share(drawn_lines & inner, frame_lines, width),
+                             near_share(frame_lines & inner, drawn_lines, width))
 
 
 def _line_masks(drawn_rgb: np.ndarray, mask: np.ndarray, frame: np.ndarray):

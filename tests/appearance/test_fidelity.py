@@ -47,6 +47,17 @@ def test_lines_moved_and_missing_lose_recall_and_precision():
     assert f.iou == 1.0 and f.line_recall == 0.0 and f.line_precision == 1.0
 
 
+def test_interior_recall_counts_the_lines_inside_the_outline_only():
+    rgb, mask, rgba = _figure()
+    assert round_trip_fidelity(rgb, mask, rgba).interior_recall > 0.99
+    # The frame without the stripe across the middle: all its outline, none of its inside.
+    _, _, plain = _figure()
+    plain[105:116, 60:141, :3] = (200, 40, 40)
+    f = round_trip_fidelity(rgb, mask, plain)
+    assert f.interior_recall < 0.1 and f.line_recall > 0.7
+    assert f.interior_precision == 1.0
+
+
 def test_colour_share_counts_fill_pixels_within_delta_e():
     rgb, mask, rgba = _figure()
     _, _, near = _figure(fill=(204, 44, 40))
