@@ -187,6 +187,19 @@ class RegionOutlines:
     region_offsets: np.ndarray
     colours: np.ndarray
 
+    def __post_init__(self) -> None:
+        # Made for the dataclass by region_outlines every frame: frozen, not copied.
+        for name, dtype in (("points", np.float64), ("handles", np.float64),
+                            ("offsets", np.int64), ("loops", np.int64),
+                            ("loop_offsets", np.int64), ("region_offsets", np.int64),
+                            ("colours", np.uint8)):
+            object.__setattr__(self, name, frozen_array(getattr(self, name), dtype,
+                                                        copy=False))
+        if (self.points.shape[1:] != (2,) or self.handles.shape != (len(self.points), 4)
+                or len(self.region_offsets) != len(self.colours) + 1):
+            raise InputError("expected (M, 2) points, (M, 4) handles and one colour a region",
+                             argument="regions")
+
     def __len__(self) -> int:
         return len(self.colours)
 
