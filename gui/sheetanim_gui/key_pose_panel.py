@@ -194,11 +194,8 @@ class KeyPosePanel(QWidget):
         lifted = self.lifted
         if lifted is not None:
             stage.lifted = dict(zip(lifted.names, lifted.uncorrected, strict=True))
-            # A bone drawn at (nearly) full length barely leaves the drawing's plane: which
-            # way it leans is no question worth a highlight.
-            stage.ambiguous = {n for n in lifted.ambiguous
-                               if (b := self.sketch.bone(n)) is not None and b.foreshortened}
-            stage.corrected = self._moved_by_correction(lifted)
+            stage.ambiguous = track.ambiguous_bones(self.sketch, lifted)
+            stage.corrected = track.moved_by_correction(lifted)
             text = "Lifted to 3D"
             if stage.ambiguous:
                 text += (f"; ambiguous (orange): {', '.join(sorted(stage.ambiguous))} — draw "
@@ -213,10 +210,6 @@ class KeyPosePanel(QWidget):
         self.stage.caption = self._caption()
         self.refresh()
         self.stage.update()
-
-    def _moved_by_correction(self, lifted: LiftedPose) -> set[str]:
-        moved = np.linalg.norm(lifted.positions - lifted.uncorrected, axis=1) > 1e-6
-        return {n for n, m in zip(lifted.names, moved, strict=True) if m}
 
     def decide(self, accept: bool) -> None:
         """Accept or refuse the pose check's correction."""
@@ -369,21 +362,7 @@ class KeyPosePanel(QWidget):
         self.act_out.setEnabled(keys is not None and len(keys.path) >= 2 and len(poses) >= 2)
         self.export.setEnabled(bool(poses))
         self.stage.path = np.zeros((0, 2)) if keys is None else np.asarray(keys.path)
-        self.stage.path_keys = self._path_keys(keys)
-        frame = self._target_frame()
-        before = [q for q in poses if q.frame < frame]
-        self.stage.onion = {} if not before else dict(zip(before[-1].names, before[-1].drawn,
-                                                          strict=True))
+        self.stage.path_keys = track.path_key_points(keys)
+        self.stage.onion = track.drawing_before(keys, self._target_frame())
         self.stage.caption = self._caption()
         self.stage.update()
-
-    def _path_keys(self, keys) -> np.ndarray:
-        """(K, 2) where the keys sit along the path (even shares of its length)."""
-        if keys is None or len(keys.path) < 2 or not keys.poses:
-            return np.zeros((0, 2))
-        path = np.asarray(keys.path)
-        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
-        if arc[-1] <= 0:
-            return np.zeros((0, 2))
-        share = np.linspace(0, 1, len(keys.poses)) if len(keys.poses) > 1 else np.zeros(1)
-        return np.column_stack([np.interp(share * arc[-1], arc, path[:, c]) for c in (0, 1)])

@@ -93,6 +93,43 @@ def previous_pose(keys: SketchedMotion | None, frame: int) -> LiftedPose | None:
     return None if not before else lifted_pose(before[-1], keys.pixels_per_metre)
 
 
+def ambiguous_bones(sketch: StickSketch, lifted: LiftedPose) -> set[str]:
+    """The bones (by child joint) to highlight as ambiguous: those the lifting left unsettled.
+
+    Only foreshortened ones: a bone drawn at (nearly) full length barely leaves the drawing's
+    plane, so which way it leans is no question worth asking the user.
+    """
+    return {n for n in lifted.ambiguous
+            if (bone := sketch.bone(n)) is not None and bone.foreshortened}
+
+
+def moved_by_correction(lifted: LiftedPose) -> set[str]:
+    """The joints the pose check's correction moves (what accepting it would change)."""
+    moved = np.linalg.norm(lifted.positions - lifted.uncorrected, axis=1) > 1e-6
+    return {n for n, m in zip(lifted.names, moved, strict=True) if m}
+
+
+def drawing_before(keys: SketchedMotion | None, frame: int) -> dict[str, np.ndarray]:
+    """The drawn joints of the key pose before ``frame`` (the onion skin); empty when none."""
+    before = [] if keys is None else [p for p in keys.poses if p.frame < frame]
+    return {} if not before else dict(zip(before[-1].names, before[-1].drawn, strict=True))
+
+
+def path_key_points(keys: SketchedMotion | None) -> np.ndarray:
+    """(K, 2) where the K keys sit along the drawn path, at even shares of its length.
+
+    As :func:`sheetanim.motion.key_poses_motion` places them; (0, 2) without a path or keys.
+    """
+    if keys is None or len(keys.path) < 2 or not keys.poses:
+        return np.zeros((0, 2))
+    path = np.asarray(keys.path)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    if arc[-1] <= 0:
+        return np.zeros((0, 2))
+    share = np.linspace(0.0, 1.0, len(keys.poses)) if len(keys.poses) > 1 else np.zeros(1)
+    return np.column_stack([np.interp(share * arc[-1], arc, path[:, c]) for c in (0, 1)])
+
+
 def sketch_of(pose: SketchedPose, reference: StickReference) -> StickSketch:
     """The sketch of a stored key pose, to redraw it."""
     return StickSketch.from_joints(reference, dict(zip(pose.names, pose.drawn, strict=True)),

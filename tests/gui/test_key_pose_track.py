@@ -92,3 +92,33 @@ def test_the_keys_motion_follows_the_path_and_lasts_to_the_last_key():
                                                np.linspace(0, 2, 31)), SKELETON)
     travel = walked.root_positions[-1] - walked.root_positions[0]
     np.testing.assert_allclose(travel, [300 / PPM, 0, 0], atol=1e-6)
+
+
+def test_keys_sit_along_the_path_at_even_shares_and_the_key_before_is_the_onion_skin():
+    keys = _keys()
+    assert track.path_key_points(keys).shape == (0, 2)
+    path = np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]])
+    np.testing.assert_allclose(track.path_key_points(track.with_path(keys, path, [0, 1, 2])),
+                               [[0, 0], [100, 0], [100, 100]])
+    assert track.drawing_before(keys, 0) == {}
+    onion = track.drawing_before(keys, 45)
+    np.testing.assert_allclose(onion["head"], keys.poses[1].drawn[keys.poses[1].names.index(
+        "head")])
+
+
+def test_only_foreshortened_ambiguous_bones_are_highlighted_and_corrections_named():
+    drawn = _sketch().positions()
+    elbow, wrist = np.array(drawn["left_elbow"]), np.array(drawn["left_wrist"])
+    drawn["left_wrist"] = elbow + 0.5 * (wrist - elbow)  # the forearm points in or out
+    sketch = StickSketch.from_joints(track.character_reference(SKELETON, PPM), drawn)
+    lifted = track.lift(sketch, 0)
+    assert sketch.bone("left_wrist").foreshortened and sketch.bone("left_knee").full
+    fake = type(lifted)(lifted.names, lifted.positions, ("left_knee", "left_wrist"), (),
+                        lifted.positions, lifted.settled_by, lifted.origin,
+                        lifted.pixels_per_metre)
+    assert track.ambiguous_bones(sketch, fake) == {"left_wrist"}
+    moved = lifted.positions.copy()
+    moved[lifted.names.index("left_wrist")] += (0, 0, 0.1)
+    corrected = type(lifted)(lifted.names, moved, (), (), lifted.positions,
+                             lifted.settled_by, lifted.origin, lifted.pixels_per_metre)
+    assert track.moved_by_correction(corrected) == {"left_wrist"}
