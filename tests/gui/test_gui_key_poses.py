@@ -265,3 +265,16 @@ def test_dragging_a_key_mark_on_the_timeline_moves_the_key(sketching):
     assert doc.frame == 5 and [p.frame for p in doc.key_poses.poses] == [0, 10]
     doc.undo_stack.undo()
     assert [p.frame for p in doc.key_poses.poses] == [0, 30]
+
+
+def test_the_animation_menus_export_writes_the_key_poses_bvh(sketching, tmp_path, monkeypatch):
+    from sheetanim_gui import key_pose_panel
+
+    target = tmp_path / "menu.bvh"
+    monkeypatch.setattr(key_pose_panel.QFileDialog, "getSaveFileName",
+                        lambda *a, **k: (str(target), "BVH motion (*.bvh)"))
+    sketching.controls.actions["export_bvh"].trigger()  # no key poses yet: an error dialog
+    assert sketching.last_error[0] == "Cannot export the key poses" and not target.exists()
+    _add_keys(sketching, (0.3, 0.9))
+    sketching.controls.actions["export_bvh"].trigger()
+    assert read_bvh(target).frames == 31
