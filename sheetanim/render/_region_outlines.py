@@ -10,7 +10,8 @@ from the drawing once and looked up per pixel:
    the palette, painted as drawn (the colour of their own bin), and every 4-bit colour maps
    to the nearest of them in Lab (a 4096-entry lookup table).
 2. **Labels, per frame**: each covered pixel's palette index by the table, then a 5 px
-   median against the speckle of blended fills (the silhouette stays the render's).
+   median against the speckle of blended fills (the silhouette stays the render's), and
+   pieces under ``MIN_PIECE_PX`` pixels join the region round them.
 3. **Arrangement**: the label image traced once along the cracks between pixels
    (:func:`sheetanim.render._region_tracing.trace_chains`): every border between two
    regions is one chain, cut where three regions meet.
@@ -35,6 +36,7 @@ import numpy as np
 from sheetanim.errors import InputError
 from sheetanim.frozen_array import frozen_array
 from sheetanim.render._region_tracing import (
+    absorb_specks,
     bezier_handles,
     colour_histogram,
     covered_box,
@@ -49,6 +51,8 @@ from sheetanim.render._region_tracing import (
 MAX_COLOURS = 64
 #: Median filter over the labels, pixels (odd).
 SPECKLE_PX = 5
+#: Pieces of a region smaller than this join the region round them, pixels.
+MIN_PIECE_PX = 24
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,7 +146,9 @@ class RegionPalette:
         labels = palette_labels(layer, self.lookup, box)
         filtered = (cv2.medianBlur((labels + 1).astype(np.uint8), SPECKLE_PX) if labels.size
                     else np.zeros(labels.shape, np.uint8))
-        area = take_filtered(labels, filtered)
+        take_filtered(labels, filtered)
+        absorb_specks(labels, MIN_PIECE_PX)
+        area = np.bincount(labels[labels >= 0].ravel(), minlength=len(self.colours))
         return labels, (int(box[0]), int(box[1])), area[:len(self.colours)]
 
 

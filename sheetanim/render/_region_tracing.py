@@ -192,14 +192,10 @@ def take_filtered(labels, filtered):
 
     The median's result, shifted by one for uint8; the silhouette stays the render's.
     """
-    area = np.zeros(256, np.int64)
     for y in range(labels.shape[0]):
         for x in range(labels.shape[1]):
-            if labels[y, x] >= 0:
-                if filtered[y, x] > 0:
-                    labels[y, x] = filtered[y, x] - 1
-                area[labels[y, x]] += 1
-    return area
+            if labels[y, x] >= 0 and filtered[y, x] > 0:
+                labels[y, x] = filtered[y, x] - 1
 
 
 @numba.njit(cache=True, nogil=True)
@@ -434,3 +430,54 @@ def colour_histogram(rgb):
             for k in range(3):
                 sums[key, k] /= counts[key]
     return counts, sums
+
+
+@numba.njit(cache=True, nogil=True)
+def absorb_specks(labels, min_area):
+    """Pieces of a label smaller than ``min_area`` pixels take their neighbours' label.
+
+    In place. Pieces are 4-connected; a small piece takes the label most of the pixels
+    round it have (the background never: a piece touching nothing else stays).
+    """
+    height, width = labels.shape
+    piece = np.full((height, width), -1, np.int32)
+    order = np.empty(height * width, np.int64)
+    counts = np.zeros(256, np.int64)
+    pieces = 0
+    for start in range(height * width):
+        sy, sx = start // width, start % width
+        label = labels[sy, sx]
+        if label < 0 or piece[sy, sx] >= 0:
+            continue
+        # Flood the piece; ``order`` holds its pixels (it is a stack and the list at once).
+        piece[sy, sx] = pieces
+        order[0] = start
+        size, head = 1, 0
+        while head < size:
+            y, x = order[head] // width, order[head] % width
+            head += 1
+            for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                ny, nx = y + dy, x + dx
+                if (0 <= ny < height and 0 <= nx < width and piece[ny, nx] < 0
+                        and labels[ny, nx] == label):
+                    piece[ny, nx] = pieces
+                    order[size] = ny * width + nx
+                    size += 1
+        pieces += 1
+        if size >= min_area:
+            continue
+        best, best_count = -1, 0
+        for i in range(size):
+            y, x = order[i] // width, order[i] % width
+            for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                ny, nx = y + dy, x + dx
+                if 0 <= ny < height and 0 <= nx < width:
+                    other = labels[ny, nx]
+                    if other >= 0 and other != label:
+                        counts[other] += 1
+                        if counts[other] > best_count:
+                            best, best_count = other, counts[other]
+        counts[:] = 0
+        if best >= 0:
+            for i in range(size):
+                labels[order[i] // width, order[i] % width] = best

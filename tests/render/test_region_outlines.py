@@ -96,3 +96,16 @@ def test_curves_round_off_the_pixel_staircase():
     assert len(regions.points) < 120
     assert region_outlines(np.zeros((5, 5, 4), np.uint8),
                            RegionPalette.from_images([layer[..., :3]])) is None
+
+
+def test_specks_join_the_region_round_them():
+    layer = np.zeros((60, 60, 4), np.uint8)
+    layer[5:55, 5:55] = (*RED, 255)
+    for y, x in ((12, 12), (30, 40), (44, 20)):
+        layer[y:y + 4, x:x + 4] = (*BLUE, 255)  # 16 px: past the median, under the piece size
+    layer[20:28, 20:28] = (*GOLD, 255)  # 64 px stays
+    palette = RegionPalette.from_images([three_colours()[..., :3]])
+    labels, _ = palette.labels(layer)
+    assert len(np.unique(labels)) == 2  # red and gold
+    regions = region_outlines(layer, palette)
+    assert len(regions) == 3 and regions.colours[2].tolist() == list(GOLD)
