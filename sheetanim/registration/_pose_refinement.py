@@ -41,8 +41,13 @@ from sheetanim.errors import InputError
 from sheetanim.registration._view_pose import ViewPose
 from sheetanim.skeleton import Skeleton
 
-#: Bounds of the refined bone scales (drawn over template length of each offset).
+#: Bounds of the refined bone scales (drawn over template length of each offset), widened per
+#: bone to :data:`SCALE_BOUND_FACTOR` around its analytic scale where that lies outside: a
+#: chibi's proportions are far from the template's (the KayKit characters' head bone is 3.7
+#: times the template's, their shins 0.23 times, once the height chain is kept), and a
+#: clipped bone makes the solver move its neighbours' joints off the drawing instead.
 SCALE_BOUNDS = (0.3, 3.0)
+SCALE_BOUND_FACTOR = 2.0
 #: Joints whose offsets from their parents are refined as free 3D vectors.
 GIRDLE_JOINTS = ("left_hip", "right_hip", "left_clavicle", "right_clavicle")
 _LIMIT_WEIGHT = 2.0       # per radian outside the range, against 1 per percent of height
@@ -177,8 +182,11 @@ class _Problem:
         self.base_rot = [Rotation.from_quat(views[p].rotations).as_matrix() for p in self.poses]
         self.base_root = [np.asarray(views[p].root_position, dtype=np.float64)
                           for p in self.poses]
-        lo, hi = SCALE_BOUNDS
-        self.start_scale = np.clip(scale0[self.scaled], lo * 1.0001, hi * 0.9999)
+        start = scale0[self.scaled]
+        self.scale_bounds = (np.minimum(SCALE_BOUNDS[0], start / SCALE_BOUND_FACTOR),
+                             np.maximum(SCALE_BOUNDS[1], start * SCALE_BOUND_FACTOR))
+        self.start_scale = np.clip(start, self.scale_bounds[0] * 1.0001,
+                                   self.scale_bounds[1] * 0.9999)
         self.start_girdle = (template.offsets[self.girdle] * scale0[self.girdle, None]).ravel()
         self.nr, self.ns, self.ng = len(self.rotated), len(self.scaled), 3 * len(self.girdle)
         self.per_pose = 3 * self.nr + 3
@@ -294,9 +302,9 @@ def _solve(problem: _Problem, max_evaluations: int):
         r = problem.residuals(batch)
         return ((r[1:] - r[:1]) / _STEP).T
 
-    lo, hi = SCALE_BOUNDS
-    lower = np.concatenate([np.full(ns, np.log(lo)), np.full(len(x0) - ns, -np.inf)])
-    upper = np.concatenate([np.full(ns, np.log(hi)), np.full(len(x0) - ns, np.inf)])
+    lo, hi = problem.scale_bounds
+    lower = np.concatenate([np.log(lo), np.full(len(x0) - ns, -np.inf)])
+    upper = np.concatenate([np.log(hi), np.full(len(x0) - ns, np.inf)])
     # lsmr, not the dense SVD: LAPACK's threads make small SVDs erratic on a busy machine.
     return least_squares(fun, x0, jac=jac, bounds=(lower, upper), method="trf",
                          tr_solver="lsmr", max_nfev=max_evaluations, x_scale="jac",
