@@ -86,8 +86,8 @@ def measure_character(folder: Path, args, renderer, pictures: Path) -> dict:
 
     character = Character.load(folder)
     start = time.perf_counter()
-    project, image = register_character(character, renderer)
-    result = {"register_s": round(time.perf_counter() - start, 2),
+    project, image, traced = register_character(character, renderer)
+    result = {"register_s": round(time.perf_counter() - start, 2), "traced": traced,
               "registration_iou": project.registration["iou"], "clips": {}}
     truth = TruthRenderer(character, renderer)
     for clip_name in CLIPS.get(folder.name, KAYKIT_CLIPS):
@@ -127,13 +127,15 @@ def print_table(results: dict) -> None:
         for clip, data in result.get("clips", {}).items():
             for az, s in data["by_azimuth"].items():
                 parts = s["parts"]
-                print(f"{name:17s} {clip[:11]:11s} {az:>3s} "
+                shown = name if result["traced"] else name + "*"
+                print(f"{shown:17s} {clip[:11]:11s} {az:>3s} "
                       f"{s['iou']['median']:5.3f}({s['iou']['worst']:.2f}) "
                       f"{s['colour_share']['median']:5.3f}({s['colour_share']['worst']:.2f}) "
                       f"{s['line_recall']['median']:6.3f} {_part(parts, 'head'):>5s} "
                       f"{_part(parts, 'torso'):>5s} "
                       + " ".join(_part(parts, p) for p in LIMBS))
-    print("(medians over frames, worst in brackets; limb columns: the worse side's median)")
+    print("(medians over frames, worst in brackets; limb columns: the worse side's median; "
+          "* registered on the renders' alpha masks: the tracer refused the sheet)")
 
 
 def goals_met(results: dict) -> dict:

@@ -297,14 +297,15 @@ class Character:
         """The clip retargeted onto ``skeleton`` (the registered one), at ``fps``.
 
         The joints are matched by sheetanim's own name matching, as for a user's BVH (the
-        KayKit rigs have no neck bone: it takes their chest); joints it finds no bone for
-        are taken from :attr:`sheet_joints` (the robot's hips).
+        KayKit rigs have no neck bone: it takes their chest), except the limbs, taken from
+        :attr:`sheet_joints` (the robot's feet are IK bones beside its legs, which the
+        matcher takes for its knees), and trunk joints it finds no bone for.
         """
         bvh = self.clip_as_bvh(clip, fps)
         found = map_joint_names(bvh.names, bvh.parents, offsets=bvh.offsets).mapping
-        lacking = {k: v for k, v in self.sheet_joints.items()
-                   if k not in found and v not in found.values()}
-        mapping = map_joint_names(bvh.names, bvh.parents, lacking, offsets=bvh.offsets)
+        given = {k: v for k, v in self.sheet_joints.items() if k.startswith(("left_", "right_"))
+                 or (k not in found and v not in found.values())}
+        mapping = map_joint_names(bvh.names, bvh.parents, given, offsets=bvh.offsets)
         return retarget(bvh, skeleton, mapping).motion
 
 
@@ -427,13 +428,36 @@ def sheet_view_joints(record: dict, names: dict[str, str], views) -> dict:
     return out
 
 
+def _alpha_views(character: Character, image_size: tuple[int, int], source: str) -> dict:
+    """SheetViews whose masks are the crops' alpha (for sheets the tracer refuses)."""
+    from sheetanim.sheet import SheetView
+
+    out = {}
+    for k, view in enumerate(("front", "side")):
+        mask = character.crop(view)[..., 3] >= 128
+        h, w = mask.shape
+        contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                       cv2.CHAIN_APPROX_NONE)
+        points = max(contours, key=cv2.contourArea)[:, 0, :].astype(np.float64) + 0.5
+        points[:, 0] += k * w
+        x, y = points[:, 0], points[:, 1]
+        if 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) > 0:
+            points = points[::-1].copy()  # counter-clockwise on screen
+        out[view] = SheetView(view, np.array(image_size), np.array([k * w, 0, (k + 1) * w, h]),
+                              mask, points, source)
+    return out
+
+
 def register_character(character: Character, renderer):
-    """``(project, sheet image)``: the model sheet traced and registered on its true joints.
+    """``(project, sheet image, traced)``: the model sheet registered on its true joints.
 
     The sheet is the front and side crops side by side (split in half); the joints are the
     bone heads of :attr:`Character.sheet_joints` from ``views_joints.json``, so only
-    registration, binding and rendering are measured.
+    registration, binding and rendering are measured. Where the tracer refuses the sheet
+    (it splits the mage and the robot into several figures: light fills with a faint
+    outline read as paper), the views' masks are the crops' alpha and ``traced`` is False.
     """
+    from sheetanim.errors import InputError
     from sheetanim.io.sheet_image import read_sheet_image
     from sheetanim.project import Project
     from sheetanim.registration import register_sheet
@@ -442,9 +466,14 @@ def register_character(character: Character, renderer):
     image = read_sheet_image(character.sheet_path)
     half = image.shape[1] // 2
     boxes = {"front": (0, 0, half, image.shape[0]), "side": (half, 0, 2 * half, image.shape[0])}
-    traced = trace_views(image, boxes=boxes, source=str(character.sheet_path))
-    joints = sheet_view_joints(character.record, character.sheet_joints, traced)
-    reg = register_sheet(traced, joints, renderer=renderer)
-    project = Project(character.name, dict(traced), joints, registration=reg.to_record(),
+    source = str(character.sheet_path)
+    try:
+        views, traced = trace_views(image, views=("front", "side"), boxes=boxes,
+                                    source=source), True
+    except InputError:
+        views, traced = _alpha_views(character, (image.shape[1], image.shape[0]), source), False
+    joints = sheet_view_joints(character.record, character.sheet_joints, views)
+    reg = register_sheet(views, joints, renderer=renderer)
+    project = Project(character.name, dict(views), joints, registration=reg.to_record(),
                       registered_mesh=reg.mesh)
-    return project, image
+    return project, image, traced
