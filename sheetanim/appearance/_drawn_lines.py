@@ -221,7 +221,8 @@ def _tangents(points: np.ndarray) -> np.ndarray:
     return t / np.maximum(np.linalg.norm(t, axis=1, keepdims=True), 1e-12)
 
 
-def off_contours(strokes: Sequence[Stroke], buffers, camera: Camera) -> tuple[Stroke, ...]:
+def off_contours(strokes: Sequence[Stroke], buffers, camera: Camera,
+                 parents: np.ndarray | None = None) -> tuple[Stroke, ...]:
     """The strokes with their stretches along the render's occluding contours cut away.
 
     A drawn line is taken for an occluding contour of the pose (an arm drawn over the body,
@@ -237,12 +238,15 @@ def off_contours(strokes: Sequence[Stroke], buffers, camera: Camera) -> tuple[St
     buffers : FrameBuffers
         The pose's render through ``camera``.
     camera : Camera
+    parents : (J,) int, optional
+        The skeleton's parents, so the contours are those every frame draws
+        (:func:`~sheetanim.render.extract_bone_curves`).
 
     Returns
     -------
     tuple of Stroke
     """
-    curves = extract_bone_curves(buffers).of_kind(OCCLUDING)
+    curves = extract_bone_curves(buffers, parents=parents).of_kind(OCCLUDING)
     if not curves or not strokes:
         return tuple(strokes)
     tree = cKDTree(np.concatenate([c.points for c in curves]))
@@ -356,7 +360,7 @@ def bind_drawn_lines(lines: Mapping[str, Sequence[Stroke]], poses: Mapping[str, 
     bound = {}
     for name, strokes in lines.items():
         vertices, camera, buffers = seen[name]
-        strokes = off_contours(strokes, buffers, camera)
+        strokes = off_contours(strokes, buffers, camera, mesh.skeleton.parents)
         if strokes:
             bound[name] = bind_details_to_surface(strokes, name, vertices, mesh, camera,
                                                   renderer)

@@ -22,6 +22,8 @@ from functools import cached_property
 
 import cv2
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import shortest_path
 
 from sheetanim._checks import array_of_shape
 from sheetanim.errors import InputError
@@ -33,6 +35,9 @@ OCCLUDING = "occluding"
 CURVE_KINDS = (SILHOUETTE, OCCLUDING)
 
 _KIND_CODES = {1: SILHOUETTE, 2: OCCLUDING}
+#: Depth step (metres) between two parts that never join along the surface which makes the
+#: nearer one's edge an occluding contour (:func:`extract_bone_curves`'s ``crossing_jump``).
+CROSSING_JUMP_M = 0.01
 _PAD = 2  # background border around the working window: neighbour lookups reach 2 pixels
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 _SQUARE = np.ones((3, 3), np.uint8)
@@ -253,12 +258,29 @@ def _region_boxes(regions: np.ndarray) -> list[tuple[int, int, int, int, int]]:
             for lab, y0, y1, x0, x1 in boxes]
 
 
+def parts_apart(parents: np.ndarray) -> np.ndarray:
+    """(J, J) bool: bone pairs more than two steps apart in the skeleton.
+
+    Such parts never join along the surface (a forearm and the chest, one shin and the
+    other), so any depth step between them is one in front of the other; nearer pairs (a
+    joint's seam, the armpit, the two thighs at the crotch) meet continuously.
+    """
+    parents = np.asarray(parents, np.int64)
+    children = np.flatnonzero(parents >= 0)
+    graph = coo_matrix((np.ones(len(children)), (children, parents[children])),
+                       shape=(len(parents), len(parents)))
+    steps = shortest_path(graph, directed=False, unweighted=True)
+    return steps > 2
+
+
 def _classify(flat_index: np.ndarray, bones: np.ndarray, window: _Window,
-              removed: np.ndarray, depth_jump: float) -> tuple[np.ndarray, np.ndarray]:
+              removed: np.ndarray, depth_jump: float, apart: np.ndarray | None = None,
+              crossing_jump: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Kind code (0 none, 1 silhouette, 2 occluding) and edge position of boundary pixels.
 
     Positions are in window pixel coordinates (pixel centres at +0.5), moved half a pixel
     from the pixel centre toward the neighbours that decided the kind, i.e. onto the edge.
+    Between bones ``apart`` (J, J) bool marks, a step of ``crossing_jump`` is occluding.
     """
     steps = window.offsets(_NEIGHBOURS)
     neighbour = flat_index[:, None] + steps
@@ -266,8 +288,15 @@ def _classify(flat_index: np.ndarray, bones: np.ndarray, window: _Window,
     n_ids = ids[neighbour]
     outside = (n_ids != bones[:, None]) | removed[neighbour]
     background = n_ids < 0
+    limit = depth_jump
+    if apart is not None:
+        known = (n_ids >= 0) & (n_ids < len(apart)) & (bones[:, None] < len(apart))
+        crossing = np.zeros(n_ids.shape, dtype=bool)
+        rows, cols = np.nonzero(known)
+        crossing[rows, cols] = apart[bones[rows], n_ids[rows, cols]]
+        limit = np.where(crossing, crossing_jump, depth_jump)
     farther = _jump_excess(depth[neighbour], depth[flat_index][:, None],
-                           depth[neighbour + steps]) > depth_jump
+                           depth[neighbour + steps]) > limit
     occluding = outside & ~background & farther
     silhouette = outside & background
     is_silhouette = silhouette.any(axis=1)
@@ -362,6 +391,8 @@ def extract_bone_curves(
     min_length_px: float = 4.0,
     smoothing_px: float = 1.0,
     self_occlusion: bool = True,
+    parents: np.ndarray | None = None,
+    crossing_jump: float = CROSSING_JUMP_M,
 ) -> FrameCurves:
     """Trace the silhouette and interior occluding contours of every bone.
 
@@ -386,6 +417,14 @@ def extract_bone_curves(
         that smooths the pixel staircase before resampling; 0 keeps the raw edge points.
     self_occlusion : bool
         Also find occluding contours within one bone's region (folds), from depth jumps.
+    parents : (J,) int, optional
+        The skeleton's parent indices (-1 at the root). Given, a border between two bones
+        more than two steps apart (:func:`parts_apart`: an arm held in front of the body, a
+        leg crossing the other) is an occluding contour from a step of ``crossing_jump``:
+        such parts never join along the surface, so however close in front the arm is, its
+        line is drawn.
+    crossing_jump : float
+        That step, metres of view depth.
 
     Returns
     -------
@@ -426,8 +465,9 @@ def extract_bone_curves(
     # Classify and smooth the boundary pixels of every loop in one vectorised pass.
     lengths = np.array([len(loop) for loop in loops])
     starts = np.cumsum(lengths) - lengths
+    apart = None if parents is None else parts_apart(parents)
     kinds, positions = _classify(np.concatenate(loops), np.repeat(loop_bones, lengths),
-                                 window, removed, depth_jump)
+                                 window, removed, depth_jump, apart, crossing_jump)
     positions += window.origin
     if smoothing_px > 0:
         positions = _smooth_loops(positions, starts, lengths, smoothing_px)

@@ -104,7 +104,8 @@ def iter_frame_geometry(
         :class:`FrameCancelled`, so an interactive preview drops a frame nobody waits for
         without tracing it.
     **curve_options
-        Passed to :func:`~sheetanim.render.extract_bone_curves`.
+        Passed to :func:`~sheetanim.render.extract_bone_curves` (``parents`` defaults to
+        the mesh's skeleton's).
 
     Yields
     ------
@@ -116,6 +117,8 @@ def iter_frame_geometry(
     picks = np.arange(motion.frames) if frames is None else np.asarray(list(frames), np.int64)
     if picks.size and (picks.min() < 0 or picks.max() >= motion.frames):
         raise InputError(f"frames must lie in 0..{motion.frames - 1}", argument="frames")
+    # Parts that never join along the surface draw their line however close they pass.
+    curve_options.setdefault("parents", mesh.skeleton.parents)
     own = renderer is None
     renderer = FrameRenderer() if own else renderer
     if pipelined:

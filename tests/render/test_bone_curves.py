@@ -17,6 +17,7 @@ from sheetanim.render._bone_curves import (
     FrameCurves,
     extract_bone_curves,
     occluded_edge_pixels,
+    parts_apart,
 )
 from sheetanim.render._renderer import FrameBuffers
 from sheetanim.render._skinning import skin
@@ -66,6 +67,25 @@ def test_sphere_silhouette_is_a_circle_of_known_radius(renderer):
     fit = _bezier_samples(curve.beziers)
     assert curve.beziers.shape[1:] == (4, 2)
     assert np.abs(np.linalg.norm(fit - 256.0, axis=1) - 512 / 2.5).max() < 1.5
+
+
+def test_parts_far_apart_in_the_skeleton_draw_their_line_however_close(renderer):
+    """A tile 3 cm in front of the slab (under the 5 cm depth jump): only parts that never
+    join along the surface (bones more than two steps apart) get an occluding contour."""
+    verts, faces, bones = _boxes(front_bone=3, back_bone=0)
+    verts = verts.copy()
+    tile = slice(len(verts) // 2, None)  # the cube flattened to a 1 cm tile, front at 8 cm
+    verts[tile, 2] = np.where(verts[tile, 2] > 0.5, 0.08, 0.07)
+    cam = Camera.orthographic_view(np.zeros(3), 1.5, 0, 0, 300, 300)
+    buffers = renderer.render(verts, faces, bones, cam)
+    assert not extract_bone_curves(buffers).of_kind(OCCLUDING)
+    chain = np.array([-1, 0, 1, 2])  # bone 3 three steps from bone 0: a forearm and the chest
+    occluding = extract_bone_curves(buffers, parents=chain).of_kind(OCCLUDING)
+    assert occluding and all(c.bone == 3 for c in occluding)
+    assert abs(sum(c.length for c in occluding) - 120) < 10
+    assert np.array_equal(parts_apart(chain)[3], [True, False, False, False])
+    near = np.array([-1, 0, 0, 1])  # bone 3 a grandchild of bone 0: a seam, no line
+    assert not extract_bone_curves(buffers, parents=near).of_kind(OCCLUDING)
 
 
 def test_box_outline_has_known_corners(renderer):
