@@ -3,9 +3,11 @@
 Under orthographic projection each bone's depth change has a known size,
 ``dz = sqrt(L^2 - d^2)`` for true length ``L`` and drawn length ``d``, and an unknown sign
 (the back-front ambiguity). The signs are settled layer by layer: thickness contrast
-(:mod:`._stick_thickness`), then joint ranges of motion together with balance, then coherence
-with the previous key pose, by a small exhaustive search over the sign patterns of the trunk
-and of each limb (:mod:`._stick_search`). Bones no layer settles are reported ambiguous. The
+(:mod:`._stick_thickness`), then joint ranges of motion (with weak posture priors breaking
+their ties), then coherence with the previous key pose, by a small exhaustive search over the
+sign patterns of the trunk and of each limb (:mod:`._stick_search`); a whole sequence of keys
+is chained by Viterbi over each key's best candidates, so a key agrees with the keys before
+and after it. Bones no layer settles are reported ambiguous. The
 overall pose check then swaps a bone whose thickness cue breaks a range, or clamps a joint
 to its range boundary (:mod:`._stick_correction`); the pose before it is kept for a user who
 refuses the correction.
@@ -39,7 +41,7 @@ LAYERS: tuple[str, ...] = ("thickness", "ranges", "coherence")
 #: A bone drawn longer than its true length by more than this share is refused.
 LENGTH_TOLERANCE = 0.15
 #: Candidate poses per key that the sequence's coherence chooses among.
-SEQUENCE_CANDIDATES = 32
+SEQUENCE_CANDIDATES = 64
 _SKELETON = canonical_skeleton()
 
 
@@ -279,9 +281,12 @@ def lift_stick_figures(
                      for f, d, p in zip(figures, drawn, patterns, strict=True))
     chosen = _chain(figures, patterns)
     out = []
-    for f, d, p, pose in zip(figures, drawn, patterns, chosen, strict=True):
-        # Coherence with the chained pose itself, weighted to win where ranges tie.
-        out.append(_finish(f, d, choose_signs(f, p, pose, weight=1.0), correct))
+    for i, (f, d, p) in enumerate(zip(figures, drawn, patterns, strict=True)):
+        # Each key against its chained neighbours: what they settle is 'coherence', what
+        # neither ranges nor they settle stays ambiguous.
+        neighbours = np.stack([_reference(f, chosen[k], figures[k])
+                               for k in (i - 1, i + 1) if 0 <= k < len(figures)])
+        out.append(_finish(f, d, choose_signs(f, p, neighbours), correct))
     return tuple(out)
 
 
@@ -317,15 +322,23 @@ def _turns(figure_a: StickFigure, poses_a: np.ndarray, figure_b: StickFigure,
     return np.arccos(np.clip(cos, -1.0, 1.0)).sum(axis=-1)
 
 
-def _reference(figure: StickFigure, previous: LiftedPose | None) -> np.ndarray | None:
-    """(n, 3) previous positions of the figure's joints (NaN where it lacks them), or None."""
+def _reference(figure: StickFigure, previous: LiftedPose | np.ndarray | None,
+               drawn: StickFigure | None = None) -> np.ndarray | None:
+    """(n, 3) a reference pose's positions of the figure's joints (NaN where it lacks them).
+
+    ``previous`` is a lifted pose, or positions (m, 3) of the joints of ``drawn``.
+    """
     if previous is None:
         return None
-    if not isinstance(previous, LiftedPose):
+    if isinstance(previous, LiftedPose):
+        names, positions = previous.names, previous.positions
+    elif drawn is not None:
+        names, positions = drawn.names, previous
+    else:
         raise InputError(f"expected a LiftedPose, got {type(previous).__name__}",
                          argument="previous")
     out = np.full((len(figure), 3), np.nan)
     for i, name in enumerate(figure.names):
-        if name in previous.names:
-            out[i] = previous.position(name)
+        if name in names:
+            out[i] = positions[names.index(name)]
     return out

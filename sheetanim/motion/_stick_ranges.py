@@ -195,11 +195,12 @@ def local_angles(skeleton: Skeleton, world: np.ndarray) -> np.ndarray:
     return euler_xyz(local)
 
 
+@functools.lru_cache(maxsize=64)
 def effective_limits(skeleton: Skeleton, drawn: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """(J, 3) lower and upper limits, radians, of each joint posed from ``drawn`` joints.
 
     An undrawn joint between two drawn ones takes its parent's world rotation, so its child's
-    local rotation holds both turns: their ranges add.
+    local rotation holds both turns: their ranges add. Cached (read-only arrays).
     """
     lower = skeleton.lower_limits.copy()
     upper = skeleton.upper_limits.copy()
@@ -210,7 +211,10 @@ def effective_limits(skeleton: Skeleton, drawn: tuple[str, ...]) -> tuple[np.nda
             lower[j] += skeleton.lower_limits[p]
             upper[j] += skeleton.upper_limits[p]
             p = int(skeleton.parents[p])
-    return np.maximum(lower, -np.pi), np.minimum(upper, np.pi)
+    lower, upper = np.maximum(lower, -np.pi), np.minimum(upper, np.pi)
+    lower.setflags(write=False)
+    upper.setflags(write=False)
+    return lower, upper
 
 
 def _wrap(angles: np.ndarray) -> np.ndarray:

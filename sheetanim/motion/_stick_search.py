@@ -13,6 +13,7 @@ scores worse by :data:`MARGIN`; else ambiguous.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,10 +36,10 @@ MIN_DEPTH = 0.01
 #: Score difference (radians of range, or its equivalent) that settles a sign.
 MARGIN = 0.02
 #: Score per radian of a bone's turn from the previous key pose.
-COHERENCE_WEIGHT = 0.2
+COHERENCE_WEIGHT = 0.5
 _MAX_TRUNK, _MAX_LIMB = 7, 3
 #: Score per squared spread of a joint's local angles from the bundled motions' mean.
-PRIOR_WEIGHT = 0.01
+PRIOR_WEIGHT = 0.02
 _PRIORS: dict = {}
 #: Score per squared spread of the trunk's lean from an upright posture's.
 POSTURE_WEIGHT = 0.03
@@ -108,7 +109,8 @@ def _patterns(count: int) -> np.ndarray:
     return (1 - 2 * bits).astype(np.int8)
 
 
-def _joint_groups(figure: StickFigure) -> np.ndarray:
+@functools.cache
+def _joint_groups() -> np.ndarray:
     """(J,) group of each canonical joint's range: 0 trunk, 1 + limb index."""
     groups = np.zeros(len(_SKELETON), np.int64)
     for k, limb in enumerate(_LIMBS):
@@ -129,21 +131,25 @@ def _candidate_z(figure: StickFigure, depth: np.ndarray, signs: np.ndarray) -> n
 
 def _coherence(figure: StickFigure, xy: np.ndarray, z: np.ndarray,
                reference: np.ndarray | None) -> np.ndarray:
-    """(F, n) angle of each candidate bone from the previous pose's, radians (0 unknown)."""
+    """(F, n) angle of each candidate bone from the reference poses', radians, summed.
+
+    ``reference`` is one pose (n, 3) or several (m, n, 3), NaN for joints they lack.
+    """
     out = np.zeros(z.shape)
     if reference is None:
         return out
     parents = figure.parents
-    for j in range(1, len(figure)):
-        before = reference[j] - reference[parents[j]]
-        if not np.all(np.isfinite(before)) or np.linalg.norm(before) < 1e-9:
-            continue
-        bone = np.empty((len(z), 3))
-        bone[:, :2] = xy[j] - xy[parents[j]]
-        bone[:, 2] = z[:, j] - z[:, parents[j]]
-        cos = bone @ before / np.maximum(np.linalg.norm(bone, axis=1) * np.linalg.norm(before),
-                                         1e-12)
-        out[:, j] = np.arccos(np.clip(cos, -1.0, 1.0))
+    bones = np.empty(z.shape + (3,))
+    bones[..., :2] = xy - xy[np.maximum(parents, 0)]
+    bones[..., 2] = z - z[:, np.maximum(parents, 0)]
+    bones /= np.maximum(np.linalg.norm(bones, axis=-1, keepdims=True), 1e-12)
+    for pose in np.reshape(reference, (-1, len(figure), 3)):
+        before = pose - pose[np.maximum(parents, 0)]
+        length = np.linalg.norm(before, axis=-1)
+        usable = np.isfinite(length) & (length > 1e-9) & (parents >= 0)
+        before = np.where(usable[:, None], before, 0.0) / np.where(usable, length, 1.0)[:, None]
+        cos = np.einsum("fnk,nk->fn", bones, before)
+        out += np.where(usable, np.arccos(np.clip(cos, -1.0, 1.0)), 0.0)
     return out
 
 
@@ -232,7 +238,7 @@ def choose_signs(figure: StickFigure, patterns: Patterns, reference: np.ndarray 
     t_count, width, n = patterns.signs.shape
     z = patterns.z.reshape(-1, n)
     turn = weight * _coherence(figure, patterns.xy, z, reference)
-    groups = _bone_groups(figure)
+    groups = _bone_groups(figure.names)
     coherence = np.stack([turn[:, groups == g].sum(axis=1) for g in range(5)], axis=1)
     coherence = coherence.reshape(t_count, width, 5)
     sizes = [len(r) for r in patterns.limb_rows]
@@ -256,21 +262,23 @@ def top_poses(figure: StickFigure, patterns: Patterns, count: int
     sizes = [len(r) for r in patterns.limb_rows]
     limb = _limb_scores(patterns.rom, sizes)
     totals = patterns.rom[:, 0, 0] + limb.min(axis=1).sum(axis=1)
-    poses, scores = [], []
-    for t in np.argsort(totals)[:max(1, count // 4)]:
-        options = [np.argsort(limb[t, :, k])[:min(2, size)] for k, size in enumerate(sizes)]
-        for combo in np.stack(np.meshgrid(*options, indexing="ij"), -1).reshape(-1, 4):
-            z = patterns.z[t, 0].copy()
-            score = patterns.rom[t, 0, 0]
-            for k, (bones, column) in enumerate(zip(_limb_columns(figure), combo, strict=True)):
-                z[bones] = patterns.z[t, column, bones]
-                score += limb[t, column, k]
-            poses.append(z)
-            scores.append(score)
-    order = np.argsort(scores)[:count]
-    z = np.array(poses)[order]
+    trunks = np.argsort(totals)[:max(1, count // 4)]  # (M,)
+    options = np.argsort(limb[trunks], axis=1)[:, :2]  # (M, 2, 4) best two columns per limb
+    if options.shape[1] == 1:
+        options = np.repeat(options, 2, axis=1)
+    choice = _patterns(4) < 0  # (16, 4): second best where True
+    columns = np.where(choice[None], options[:, 1][:, None], options[:, 0][:, None])  # M,16,4
+    z = np.repeat(patterns.z[trunks, 0][:, None], 16, axis=1)  # (M, 16, n)
+    scores = np.repeat(patterns.rom[trunks, 0, 0][:, None], 16, axis=1)
+    rows = trunks[:, None]
+    for k, bones in enumerate(_limb_columns(figure)):
+        scores = scores + limb[rows, columns[..., k], k]
+        z[..., bones] = patterns.z[rows, columns[..., k]][..., bones]
+    z, scores = z.reshape(-1, z.shape[-1]), scores.reshape(-1)
+    order = np.argsort(scores, kind="stable")[:count]
+    z = z[order]
     xy = np.broadcast_to(patterns.xy, (len(z),) + patterns.xy.shape)
-    return np.concatenate([xy, z[..., None]], axis=-1), np.array(scores)[order]
+    return np.concatenate([xy, z[..., None]], axis=-1), scores[order]
 
 
 def _limb_columns(figure: StickFigure) -> list[list[int]]:
@@ -278,36 +286,37 @@ def _limb_columns(figure: StickFigure) -> list[list[int]]:
     return [[figure.index(n) for n in limb if n in figure.names] for limb in _LIMBS]
 
 
-def _bone_groups(figure: StickFigure) -> np.ndarray:
+@functools.lru_cache(maxsize=64)
+def _bone_groups(names: tuple[str, ...]) -> np.ndarray:
     """(n,) group of each of the figure's bones: 0 trunk, 1 + limb index."""
     return np.array([next((k + 1 for k, limb in enumerate(_LIMBS) if name in limb), 0)
-                     for name in figure.names])
+                     for name in names])
 
 
 def _range_scores(figure: StickFigure, xy: np.ndarray, z: np.ndarray) -> np.ndarray:
     """(F, 5) radians out of range, trunk joints then each limb's."""
-    points = {name: np.column_stack([np.broadcast_to(xy[i], (len(z), 2)), z[:, i]])
-              for i, name in enumerate(figure.names)}
+    stacked = np.empty(z.shape + (3,))
+    stacked[..., :2] = xy
+    stacked[..., 2] = z
+    points = {name: stacked[:, i] for i, name in enumerate(figure.names)}
     world = quick_world_rotations(_SKELETON, points)
     lower, upper = effective_limits(_SKELETON, figure.names)
     angles = within_range(local_angles(_SKELETON, world), lower, upper)
     mean, spread = _prior(figure.names)
     excess = outside_range(angles, lower, upper) + PRIOR_WEIGHT * np.sum(
         ((angles - mean) / spread) ** 2, axis=-1)
-    groups = _joint_groups(figure)
+    groups = _joint_groups()
     scores = np.stack([excess[:, groups == g].sum(axis=1) for g in range(5)], axis=1)
-    scores[:, 0] += POSTURE_WEIGHT * _posture(figure, xy, z)
+    scores[:, 0] += POSTURE_WEIGHT * _posture(points)
     return scores
 
 
-def _posture(figure: StickFigure, xy: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """(F,) squared standard deviations of the trunk's lean from an upright posture's."""
-    points = np.concatenate([np.broadcast_to(xy, (len(z),) + xy.shape), z[..., None]], axis=-1)
-    at = {n: points[:, i] for i, n in enumerate(figure.names)}
-    up = np.array([0.0, 1.0, 0.0])
-    out = np.zeros(len(z))
+def _posture(at: dict[str, np.ndarray]) -> np.ndarray:
+    """(F,) squared spreads of the trunk's lean, joints ``at`` (F, 3), from an upright one's."""
+    out = np.zeros(len(at["pelvis"]))
     for bone, parent, left, right, mean in _LEANS:
-        forward = np.cross(at[left] - at[right], up)
+        side = at[left] - at[right]
+        forward = np.stack([-side[:, 2], np.zeros(len(side)), side[:, 0]], axis=-1)  # x up
         forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-12)
         direction = at[bone] - at[parent]
         sine = np.sum(direction * forward, -1) / np.maximum(
