@@ -20,9 +20,9 @@ at azimuths 0, 30 and 90 degrees, ``--frames`` frames spread over each clip. Per
 silhouette IoU, colour share (truth fill pixels within Delta E 10), drawn-line recall and
 precision, and IoU per body part (the truth's bones mapped to canonical parts against
 sheetanim's bone pass). Prints medians and worst cases, writes
-``benchmarks/results/ground_truth.json`` and, per clip, its worst frame as
-``benchmarks/results/ground_truth/NAME_CLIP_AZIMUTH_FRAME.png`` (truth | sheetanim |
-difference | truth parts | sheetanim parts).
+``benchmarks/results/ground_truth.json`` and, per clip, its worst frame and its worst at 0 or
+30 degrees as ``benchmarks/results/ground_truth/NAME_CLIP_AZIMUTH_FRAME.png`` (truth |
+sheetanim | difference | truth parts | sheetanim parts, joints as dots).
 """
 
 from __future__ import annotations
@@ -85,6 +85,8 @@ def measure_character(folder: Path, args, renderer, pictures: Path) -> dict:
     from tests.ground_truth_frames import clip_frames, measure, picture
 
     character = Character.load(folder)
+    for old in pictures.glob(f"{folder.name}_*.png"):  # an earlier run's worst frames
+        old.unlink()
     start = time.perf_counter()
     project, image, traced = register_character(character, renderer)
     result = {"register_s": round(time.perf_counter() - start, 2), "traced": traced,
@@ -94,16 +96,18 @@ def measure_character(folder: Path, args, renderer, pictures: Path) -> dict:
         clip = character.clip(clip_name)
         last = int(np.floor(clip.duration * FPS))
         frames = np.unique(np.linspace(0, last, args.frames).round().astype(int))
-        records, worst = [], (-1.0, None, None)
+        records, worst = [], {}
         for pair in clip_frames(character, project, image, clip_name, frames, AZIMUTHS,
                                 scale=args.scale, truth=truth, renderer=renderer, fps=FPS):
             record = {"frame": pair.frame, "azimuth": pair.azimuth, **measure(pair)}
             records.append(record)
-            if score(record) > worst[0]:
-                worst = (score(record), record, picture(pair))
-        _, record, drawn = worst
-        write_png(pictures / f"{folder.name}_{clip_name}_{int(record['azimuth'])}_"
-                  f"{record['frame']}.png", drawn)
+            # The worst frame of all, and the worst at the goals' azimuths (0 and 30).
+            for group in {"any", "goal" if pair.azimuth in (0.0, 30.0) else "any"}:
+                if score(record) > worst.get(group, (-1.0,))[0]:
+                    worst[group] = (score(record), record, picture(pair))
+        for _, record, drawn in worst.values():
+            write_png(pictures / f"{folder.name}_{clip_name}_{int(record['azimuth'])}_"
+                      f"{record['frame']}.png", drawn)
         result["clips"][clip_name] = {
             "frames": [int(f) for f in frames], "per_frame": records,
             "by_azimuth": {str(int(a)): summary([r for r in records if r["azimuth"] == a])
