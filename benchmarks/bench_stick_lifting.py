@@ -68,6 +68,21 @@ def camera(azimuth: float, elevation: float) -> np.ndarray:
     return tilt @ turn
 
 
+def drawable_camera(keys: np.ndarray, rng: np.random.Generator) -> tuple[float, float]:
+    """A random (azimuth, elevation) from which no bone of any key is drawn under 1 px.
+
+    A bone pointing straight at the camera draws its two joints on one point, which a stick
+    figure refuses (and nobody draws); such a view is drawn again.
+    """
+    parents = StickFigure(STICK_JOINTS, np.arange(32.0).reshape(16, 2)).parents
+    while True:
+        azimuth, elevation = float(rng.uniform(0, 360)), float(rng.uniform(0, 15))
+        seen = (keys - keys[:, :1]) @ camera(azimuth, elevation).T
+        drawn = np.linalg.norm(seen[:, 1:, :2] - seen[:, parents[1:], :2], axis=-1)
+        if drawn.min() * PIXELS_PER_METRE >= 1.0:
+            return azimuth, elevation
+
+
 def figure_of(points: np.ndarray, frame: int, thickness: bool) -> StickFigure:
     """A drawn figure of camera-frame joints (16, 3), pelvis at 0."""
     pixels = np.column_stack([points[:, 0], -points[:, 1]]) * PIXELS_PER_METRE + 400.0
@@ -151,8 +166,8 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     clips = {p.relative_to(SHARED / "bvh").as_posix(): keys for p in files
              if (keys := key_poses(p)) is not None}
-    cameras = {name: [(float(rng.uniform(0, 360)), float(rng.uniform(0, 15)))
-                      for _ in range(views)] for name in clips}
+    cameras = {name: [drawable_camera(keys, rng) for _ in range(views)]
+               for name, keys in clips.items()}
     results: dict[str, dict] = {}
     per_clip: dict[str, dict] = {}
     for setting, layers in SETTINGS.items():
