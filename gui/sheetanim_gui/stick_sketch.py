@@ -159,11 +159,6 @@ class Recognition:
     clamped: bool = False
     message: str = ""
 
-    @property
-    def part(self) -> str:
-        """The bone's name for people: ``'left elbow -> left wrist'``."""
-        return f"{self.parent.replace('_', ' ')} → {self.child.replace('_', ' ')}"
-
 
 class StickSketch:
     """A stick figure being drawn over the stage (see the module notes).

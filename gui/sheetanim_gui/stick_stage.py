@@ -18,7 +18,7 @@ from PySide6.QtCore import QPointF, QRectF, Qt, Signal
 from PySide6.QtGui import QColor, QFont, QImage, QPainter, QPen
 from PySide6.QtWidgets import QWidget
 
-from sheetanim_gui.stick_sketch import Recognition, StickSketch
+from sheetanim_gui.stick_sketch import FULL_LENGTH, Recognition, StickSketch
 
 FULL_INK = QColor(40, 160, 70)
 SHORT_INK = QColor(30, 30, 36)
@@ -194,8 +194,8 @@ class StickStage(QWidget):
         end = self.to_widget(*self._drag[-1])
         if live is not None and live.kind == "bone":
             a, b = self.to_widget(*live.parent_at), self.to_widget(*live.child_at)
-            ink = REFUSED_INK if live.clamped else (FULL_INK if live.drawn >= 0.93 * live.true
-                                                    else SHORT_INK)
+            ink = REFUSED_INK if live.clamped else (
+                FULL_INK if live.drawn >= FULL_LENGTH * live.true else SHORT_INK)
             p.setPen(QPen(ink, 3, Qt.PenStyle.SolidLine, Qt.PenCapStyle.RoundCap))
             p.drawLine(a, b)
             p.setPen(QPen(REFUSED_INK, 1, Qt.PenStyle.DotLine))
