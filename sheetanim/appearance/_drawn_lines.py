@@ -147,19 +147,18 @@ def _inset_loops(dist: np.ndarray, inset: float) -> list[np.ndarray]:
     return [np.vstack([c[:, 0], c[:1, 0]]).astype(np.float64) for c in contours if len(c) >= 3]
 
 
-def _line_ink(crop: np.ndarray, view: SheetView) -> np.ndarray:
-    """(h, w) bool: the ink to vectorise in a view's box (RGB over white).
+def _solid_ink(crop: np.ndarray, view: SheetView) -> np.ndarray:
+    """(h, w) bool: the solid dark shapes among the ink the texture takes out of the fills.
 
-    The thin dark lines the ``line_art`` style finds, and the solid shapes among the ink
-    the texture takes out of the fills (:func:`~sheetanim.appearance._colour.view_lines`
-    opened by :data:`SOLID_INK_PX`: a solid black eye, which the thin-line detector sees
-    only as a ring; its thin lines and their antialiased fringes, which would join an eye
-    to the hairline above it, are left to the thin-line detector).
+    :func:`~sheetanim.appearance._colour.view_lines` opened by :data:`SOLID_INK_PX`, no
+    channel above :data:`SOLID_INK_VALUE`: a solid black eye, which the thin-line detector
+    sees only as a ring. Its thin lines and their antialiased fringes, which would join an
+    eye to the hairline above it, are left to the thin-line detector. ``crop`` is the view's
+    box, RGB over white.
     """
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (SOLID_INK_PX, SOLID_INK_PX))
     dark = view_lines(crop, view) & (crop.max(axis=2) <= SOLID_INK_VALUE)
-    solid = cv2.morphologyEx(dark.astype(np.uint8), cv2.MORPH_OPEN, kernel)
-    return line_ink_mask(crop) | (solid > 0)
+    return cv2.morphologyEx(dark.astype(np.uint8), cv2.MORPH_OPEN, kernel) > 0
 
 
 def interior_lines(image: np.ndarray, view: SheetView) -> tuple[Stroke, ...]:
@@ -174,8 +173,9 @@ def interior_lines(image: np.ndarray, view: SheetView) -> tuple[Stroke, ...]:
     Returns
     -------
     tuple of Stroke
-        In source-image pixels; widths, pressures and colours as drawn; none when the
-        view's lines do not outline the figure (:data:`INKED_OUTLINE_SHARE`). Stretches within
+        In source-image pixels; widths, pressures and colours as drawn; only the solid dark
+        shapes (:func:`_solid_ink`) when the view's lines do not outline the figure
+        (:data:`INKED_OUTLINE_SHARE`: not a line drawing). Stretches within
         the outline's band (:func:`_outline_band`) are left out, and so are crumbs cut from
         longer lines (:data:`CRUMB_WIDTHS`).
     """
@@ -189,20 +189,23 @@ def interior_lines(image: np.ndarray, view: SheetView) -> tuple[Stroke, ...]:
     x0, y0, x1, y1 = (int(v) for v in view.box)
     origin = np.array([x0, y0], np.float64)
     crop = _rgb_over_white(np.ascontiguousarray(image[y0:y1, x0:x1]))
-    # The very ink the texture takes out of the fills (a solid black eye included), so what
-    # the colour layer loses the lines draw back.
-    strokes = style_strokes("line_art", np.asarray(view.contour) - origin,
-                            ink=_line_ink(crop, view), image=crop)
+    contour = np.asarray(view.contour) - origin
+    # The thin lines and the solid shapes the texture takes out of the fills, so what the
+    # colour layer loses the lines draw back.
+    solid = _solid_ink(crop, view)
+    strokes = style_strokes("line_art", contour, ink=line_ink_mask(crop) | solid, image=crop)
     if not strokes:
         return ()
     dist, _ = _inside_distance(view)
     inset, band = _outline_band(strokes, dist)
+    boldest_crumb = CRUMB_BOLDNESS * line_width(strokes)
     if coverage(strokes, _inset_loops(dist, inset), tolerance_px=INKED_OUTLINE_PX) \
             < INKED_OUTLINE_SHARE:
         # Not a line drawing (flat fills, a toon render, crayon): its dark specks and
-        # shading edges are no lines of the character.
-        return ()
-    boldest_crumb = CRUMB_BOLDNESS * line_width(strokes)
+        # shading edges are no lines of the character, its solid dark shapes (eyes) are.
+        strokes = style_strokes("line_art", contour, ink=solid, image=crop) \
+            if solid.any() else ()
+        boldest_crumb = 0.0
     out: list[Stroke] = []
     for stroke in strokes:
         if stroke.length < CRUMB_WIDTHS * stroke.width and stroke.width < boldest_crumb:

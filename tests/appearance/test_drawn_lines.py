@@ -202,3 +202,62 @@ def test_keep_samples_splits_strokes_where_samples_drop_out():
     joined = join_details([kept, bound])
     assert len(joined.widths) == 4 and len(joined) == len(kept) + len(bound)
     assert join_details([]) is None
+
+
+def _flat_figure(mark) -> tuple[np.ndarray, object]:
+    """A flat-filled figure with no outline (a toon render) and ``mark(image)`` drawn on it."""
+    from sheetanim.sheet._tracing import trace_views
+
+    image = np.full((400, 300, 3), 255, np.uint8)
+    cv2.ellipse(image, (150, 200), (90, 170), 0, 0, 360, (90, 140, 200), -1)
+    mark(image)
+    return image, trace_views(image)["front"]
+
+
+def test_a_toon_render_carries_its_solid_eyes_and_no_shading_edges(shared_data):
+    """The KayKit knight's front view: flat toon shading, no inked outline, solid black eyes
+    (which the texture takes out of its fills as lines): the eyes are carried."""
+    from sheetanim.io.sheet_image import read_sheet_image
+    from sheetanim.sheet._tracing import trace_views
+
+    path = shared_data / "characters3d" / "kaykit_knight" / "rendered" / \
+        "knight_model_sheet_front_side.png"
+    if not path.is_file():
+        pytest.skip(f"{path} not found")
+    image = read_sheet_image(path)
+    half = image.shape[1] // 2
+    view = trace_views(image, views=("front",), boxes={"front": (0, 0, half, image.shape[0])},
+                       source=str(path))["front"]
+    lines = interior_lines(image, view)
+    # The eyes: the two largest near-black blobs of the view.
+    black = (image[..., :3].max(axis=2) < 40).astype(np.uint8)
+    black[:, half:] = 0
+    _, _, stats, centres = cv2.connectedComponentsWithStats(black, 8)
+    eyes = centres[1 + np.argsort(stats[1:, cv2.CC_STAT_AREA])[-2:]]
+    points = np.concatenate([s.points for s in lines])
+    for eye in eyes:
+        near = [s for s in lines if np.linalg.norm(s.points - eye, axis=1).min() < 8.0]
+        assert near and max(s.width for s in near) >= 15.0
+    # Few strokes: the shading edges of a line-less drawing are not lines.
+    assert len(lines) <= 20 and len(points) < 600
+
+
+def _flat_figure(mark) -> tuple[np.ndarray, object]:
+    """A flat-filled figure with no outline (a toon render) and ``mark(image)`` drawn on it."""
+    from sheetanim.sheet._tracing import trace_views
+
+    image = np.full((400, 300, 3), 255, np.uint8)
+    cv2.ellipse(image, (150, 200), (90, 170), 0, 0, 360, (90, 140, 200), -1)
+    mark(image)
+    return image, trace_views(image)["front"]
+
+
+def test_thin_strokes_on_a_figure_without_an_inked_outline_are_not_carried():
+    image, view = _flat_figure(lambda im: cv2.line(im, (110, 250), (190, 250), (40, 40, 40), 2))
+    assert interior_lines(image, view) == ()
+    # The same stroke on the figure outlined in ink is one of its lines.
+    image, view = _flat_figure(lambda im: (
+        cv2.line(im, (110, 250), (190, 250), (40, 40, 40), 2),
+        cv2.ellipse(im, (150, 200), (90, 170), 0, 0, 360, (40, 40, 40), 2)))
+    lines = interior_lines(image, view)
+    assert lines and all(abs(s.points[:, 1].mean() - 250) < 2 for s in lines)
