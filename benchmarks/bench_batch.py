@@ -13,7 +13,8 @@ included):
 
 The variants run interleaved, in a rotated order each round (the machine is shared: paired
 runs, medians over the rounds), each into a fresh folder; every file of the batch's shots is
-checked equal, byte for byte, to the serial run's. Writes ``benchmarks/results/batch.json``.
+checked equal, byte for byte, to the serial run's. Writes ``benchmarks/results/batch.json``
+and the table in ``batch.md``.
 """
 
 from __future__ import annotations
@@ -90,35 +91,44 @@ def write_shots_file(path: Path, shots: list[dict], out: str) -> None:
     path.write_text("\n".join(lines), encoding="utf-8")
 
 
-def run_variant(variant: str, folder: Path, shots: list[dict], out: str) -> float:
-    """Wall seconds of one variant, writing into ``folder/out``."""
+def run_variant(variant: str, folder: Path, shots: list[dict], out: str) -> tuple[float, float]:
+    """Wall seconds of one variant writing into ``folder/out``; its set-up seconds, summed.
+
+    (``render``'s ``setup`` stage: from its start to the first frame; the batch's: building
+    the shots' jobs, on every worker that built one.)
+    """
     command = [sys.executable, "-m", "sheetanim"]
     started = time.perf_counter()
     if variant == "batch":
         write_shots_file(folder / f"{out}.toml", shots, out)
-        subprocess.run([*command, "batch", f"{out}.toml", "--no-progress"], cwd=folder,
-                       check=True, stdout=subprocess.DEVNULL)
-        return time.perf_counter() - started
+        done = subprocess.run([*command, "batch", f"{out}.toml", "--no-progress", "--json"],
+                              cwd=folder, check=True, stdout=subprocess.PIPE, text=True)
+        record = json.loads(done.stdout.splitlines()[-1])
+        return time.perf_counter() - started, sum(
+            s["stages"].get("setup", 0.0) for s in record["shots"])
+    setup = 0.0
     for shot in shots:
         extra = ["--style", shot["style"]] if "style" in shot else []
         if variant == "serial-w2":
             extra += ["--workers", "2"]
-        subprocess.run([*command, "render", shot["project"], "--motion", shot["motion"],
+        done = subprocess.run([*command, "render", shot["project"], "--motion", shot["motion"],
                         "--out", f"{out}/{shot['name']}", "--frames", shot["frames"],
                         "--size", str(shot["size"]), "--fps", str(shot["fps"]),
                         "--camera", shot["camera"], "--format", ",".join(shot["formats"]),
-                        "--no-progress", *extra], cwd=folder, check=True,
-                       stdout=subprocess.DEVNULL)
-    return time.perf_counter() - started
+                        "--no-progress", "--json", *extra], cwd=folder, check=True,
+                       stdout=subprocess.PIPE, text=True)
+        setup += json.loads(done.stdout.splitlines()[-1])["stages"]["setup"]
+    return time.perf_counter() - started, setup
 
 
-def same_files(a: Path, b: Path) -> bool:
-    """Every file under ``a`` and ``b`` the same, byte for byte (and the same files)."""
+def differing_files(a: Path, b: Path) -> list[str]:
+    """Files under ``a`` or ``b`` that are not in both with the same bytes."""
     def files(root: Path) -> dict[str, bytes]:
         return {p.relative_to(root).as_posix(): p.read_bytes() for p in root.rglob("*")
                 if p.is_file()}
 
-    return files(a) == files(b)
+    fa, fb = files(a), files(b)
+    return sorted(name for name in set(fa) | set(fb) if fa.get(name) != fb.get(name))
 
 
 def main() -> None:
@@ -126,35 +136,48 @@ def main() -> None:
     quick = "--quick" in sys.argv
     size, frames, rounds = (128, 24, 1) if quick else (256, 48, 2)
     seconds: dict[str, list[float]] = {v: [] for v in VARIANTS}
-    identical = True
+    differing: dict[str, list[str]] = {}
+    setup: dict[str, list[float]] = {v: [] for v in VARIANTS}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         shots = make_inputs(folder, size, frames)
         for r in range(rounds):
             order = VARIANTS[r % 3:] + VARIANTS[:r % 3]
             for variant in order:
-                seconds[variant].append(run_variant(variant, folder, shots, f"{variant}-{r}"))
-                print(f"round {r}: {variant} {seconds[variant][-1]:.1f} s", flush=True)
-            identical &= all(same_files(folder / f"batch-{r}" / s["name"],
-                                        folder / f"serial-{r}" / s["name"]) for s in shots)
+                wall, setup_s = run_variant(variant, folder, shots, f"{variant}-{r}")
+                seconds[variant].append(wall)
+                setup[variant].append(round(setup_s, 2))
+                print(f"round {r}: {variant} {wall:.1f} s (set-up {setup_s:.1f} s)", flush=True)
+            for s in shots:
+                names = differing_files(folder / f"batch-{r}" / s["name"],
+                                        folder / f"serial-{r}" / s["name"])
+                if names:
+                    differing[f"round {r}: {s['name']}"] = names[:20]
+    identical = not differing
     median = {v: round(statistics.median(s), 2) for v, s in seconds.items()}
-    print(f"\n3 shots x {frames} frames at {size} px, {os.cpu_count()} CPUs, median of "
-          f"{rounds} interleaved round(s); batch files identical to serial: {identical}\n")
-    print("| variant | wall s (median) | runs | vs serial |")
-    print("| --- | ---: | --- | ---: |")
+    lines = [f"3 shots x {frames} frames at {size} px, {os.cpu_count()} CPUs (load average "
+             f"{os.getloadavg()[0]:.1f}), median of {rounds} interleaved round(s), whole "
+             f"processes; batch files identical to serial: {identical} {differing or ''}", "",
+             "| variant | wall s (median) | runs | set-up s (summed) | vs serial |",
+             "| --- | ---: | --- | --- | ---: |"]
     for v in VARIANTS:
         runs = ", ".join(f"{s:.1f}" for s in seconds[v])
-        print(f"| {v} | {median[v]:.1f} | {runs} | {median['serial'] / median[v]:.2f}x |")
+        setups = ", ".join(f"{s:.1f}" for s in setup[v])
+        lines.append(f"| {v} | {median[v]:.1f} | {runs} | {setups} | "
+                     f"{median['serial'] / median[v]:.2f}x |")
+    print("\n" + "\n".join(lines))
     record = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                           "python": platform.python_version(),
                           "load_average": os.getloadavg()},
               "shots": shots, "size_px": size, "frames_per_shot": frames, "rounds": rounds,
               "seconds": seconds, "median_seconds": median,
-              "batch_identical_to_serial": identical}
+              "batch_identical_to_serial": identical, "differing_files": differing,
+              "setup_seconds_summed": setup}
     out = ROOT / "benchmarks" / "results" / "batch.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(record, indent=2) + "\n")
-    print(f"wrote {out}")
+    out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out} and {out.with_suffix('.md')}")
 
 
 if __name__ == "__main__":

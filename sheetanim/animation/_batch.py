@@ -14,7 +14,9 @@ machine's render writes, byte for byte:
   (:data:`CACHED_JOBS` per worker process), with one renderer per worker thread.
 * **Same files.** Chunks restart the smoothing, so whichever worker renders a chunk draws it
   as one process would; a worker whose job's fingerprint differs from the one prepared (another
-  sheetanim or renderer) refuses the chunk rather than mix frames.
+  sheetanim or renderer) refuses the chunk rather than mix frames. A video asked without PNGs
+  (``mp4`` alone), which one machine streams from its frames, is encoded from PNGs the chunks
+  write, removed once it is (the folder then holds what one machine's export leaves).
 * **Resume.** The client keeps each shot's ``manifest.json`` (:mod:`sheetanim.io.frame_writers`)
   as chunks finish and holds the shot's folder lock while they render; Ctrl-C cancels the
   tasks and leaves the finished frames, which a rerun (or ``sheetanim render``) skips.
@@ -78,7 +80,8 @@ class ShotReport:
     outputs : tuple of str
         Whole-animation files (``animation.mp4``...), relative to ``out``.
     stages : dict of str to float
-        Seconds per stage summed over the workers, as :class:`ExportReport`'s.
+        Seconds per stage summed over the workers, as :class:`ExportReport`'s; ``setup``:
+        building the shot's job, on every worker that built it.
     """
 
     name: str
@@ -277,6 +280,7 @@ class _Batch:
         shot = state.shot
         state.fingerprint, state.frame_range = info["fingerprint"], tuple(info["frame_range"])
         state.worker = info["worker"]
+        state.timings["setup"] = state.timings.get("setup", 0.0) + info["setup"]
         marker = info["marker"]  # the file written last for each frame
         if shot.out.exists() and not shot.out.is_dir():
             raise shot.error("out", f"expected a folder, {shot.out} is a file")
@@ -286,6 +290,7 @@ class _Batch:
         manifest = read_manifest(shot.out)
         if manifest is not None and manifest["fingerprint"] == info["finished"]:
             state.done = set(range(*state.frame_range))  # a video alone, encoded before
+            self._report_progress(state)
             self._assemble(state)
             return
         if manifest is not None and manifest["fingerprint"] == state.fingerprint:
@@ -322,8 +327,10 @@ class _Batch:
             self.progress(state.shot, len(state.done), state.total)
 
 
-def _shot_report(state: _ShotState, export, seconds: float) -> ShotReport:
-    """The shot's report once its ``assemble`` task returned ``export`` (an ExportReport)."""
+def _shot_report(state: _ShotState, result: dict, seconds: float) -> ShotReport:
+    """The shot's report once its ``assemble`` task returned ``result``."""
+    export = result["export"]
+    state.timings["setup"] = state.timings.get("setup", 0.0) + result["setup"]
     stages = {k: round(v, 4) for k, v in state.timings.items()}
     stages.update(export.stages)
     return ShotReport(state.shot.name, state.shot.out, export.frames,
@@ -359,26 +366,26 @@ def prepare_shot(batch: str, shot: Shot) -> dict:
     """Task: build ``shot``'s job on this worker; its fingerprint, range and chunks."""
     from distributed import get_worker
 
-    built = _built(batch, shot)
+    built, setup = _built(batch, shot)
     return {"fingerprint": built.fingerprint, "frame_range": built.job.frame_range,
             "chunks": [(c.start, c.stop) for c in built.job.chunks()],
             "marker": built.frames.frame_marker,
             "finished": built.own if built.transient_png else None,
-            "worker": get_worker().address}
+            "worker": get_worker().address, "setup": setup}
 
 
 def render_shot_chunk(batch: str, shot: Shot, fingerprint: str, start: int, stop: int,
                       done: list[int]) -> dict:
     """Task: render frames ``start:stop`` of ``shot`` from the chunk's start.
 
-    Writes the frames not in ``done``; returns them (``frames``), the stage ``timings`` and
-    this ``worker``'s address.
+    Writes the frames not in ``done``; returns them (``frames``), the stage ``timings``
+    (``setup``: the job built here for this task) and this ``worker``'s address.
     """
     from distributed import get_worker
 
-    built = _checked(batch, shot, fingerprint)
+    built, setup = _checked(batch, shot, fingerprint)
     frames: list[int] = []
-    timings: dict[str, float] = {}
+    timings: dict[str, float] = {"setup": setup}
     with _naming(shot), one_thread_per_library():
         render_chunk(built.job, range(start, stop), set(done), shot.out, built.frames,
                      _renderer(), timings, lambda frame, reused, drawn: frames.append(frame),
@@ -386,18 +393,22 @@ def render_shot_chunk(batch: str, shot: Shot, fingerprint: str, start: int, stop
     return {"frames": frames, "timings": timings, "worker": get_worker().address}
 
 
-def assemble_shot(batch: str, shot: Shot, fingerprint: str):
-    """Task: the shot's export with every frame complete (videos and sheets written)."""
-    built = _checked(batch, shot, fingerprint)
+def assemble_shot(batch: str, shot: Shot, fingerprint: str) -> dict:
+    """Task: the shot's export with every frame complete (videos and sheets written).
+
+    Returns its ExportReport (``export``) and the ``setup`` seconds of building the job here.
+    """
+    built, setup = _checked(batch, shot, fingerprint)
     manifest = read_manifest(shot.out)
     with _naming(shot):
         if built.transient_png and manifest and manifest["fingerprint"] == built.own:
             # Finished by an earlier batch (its PNGs gone): the shot's own export resumes.
-            return export_animation(built.job, shot.out, built.options, renderer=_renderer())
-        export = export_animation(built.job, shot.out, built.frames, renderer=_renderer())
-        if built.transient_png:
-            _drop_transient_png(built, shot.out, export.outputs)
-    return export
+            export = export_animation(built.job, shot.out, built.options, renderer=_renderer())
+        else:
+            export = export_animation(built.job, shot.out, built.frames, renderer=_renderer())
+            if built.transient_png:
+                _drop_transient_png(built, shot.out, export.outputs)
+    return {"export": export, "setup": setup}
 
 
 def _drop_transient_png(built: _BuiltShot, folder: Path, outputs: Sequence[str]) -> None:
@@ -411,28 +422,34 @@ def _drop_transient_png(built: _BuiltShot, folder: Path, outputs: Sequence[str])
         write_manifest(folder, built.own, built.job.frame_range, frames, outputs)
 
 
-def _checked(batch: str, shot: Shot, fingerprint: str) -> _BuiltShot:
-    """``shot``'s job here, refused when it is not the job the batch prepared."""
-    built = _built(batch, shot)
+def _checked(batch: str, shot: Shot, fingerprint: str) -> tuple[_BuiltShot, float]:
+    """``shot``'s job here (as :func:`_built`), refused when not the job the batch prepared."""
+    built, setup = _built(batch, shot)
     if built.fingerprint != fingerprint:
         raise SheetanimError(
             f"shot {shot.index} ({shot.name!r}): this worker builds another job than the one "
             "prepared (the frames would differ); give every worker the same sheetanim, "
             "libraries and renderer")
-    return built
+    return built, setup
 
 
-def _built(batch: str, shot: Shot) -> _BuiltShot:
-    """``shot``'s job, built on the first of this process's tasks of it."""
+def _built(batch: str, shot: Shot) -> tuple[_BuiltShot, float]:
+    """``shot``'s job, built on the first of this process's tasks of it.
+
+    With the seconds spent building it now (0 when kept from an earlier task).
+    """
     key = (batch, shot.index)
+    seconds = 0.0
     with _jobs_lock:
         if key not in _jobs:
+            started = time.perf_counter()
             with _naming(shot):
                 _jobs[key] = _build(shot)
+            seconds = time.perf_counter() - started
             while len(_jobs) > CACHED_JOBS:
                 _jobs.popitem(last=False)
         _jobs.move_to_end(key)
-        return _jobs[key]
+        return _jobs[key], seconds
 
 
 def _build(shot: Shot) -> _BuiltShot:
