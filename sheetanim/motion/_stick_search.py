@@ -207,6 +207,11 @@ def score_patterns(figure: StickFigure, xy: np.ndarray, depth: np.ndarray, fixed
     """
     trunk, limbs = _free_bones(figure, depth, fixed)
     trunk_rows = _patterns(len(trunk))
+    hips = [c for c, j in enumerate(trunk) if figure.names[j] in ("left_hip", "right_hip")]
+    if len(hips) == 2:
+        # The hip line is rigid about the pelvis: its two ends move in depth opposite ways
+        # (in 98% of the shared capture's keys where both move over 1 cm).
+        trunk_rows = trunk_rows[trunk_rows[:, hips[0]] != trunk_rows[:, hips[1]]]
     limb_rows = [_patterns(len(limb)) for limb in limbs]
     width = max(len(rows) for rows in limb_rows)
     n, t_count = len(figure), len(trunk_rows)
