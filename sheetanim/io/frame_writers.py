@@ -46,6 +46,10 @@ VIDEO_FORMATS = ("mp4", "gif")
 FORMATS = ("png", "svg", "mp4", "gif", "sprite", "ora", "xdts")
 MANIFEST_VERSION = 1
 VIDEO_FPS_RANGE: tuple[float, float] = (1.0, 240.0)
+#: x264's speed preset for MP4: flat-coloured line drawings at CRF 23, 1024 px, 60 frames of
+#: AnimatedDrawings' char1: ``medium`` 38 ms CPU a frame, 341 KB, PSNR 39.6 dB; ``veryfast``
+#: 22 ms, 349 KB, 39.2 dB (``ultrafast`` 10 ms but 3.7 times the size).
+X264_PRESET = "veryfast"
 #: Shortest GIF frame delay browsers play as written, hundredths of a second.
 GIF_MIN_DELAY_CS = 2
 """Frame rates a video may have, frames per second (ffmpeg fails, writing nothing, far
@@ -149,7 +153,8 @@ class VideoWriter:
     ffmpeg one at a time as :meth:`write` gets them, so a video is encoded while the later
     frames still render; each is a drawing shown ``hold`` frames at ``fps``. MP4: at exactly
     ``fps`` (:func:`exact_rate`), each drawing repeated ``hold`` times; ``quality`` is x264's
-    CRF, odd sizes are padded by one pixel for 4:2:0 sampling. GIF: delays in whole
+    CRF and ``preset`` its speed (:data:`X264_PRESET`), odd sizes are padded by one pixel for
+    4:2:0 sampling. GIF: delays in whole
     hundredths, never under 20 ms (:func:`gif_timing`); one palette made for the whole
     animation (``palettegen``), looping.
 
@@ -158,7 +163,8 @@ class VideoWriter:
     """
 
     def __init__(self, path: str | os.PathLike, fps: float, *, hold: int = 1,
-                 background=(255, 255, 255), quality: int = 23) -> None:
+                 background=(255, 255, 255), quality: int = 23,
+                 preset: str = X264_PRESET) -> None:
         self.target = Path(path)
         self.kind = self.target.suffix.lower().lstrip(".")
         if self.kind not in VIDEO_FORMATS:
@@ -167,7 +173,7 @@ class VideoWriter:
         self._step, gif_rate = gif_timing(fps, hold)
         self._rate, self._repeat = ((exact_rate(fps), int(hold)) if self.kind == "mp4"
                                     else (gif_rate, 1))
-        self._background, self._quality = background, int(quality)
+        self._background, self._quality, self._preset = background, int(quality), str(preset)
         self.count = self._sent = 0
         self._size: tuple[int, int] | None = None
         self._writer = None
@@ -205,7 +211,8 @@ class VideoWriter:
             writer = imageio_ffmpeg.write_frames(
                 str(self._tmp), size, fps=self._rate, codec="libx264", pix_fmt_out="yuv420p",
                 quality=None, macro_block_size=1,
-                output_params=["-crf", str(self._quality)], ffmpeg_log_level="error")
+                output_params=["-crf", str(self._quality), "-preset", self._preset],
+                ffmpeg_log_level="error")
         else:
             writer = imageio_ffmpeg.write_frames(
                 str(self._tmp), size, fps=self._rate, codec="gif", pix_fmt_out=None,
