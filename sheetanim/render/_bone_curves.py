@@ -16,6 +16,7 @@ numpy / OpenCV / scipy: no GL here.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass
 from functools import cached_property
@@ -265,6 +266,12 @@ def parts_apart(parents: np.ndarray) -> np.ndarray:
     other), so any depth step between them is one in front of the other; nearer pairs (a
     joint's seam, the armpit, the two thighs at the crotch) meet continuously.
     """
+    return _parts_apart(tuple(int(p) for p in np.asarray(parents).ravel())).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _parts_apart(parents: tuple[int, ...]) -> np.ndarray:
+    """:func:`parts_apart` of one skeleton, worked out once (every frame asks for it)."""
     parents = np.asarray(parents, np.int64)
     children = np.flatnonzero(parents >= 0)
     graph = coo_matrix((np.ones(len(children)), (children, parents[children])),
@@ -290,11 +297,13 @@ def _classify(flat_index: np.ndarray, bones: np.ndarray, window: _Window,
     background = n_ids < 0
     limit = depth_jump
     if apart is not None:
-        known = (n_ids >= 0) & (n_ids < len(apart)) & (bones[:, None] < len(apart))
-        crossing = np.zeros(n_ids.shape, dtype=bool)
-        rows, cols = np.nonzero(known)
-        crossing[rows, cols] = apart[bones[rows], n_ids[rows, cols]]
-        limit = np.where(crossing, crossing_jump, depth_jump)
+        # Row and column 0 stand for the background (id -1) and bones the skeleton lacks.
+        size = len(apart) + 1
+        table = np.zeros((size, size), dtype=bool)
+        table[1:, 1:] = apart
+        row = np.where(bones < len(apart), bones + 1, 0)
+        col = np.where(n_ids < len(apart), n_ids + 1, 0)
+        limit = np.where(table[row[:, None], col], crossing_jump, depth_jump)
     farther = _jump_excess(depth[neighbour], depth[flat_index][:, None],
                            depth[neighbour + steps]) > limit
     occluding = outside & ~background & farther
@@ -465,7 +474,8 @@ def extract_bone_curves(
     # Classify and smooth the boundary pixels of every loop in one vectorised pass.
     lengths = np.array([len(loop) for loop in loops])
     starts = np.cumsum(lengths) - lengths
-    apart = None if parents is None else parts_apart(parents)
+    apart = None if parents is None else _parts_apart(
+        tuple(int(p) for p in np.asarray(parents).ravel()))
     kinds, positions = _classify(np.concatenate(loops), np.repeat(loop_bones, lengths),
                                  window, removed, depth_jump, apart, crossing_jump)
     positions += window.origin
