@@ -108,3 +108,25 @@ def test_two_images_of_different_sizes_colour_each_view_from_its_own(renderer, t
     with pytest.raises(InputError, match="side view was traced from a"):
         job_from_project(project, walk, size=(96, 96), frames=(0, 1),
                          sheet_image=images["front"], lines=False, renderer=renderer)
+
+
+def test_a_large_outline_is_sampled_at_a_spacing_that_follows_it(example):
+    from dataclasses import replace
+
+    from sheetanim.animation._setup import MAX_CONTOUR_SAMPLES, sheet_style, style_spacing
+    from sheetanim.strokes import DEFAULT_SPACING_PX
+
+    square = np.array([[0.0, 0.0], [1000.0, 0.0], [1000.0, 1000.0], [0.0, 1000.0]])
+    assert style_spacing(square) == pytest.approx(4000.0 / MAX_CONTOUR_SAMPLES)
+    assert style_spacing(square / 10) == DEFAULT_SPACING_PX  # small: the default
+    # The bundled example's outline is under the cap: captured as it always was.
+    project, _, _ = example
+    style = sheet_style(project, "long")
+    assert style.spacing == DEFAULT_SPACING_PX
+    # At twice the sheet's resolution, no more contour samples than the cap (not twice).
+    front = project.views["front"]
+    doubled = replace(project, views={**project.views,
+                                      "front": replace(front, contour=front.contour * 2.0)})
+    large = sheet_style(doubled, "long")
+    assert large.spacing > DEFAULT_SPACING_PX
+    assert len(large.contour) <= MAX_CONTOUR_SAMPLES + 2 < 2 * len(style.contour) - 50
