@@ -6,8 +6,10 @@ in the sheet's pixels) when there are any, else a bundled style
 sheet's scale and then moved to the frames' pixel scale (:func:`~sheetanim.animation._frames.
 scaled_style`): the camera path fixes metres per pixel, so a stroke keeps its size relative to
 the body. Colours come from the sheet's own fills, projected onto the mesh as its texture;
-details from ``project.layers.details`` (strokes per view), the style's detail strokes and
-any given here, plus the details drawn
+details from ``project.layers.details`` (strokes per view) and any given here, the drawing's
+own lines inside the figure (eyes, collar, stripes: :func:`~sheetanim.appearance.
+interior_lines` of every view, bound by :func:`~sheetanim.appearance.bind_drawn_lines`; the
+detail strokes of the project's own strokes instead when it has some), plus the details drawn
 over generated frames (``project.layers.frame_drawings``, already bound to the mesh);
 the strokes redrawn over generated frames go to the job as its ``redraws``
 (:mod:`sheetanim.animation._redraws`).
