@@ -3,12 +3,13 @@
 The trunk's foreshortened bones (chest, neck, head, shoulders, hips) and each limb's (upper
 bone, lower bone, hand or foot) take every sign pattern; a limb's joint ranges depend only on
 its own pattern and the trunk's, so each trunk pattern is scored with the best pattern of each
-limb: ``2^trunk x 2^limb`` candidate poses, posed and checked at once. Scores add the radians
-by which joints leave their ranges, two weak priors that break the ranges' ties (the joints'
-local angles against their spread over the bundled default motions, the trunk's lean against
-an upright posture's: neck forward, chest slightly back) and the angle of each bone from the
-previous key pose. A bone is settled by the first layer whose best pose with the bone flipped
-scores worse by :data:`MARGIN`; else ambiguous.
+limb: ``2^trunk x 2^limb`` candidate poses (the hip line moving as one piece), posed and
+checked at once. Scores add the radians by which joints leave their ranges, weak priors that
+break the ranges' ties (the joints' local angles against their spread over the bundled default
+motions; the trunk's lean against an upright posture's, neck forward and chest slightly back;
+the shoulders' spacing against the template's) and the angle of each bone from the previous
+key pose. A bone is settled by the first layer whose best pose with the bone flipped scores
+worse by :data:`MARGIN`; else ambiguous.
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ PRIOR_WEIGHT = 0.02
 _PRIORS: dict = {}
 #: Score per squared spread of the trunk's lean from an upright posture's.
 POSTURE_WEIGHT = 0.03
+#: Score per squared share the shoulders' spacing is off the template's (near rigid).
+WIDTH_WEIGHT = 5.0
 _LEANS = (("chest", "pelvis", "left_hip", "right_hip", -5.0),
           ("neck", "chest", "left_shoulder", "right_shoulder", 15.0),
           ("head", "neck", "left_shoulder", "right_shoulder", 5.0))
@@ -312,8 +315,25 @@ def _range_scores(figure: StickFigure, xy: np.ndarray, z: np.ndarray) -> np.ndar
         ((angles - mean) / spread) ** 2, axis=-1)
     groups = _joint_groups()
     scores = np.stack([excess[:, groups == g].sum(axis=1) for g in range(5)], axis=1)
-    scores[:, 0] += POSTURE_WEIGHT * _posture(points)
+    scores[:, 0] += POSTURE_WEIGHT * _posture(points) + WIDTH_WEIGHT * _shoulder_width(points)
     return scores
+
+
+def _shoulder_width(at: dict[str, np.ndarray]) -> np.ndarray:
+    """(F,) squared share by which the shoulders' spacing differs from the template's.
+
+    The spacing is scaled by the drawn chest-to-shoulder bones' lengths against the
+    template's: the upper trunk is near rigid, its clavicles move little.
+    """
+    rest = _SKELETON.rest_positions
+    left, right, chest = (rest[_SKELETON.index(n)] for n in
+                          ("left_shoulder", "right_shoulder", "chest"))
+    arms = np.linalg.norm(at["left_shoulder"][0] - at["chest"][0]) + np.linalg.norm(
+        at["right_shoulder"][0] - at["chest"][0])
+    expected = np.linalg.norm(left - right) * arms / (
+        np.linalg.norm(left - chest) + np.linalg.norm(right - chest))
+    width = np.linalg.norm(at["left_shoulder"] - at["right_shoulder"], axis=-1)
+    return ((width - expected) / expected) ** 2
 
 
 def _posture(at: dict[str, np.ndarray]) -> np.ndarray:
