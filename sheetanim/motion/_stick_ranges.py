@@ -32,7 +32,7 @@ def euler_xyz(matrices: np.ndarray) -> np.ndarray:
 
 
 #: Bend sine above which a limb's bend plane twists its upper bone and hinge.
-BENT_SINE = 0.15
+BENT_SINE = 0.3
 _LATERAL = frozenset({"pelvis", "spine", "chest", "neck", "head"})
 _HINGE_OF = {"left_shoulder": "left_elbow", "right_shoulder": "right_elbow",
              "left_elbow": "left_elbow", "right_elbow": "right_elbow",
