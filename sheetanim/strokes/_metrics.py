@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
-from scipy.stats import ks_2samp
 
 from sheetanim.errors import InputError
 from sheetanim.strokes._capture import OVERLAP_RANGE_PX, covering_arc, stroke_overlap
@@ -184,6 +183,8 @@ def style_distance(output: Sequence[Stroke], curves, style: StrokeStyle, *,
     out_lengths = np.array([s.length for s in output])
     cap_strokes = [c.stroke for c in style.strokes]
     cap_lengths = np.array([s.length for s in cap_strokes])
+    from scipy.stats import ks_2samp  # ~0.5 s to import, which a render never needs
+
     ks = ks_2samp(out_lengths, cap_lengths)
     out_overlap = stroke_overlaps(output, curves, spacing=spacing,
                                   overlap_range_px=overlap_range_px)
