@@ -74,6 +74,7 @@ def test_a_batch_gives_the_bytes_of_its_shots_rendered_one_by_one(project_folder
     assert [(s.name, s.frames, s.rendered) for s in report.shots] == [
         ("walk", 4, 4), ("run", 3, 3), ("walk-follow", 3, 3)]
     assert report.shots[0].outputs == ("animation.mp4",)
+    assert all(s.stages["setup"] > 0 for s in report.shots)  # each job built on a worker
     assert set(report.shots[1].outputs) == {"animation.gif", "sprite_sheet.png",
                                             "sprite_sheet.json"}
     assert sorted(p.name for p in shots[2].out.iterdir()) == ["animation.gif", "manifest.json"]
