@@ -1,10 +1,11 @@
-"""The timeline: play/pause, a frame scrubber, the key poses' marks and the frame number."""
+"""The timeline: play/pause, a frame scrubber, key pose marks, frame number, fps and loop."""
 
 from __future__ import annotations
 
 from PySide6.QtCore import QPointF, Qt, QTimer
 from PySide6.QtGui import QColor, QPainter, QPen, QPolygonF
 from PySide6.QtWidgets import (
+    QCheckBox,
     QHBoxLayout,
     QLabel,
     QSlider,
@@ -84,26 +85,34 @@ class KeyMarks(QWidget):
 
 
 class Timeline(QWidget):
-    """Observes the document's motion and frame; playing steps at the motion's fps."""
+    """Observes the document's motion and frame; playing steps at the motion's fps.
+
+    Playing wraps to the first frame when :attr:`loop` is checked, else stops on the last.
+    """
 
     def __init__(self, doc: Document, parent=None) -> None:
         super().__init__(parent)
         self.doc = doc
         self.play = QToolButton()
         self.play.setCheckable(True)
-        self.play.setToolTip("Play / pause (Space in the preview)")
+        self.play.setToolTip("Play / pause (Space)")
         self.play.setIcon(self.style().standardIcon(QStyle.StandardPixmap.SP_MediaPlay))
         self.play.toggled.connect(self._toggled)
         self.first = QToolButton()
         self.first.setIcon(self.style().standardIcon(QStyle.StandardPixmap.SP_MediaSkipBackward))
-        self.first.setToolTip("First frame")
-        self.first.clicked.connect(lambda: doc.set_frame(0))
+        self.first.setToolTip("First frame (Home)")
+        self.first.clicked.connect(self.go_first)
         self.slider = QSlider(Qt.Orientation.Horizontal)
         self.slider.setToolTip("Scrub through the motion")
         self.slider.valueChanged.connect(doc.set_frame)
         self.label = QLabel()
         self.label.setMinimumWidth(110)
         self.label.setAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+        self.fps_label = QLabel()
+        self.fps_label.setToolTip("The motion's frames per second (playback rate)")
+        self.loop = QCheckBox("Loop")
+        self.loop.setChecked(True)
+        self.loop.setToolTip("Play from the first frame again after the last")
         self.marks = KeyMarks(doc)
         scrubber = QVBoxLayout()
         scrubber.setSpacing(0)
@@ -114,7 +123,8 @@ class Timeline(QWidget):
         for w in (self.first, self.play):
             layout.addWidget(w)
         layout.addLayout(scrubber, 1)
-        layout.addWidget(self.label)
+        for w in (self.label, self.fps_label, self.loop):
+            layout.addWidget(w)
         self.timer = QTimer(self)
         self.timer.timeout.connect(self._step)
         doc.motionChanged.connect(self.refresh)
@@ -134,7 +144,29 @@ class Timeline(QWidget):
         self.slider.blockSignals(False)
         if count == 0:
             self.play.setChecked(False)
+        motion = self.doc.motion()
+        self.fps_label.setText("" if motion is None else f"{motion.fps:g} fps")
         self._frame(self.doc.frame)
+
+    # ------------------------------------------------------------------ keyboard commands
+
+    def toggle_play(self) -> None:
+        """Play, or pause when playing (Space)."""
+        if self.doc.frame_count():
+            self.play.toggle()
+
+    def step(self, delta: int) -> None:
+        """Go ``delta`` frames on, pausing playback (arrow keys, ``,`` and ``.``)."""
+        self.play.setChecked(False)
+        self.doc.set_frame(self.doc.frame + delta)
+
+    def go_first(self) -> None:
+        """The first frame (Home)."""
+        self.doc.set_frame(0)
+
+    def go_last(self) -> None:
+        """The last frame (End)."""
+        self.doc.set_frame(self.doc.frame_count() - 1)
 
     def _frame(self, frame: int) -> None:
         count = self.doc.frame_count()
@@ -148,6 +180,9 @@ class Timeline(QWidget):
         icon = sp.SP_MediaPause if playing else sp.SP_MediaPlay
         self.play.setIcon(self.style().standardIcon(icon))
         motion = self.doc.motion()
+        last = self.doc.frame + 1 >= self.doc.frame_count()
+        if playing and last and not self.loop.isChecked():
+            self.doc.set_frame(0)  # played once to the end: play it again from the start
         if playing and motion is not None:
             self.timer.start(int(round(1000.0 / motion.fps)))
         else:
@@ -155,5 +190,9 @@ class Timeline(QWidget):
 
     def _step(self) -> None:
         count = self.doc.frame_count()
-        if count:
-            self.doc.set_frame((self.doc.frame + 1) % count)
+        if not count:
+            return
+        if self.doc.frame + 1 >= count and not self.loop.isChecked():
+            self.play.setChecked(False)  # the end of a shot played once
+            return
+        self.doc.set_frame((self.doc.frame + 1) % count)

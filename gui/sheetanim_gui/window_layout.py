@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QEvent, QObject, Qt
 from PySide6.QtGui import QAction, QActionGroup, QColor, QKeySequence
 from PySide6.QtWidgets import (
     QColorDialog,
@@ -46,6 +46,12 @@ TOOL_LABELS = {"skeleton": ("Skeleton", "V", "Drag joints to fit the drawing"),
                                     "button)")}
 STYLE_LABELS = {DRAWN_STYLE: "My strokes", "long": "Long strokes", "short": "Short strokes",
                 "sketchy": "Sketchy", "line_art": "Sheet line art"}
+#: The timeline's keyboard commands: action name -> (menu text, keys).
+TRANSPORT = {"play": ("&Play / Pause", ("Space", "Ctrl+Space")),
+             "previous_frame": ("P&revious Frame", ("Left", ",")),
+             "next_frame": ("&Next Frame", ("Right", ".")),
+             "first_frame": ("&First Frame", ("Home",)),
+             "last_frame": ("&Last Frame", ("End",))}
 LAYER_LABELS = {"sheet": "Sheet", "colours": "Colours", "strokes": "Strokes",
                 "details": "Details", "mesh": "Mesh outline", "skeleton": "Skeleton"}
 
@@ -118,7 +124,7 @@ class WindowLayout:
                      QKeySequence.ZoomIn)
         self._action("zoom_out", "Zoom &Out", lambda: self.canvas.scale(0.8, 0.8),
                      QKeySequence.ZoomOut)
-        self._action("play", "&Play / Pause", window.timeline.play.toggle, "Ctrl+Space")
+        self._build_transport()
         self._action("sketch", "&Sketch Key Pose", self.preview.sketching.toggle, "Ctrl+K",
                      "Sketch a key pose as a stick figure over the preview")
         self._action("export_bvh", "Export Key Poses as &BVH…", window.key_poses.choose_bvh,
@@ -131,6 +137,19 @@ class WindowLayout:
             action.setCheckable(True)
             self.tool_group.addAction(action)
         self.actions["tool_skeleton"].setChecked(True)
+
+    def _build_transport(self) -> None:
+        timeline = self.window.timeline
+        slots = {"play": timeline.toggle_play, "previous_frame": lambda: timeline.step(-1),
+                 "next_frame": lambda: timeline.step(1), "first_frame": timeline.go_first,
+                 "last_frame": timeline.go_last}
+        for name, (text, keys) in TRANSPORT.items():
+            action = self._action(name, text, slots[name])
+            action.setShortcuts([QKeySequence(k) for k in keys])
+            self.window.addAction(action)  # active wherever the window has focus
+        # Held Space pans the sheet, so the sheet keeps it while it has focus.
+        self._space_filter = _KeepSpace(self.canvas)
+        self.canvas.installEventFilter(self._space_filter)
 
     def _build_menus(self, files: FileActions) -> None:
         bar = self.window.menuBar()
@@ -160,7 +179,9 @@ class WindowLayout:
         for name in TOOL_LABELS:
             tools.addAction(self.actions[f"tool_{name}"])
         animation = bar.addMenu("&Animation")
-        animation.addAction(self.actions["play"])
+        for name in TRANSPORT:
+            animation.addAction(self.actions[name])
+        animation.addSeparator()
         animation.addAction(self.actions["sketch"])
         animation.addAction(self.actions["export_bvh"])
         animation.addAction(self.actions["export"])
@@ -315,3 +336,14 @@ class WindowLayout:
         self.canvas.brush_radius = value / 2.0
         self.canvas.eraser_radius = max(value / 2.0, 4.0)
 
+
+
+class _KeepSpace(QObject):
+    """Lets its widget take the Space key before the window's Play shortcut does."""
+
+    def eventFilter(self, watched, event) -> bool:
+        """Accept the shortcut check of a Space press: the key then goes to the widget."""
+        if event.type() == QEvent.Type.ShortcutOverride and event.key() == Qt.Key.Key_Space:
+            event.accept()
+            return True
+        return False
