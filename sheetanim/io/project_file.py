@@ -21,11 +21,15 @@ Layout::
 layers) read too: its ``extras`` object and its ``image_layers`` (``{colours_VIEW:
 "layers/colours_VIEW.png"}``) become the same layers.
 
-Saving is atomic at the level of the whole folder: everything is written into a temporary
-sibling ``.NAME.sheetanim.new-*``, then the old folder is renamed to ``.NAME.sheetanim.old-*``,
-the new one renamed into place and the old one deleted. An interrupted save leaves the old
-project intact (before the first rename) or the complete new one (after the second); between
-the two renames, which only a crash can split, the old project waits in ``.old-*``, and
+Saving switches by a single atomic rename of ``project.json``: the new files are written beside
+the old ones (a file whose name the current ``project.json`` uses goes under its other name,
+``masks/front.b.png`` beside ``masks/front.png``), each fsynced, then ``project.json`` is
+replaced. A reader therefore always finds a complete project, the old or the new, and an
+interrupted save leaves the old one. The files of the project before are kept until the next
+save (a reader that read the old ``project.json`` still finds them); older ones, and anything
+else in the folder, are removed. A new project is written into a temporary sibling
+``.NAME.sheetanim.new-*`` that is renamed into place. Modes follow the umask. Projects saved by
+versions that swapped whole folders could leave ``.NAME.sheetanim.old-*`` after a crash, and
 :func:`load_project` says so.
 """
 
@@ -46,7 +50,7 @@ import numpy as np
 from sheetanim import __version__
 from sheetanim.errors import InputError
 from sheetanim.io._documents import parse_json, read_text
-from sheetanim.io.atomic import write_atomically
+from sheetanim.io.atomic import atomic_path, current_umask, fsync_path, write_atomically
 from sheetanim.io.images import write_png
 from sheetanim.io.joints_file import MAX_COORDINATE_PX, joint_coordinate
 from sheetanim.io.project_records import layers_from_extras, layers_from_record, layers_record
@@ -88,14 +92,70 @@ def save_project(project: Project, folder: str | os.PathLike) -> Path:
     _check_json("registration", project.registration, folder)
     _check_json("layers", layers_record(project.layers), folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
+    if folder.is_dir() and any(folder.iterdir()):
+        _save_over(project, folder)
+        return folder
     staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.new-", dir=folder.parent))
     try:
-        _write_folder(project, staging)
-        _swap_into_place(staging, folder)
+        os.chmod(staging, 0o777 & ~current_umask())  # mkdtemp makes 0o700
+        _write_folder(project, staging, set(), set())
+        os.replace(staging, folder)  # onto an empty folder too (POSIX)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+    fsync_path(folder.parent)
     return folder
+
+
+def _save_over(project: Project, folder: Path) -> None:
+    """Write beside the files the current project.json names, switch, then tidy up."""
+    current = _referenced_files(folder)
+    written: set[str] = set()
+    try:
+        _write_folder(project, folder, current, written)
+    except BaseException:
+        for rel in written:
+            (folder / rel).unlink(missing_ok=True)
+        raise
+    keep = current | written | {PROJECT_JSON}
+    for path in sorted(folder.rglob("*"), reverse=True):  # files before their folders
+        rel = path.relative_to(folder).as_posix()
+        if path.is_symlink() or path.is_file():
+            if rel not in keep:
+                path.unlink()
+        elif path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+
+
+def _referenced_files(folder: Path) -> set[str]:
+    """The files inside ``folder`` that its project.json names (none if it is unreadable)."""
+    try:
+        data = parse_json(read_text(folder / PROJECT_JSON, PROJECT_JSON), folder / PROJECT_JSON,
+                          PROJECT_JSON)
+    except (InputError, OSError):
+        return set()
+    found, stack = set(), [data]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, dict):
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+        elif (isinstance(item, str) and item and not Path(item).is_absolute()
+              and ".." not in Path(item).parts and (folder / item).is_file()):
+            found.add(Path(item).as_posix())
+    return found
+
+
+def _free_name(rel: str, taken: set[str]) -> str:
+    """``rel``, or its other name (``a.b.png`` for ``a.png``) where the current project uses it."""
+    path = Path(rel)
+    for tag in ("", ".b", ".c"):
+        candidate = path.with_name(f"{path.stem}{tag}{path.suffix}").as_posix()
+        if candidate not in taken:
+            return candidate
+    raise InputError("names every spare file name: expected a project written by sheetanim",
+                     path=rel)
 
 
 def load_project(folder: str | os.PathLike) -> Project:
@@ -189,7 +249,17 @@ def _check_json(name: str, value: Any, folder: Path) -> None:
                          argument=name, path=folder) from exc
 
 
-def _write_folder(project: Project, staging: Path) -> None:
+def _write_folder(project: Project, staging: Path, taken: set[str], written: set[str]) -> None:
+    """Write ``project`` into ``staging``, avoiding the names in ``taken``; ``written`` fills.
+
+    Every file goes through :mod:`sheetanim.io.atomic` (fsynced), ``project.json`` last.
+    """
+
+    def name(rel: str) -> str:
+        rel = _free_name(rel, taken)
+        written.add(rel)
+        return rel
+
     copied: dict[Path, str] = {}
     views, joints = {}, {}
     for key, view in project.views.items():
@@ -205,12 +275,12 @@ def _write_folder(project: Project, staging: Path) -> None:
                           if Path(project.source_images.get(k) or v.source or "").resolve()
                           == origin]
                 stem = "sheet" if len(shared) > 1 else key
-                rel = f"sources/{stem}{origin.suffix.lower()}"
-                (staging / "sources").mkdir(exist_ok=True)
-                shutil.copyfile(origin, staging / rel)
+                rel = name(f"sources/{stem}{origin.suffix.lower()}")
+                with atomic_path(staging / rel) as tmp:
+                    shutil.copyfile(origin, tmp)
                 copied[origin] = rel
             rel_source = copied[origin]
-        mask_rel, contour_rel = f"masks/{key}.png", f"contours/{key}.json"
+        mask_rel, contour_rel = name(f"masks/{key}.png"), name(f"contours/{key}.json")
         write_png(staging / mask_rel, np.where(view.mask, 255, 0).astype(np.uint8))
         contour = [[round(float(x), 3), round(float(y), 3)] for x, y in view.contour]
         write_atomically(staging / contour_rel,
@@ -222,13 +292,14 @@ def _write_folder(project: Project, staging: Path) -> None:
         joints[key] = {n: None if np.any(np.isnan(p)) else [float(p[0]), float(p[1])]
                        for n, p in zip(view_joints.names, view_joints.positions, strict=True)}
     layers = layers_record(project.layers)
-    layers["paint"] = {key: f"paint/{key}.png" for key in project.layers.paint}
+    layers["paint"] = {key: name(f"paint/{key}.png") for key in project.layers.paint}
     for key, image in project.layers.paint.items():
         write_png(staging / layers["paint"][key], image)
     registration = project.registration
     if project.registered_mesh is not None:
-        write_rigged_mesh_npz(staging / MESH_FILE, project.registered_mesh)
-        registration = {**(registration or {}), "mesh": MESH_FILE}
+        mesh_rel = name(MESH_FILE)
+        write_rigged_mesh_npz(staging / mesh_rel, project.registered_mesh)
+        registration = {**(registration or {}), "mesh": mesh_rel}
     data = {"schema_version": SCHEMA_VERSION, "created_by": f"sheetanim {__version__}",
             "name": project.name, "views": views, "joints": joints,
             "registration": registration, "layers": layers}
@@ -238,21 +309,6 @@ def _write_folder(project: Project, staging: Path) -> None:
                   lambda m: "[" + ", ".join(m.group(1).replace(",", " ").split()) + "]",
                   json.dumps(data, indent=2, allow_nan=False)) + "\n"
     write_atomically(staging / PROJECT_JSON, lambda f: f.write(text.encode()))
-
-
-def _swap_into_place(staging: Path, folder: Path) -> None:
-    if not folder.exists():
-        os.rename(staging, folder)
-        return
-    backup = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old-", dir=folder.parent))
-    backup.rmdir()  # only the unique name is wanted: rename needs it absent
-    os.rename(folder, backup)
-    try:
-        os.rename(staging, folder)
-    except BaseException:
-        os.rename(backup, folder)
-        raise
-    shutil.rmtree(backup, ignore_errors=True)
 
 
 def _field(data: dict, key: str, kind: type, path: Path) -> Any:

@@ -46,6 +46,14 @@ def _snapshot(folder):
             if p.is_file()}
 
 
+def _current(folder):
+    """:func:`_snapshot` of the files project.json names, under their first names."""
+    text = (folder / "project.json").read_text()
+    return {Path(str(k).replace(".b.", ".")): v for k, v in _snapshot(folder).items()
+            if k.name == "project.json" or f'"{k.as_posix()}"' in text} | {
+        Path("project.json"): text.replace(".b.", ".").encode()}
+
+
 def test_round_trip(tmp_path):
     project = _project(tmp_path, registration={"iou": {"front": 0.96}, "pose": [[0, 0, 0, 1]]})
     folder = save_project(project, tmp_path / "hero.sheetanim")
@@ -69,10 +77,20 @@ def test_round_trip(tmp_path):
         assert a.names == b.names and np.array_equal(a.positions, b.positions, equal_nan=True)
     assert loaded.registration == project.registration and loaded.layers.views() == set()
 
-    # Saving a loaded project over its own folder keeps its sources (copied before the swap).
+    # Saving a loaded project over its own folder keeps its sources: the new files go beside
+    # the old ones (their other names), which stay until the next save.
     before = _snapshot(folder)
     save_project(loaded, folder)
-    assert _snapshot(folder) == before
+    after = _snapshot(folder)
+    files = {k: v for k, v in before.items() if k.name != "project.json"}
+    renamed = {k.with_name(f"{k.stem}.b{k.suffix}"): v for k, v in files.items()}
+    assert {k: v for k, v in after.items() if k.name != "project.json"} == files | renamed
+    assert json.loads(after[Path("project.json")])["views"]["front"]["source"] == \
+        "sources/sheet.b.png"
+    (folder / "masks" / "stray.png").write_bytes(b"x")  # neither generation's: removed
+    save_project(load_project(folder), folder)  # back to the first names, the .b ones kept
+    assert _snapshot(folder).keys() == after.keys()
+    assert load_project(folder).views["front"].source == str(folder / "sources" / "sheet.png")
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 
@@ -273,9 +291,9 @@ def test_typed_layers_round_trip(tmp_path):
     _same_bound(redraw.bound, layers.frame_drawings.redraws[0].bound)
     _same_bound(detail.bound, layers.frame_drawings.details[0].bound)
     # A loaded project saved again (e.g. by `sheetanim register`) writes the same files.
-    before = _snapshot(folder)
+    before = _current(folder)
     save_project(load_project(folder), folder)
-    assert _snapshot(folder) == before
+    assert _current(folder) == before
 
 
 def test_malformed_layers_are_refused_naming_the_file(tmp_path):
@@ -392,3 +410,51 @@ def test_sketched_key_poses_are_saved_and_read_back(tmp_path):
     np.testing.assert_allclose(back.path, keys.path)
     assert dict(back.poses[0].thickness) == {"neck": 1}
     assert load_project(LEGACY).layers.key_poses is None  # written before key poses
+
+
+def test_loads_during_saves_always_find_a_complete_project(tmp_path):
+    """A reader thread loads the project in a loop while it is saved 100 times: every load
+    gets the old or the new project whole (the folder swap made 52 of 589 loads fail)."""
+    import threading
+
+    first = _project(tmp_path)
+    moved = Project(name="moved", views=first.views, joints={
+        k: ViewJoints(view=k, names=j.names, positions=j.positions + 1.0)
+        for k, j in first.joints.items()}, source_images=first.source_images)
+    folder = save_project(first, tmp_path / "hero.sheetanim")
+    failures, names, done = [], [], threading.Event()
+
+    def reader():
+        while not done.is_set():
+            try:
+                names.append(load_project(folder).name)
+            except InputError as exc:
+                failures.append(str(exc))
+
+    thread = threading.Thread(target=reader)
+    thread.start()
+    try:
+        for i in range(100):
+            save_project(moved if i % 2 == 0 else first, folder)
+    finally:
+        done.set()
+        thread.join()
+    assert failures == [], f"{len(failures)} of {len(failures) + len(names)} loads failed"
+    assert len(names) >= 20 and set(names) == {"hero", "moved"}
+    assert load_project(folder).name == "hero"
+
+
+def test_saved_modes_follow_the_umask(tmp_path):
+    """Folders got 0o700 (mkdtemp) and files 0o600 (mkstemp); now what mkdir and open give."""
+    import stat
+
+    old = os.umask(0o027)
+    try:
+        folder = save_project(_project(tmp_path), tmp_path / "hero.sheetanim")
+        save_project(load_project(folder), folder)
+    finally:
+        os.umask(old)
+    modes = {p.relative_to(folder).as_posix(): stat.S_IMODE(p.stat().st_mode)
+             for p in [folder, *folder.rglob("*")]}
+    assert {m for p, m in modes.items() if (folder / p).is_dir()} == {0o750}
+    assert {m for p, m in modes.items() if (folder / p).is_file()} == {0o640}
