@@ -16,9 +16,10 @@ way.
 from __future__ import annotations
 
 import queue
+import sys
 import threading
 from collections.abc import Callable, Iterable, Sequence
-from multiprocessing import resource_tracker, shared_memory
+from multiprocessing import shared_memory
 from pathlib import Path
 
 import numpy as np
@@ -166,6 +167,19 @@ class VideoStream:
             self._thread.join()
 
 
+def _untracked(owner: bool) -> dict[str, bool]:
+    """SharedMemory's arguments that keep an attaching worker off the resource tracker.
+
+    Only the parent, which made the block, unlinks it. A spawned worker shares its parent's
+    resource tracker (spawn hands it the tracker's pipe), so before Python 3.13 (no
+    ``track``) the worker's attach registers the name a second time there, which changes
+    nothing (the tracker keeps a set); unregistering it in the worker would take the parent's
+    entry away, and the parent's unlink would then fail in the tracker (a KeyError traceback
+    when the command exits).
+    """
+    return {} if owner or sys.version_info < (3, 13) else {"track": False}
+
+
 class FrameRing:
     """A worker's ring of shared-memory frame slots, in the worker and the parent.
 
@@ -185,9 +199,8 @@ class FrameRing:
                  slots: int = RING_SLOTS) -> None:
         size = int(np.prod(shape)) * slots
         self.owner = name is None
-        self.memory = shared_memory.SharedMemory(name=name, create=self.owner, size=size)
-        if not self.owner:  # the parent unlinks it; the worker's tracker must not (3.11)
-            resource_tracker.unregister(self.memory._name, "shared_memory")
+        self.memory = shared_memory.SharedMemory(name=name, create=self.owner, size=size,
+                                                 **_untracked(self.owner))
         self.name = self.memory.name
         self.slots = np.ndarray((slots, *shape), np.uint8, buffer=self.memory.buf)
         self._free = free

@@ -324,3 +324,24 @@ def test_a_complete_render_run_again_reports_no_rate(project, tmp_path, capsys):
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["fps"] is None
     assert main(command) == 0
     assert "all 2 frames were complete already" in capsys.readouterr().out
+
+
+def test_a_streamed_render_over_two_processes_exits_without_a_traceback(project, tmp_path):
+    """The worker's shared-memory frame ring leaves the resource tracker quiet at exit.
+
+    Two chunks (2 x MIN_CHUNK_FRAMES frames), so the worker process renders one and hands its
+    frames through the ring; the tracker reports at the command's exit, on its stderr.
+    """
+    folder, _ = project
+    bvh = motion_file(tmp_path)
+    out = tmp_path / "streamed"
+    env = {**os.environ, "PYOPENGL_PLATFORM": "egl"}
+    command = _command(folder, bvh, out, "--size", "64", "--frames", "0:48", "--format", "mp4",
+                       "--workers", "2")
+    # stderr stays open until the resource tracker (which inherits it) has exited too.
+    run = subprocess.run(command, cwd=REPO, env=env, capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert (out / "animation.mp4").is_file()
+    for word in ("Traceback", "resource_tracker", "leaked"):
+        assert word not in run.stderr, run.stderr
