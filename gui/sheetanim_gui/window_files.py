@@ -223,7 +223,11 @@ class FileActions:
 
     def offer_recovery(self, ask=None) -> bool:
         """Offer autosaves left by a crash; ``ask(entry) -> bool`` (default a dialog)."""
-        for entry in self.recovery.pending():
+        entries = self.recovery.pending()
+        note = self.recovery.describe_open_elsewhere()
+        if note:
+            self._status(note, 10000)
+        for entry in entries:
             answer = (ask or self._ask_recover)(entry)
             if answer:
                 return self.recover(entry)
