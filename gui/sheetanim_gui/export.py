@@ -53,12 +53,21 @@ class ExportSettings:
     formats : tuple of str
         From :data:`FORMATS` (PNG frames are always written: videos are made from them).
     azimuth_deg, elevation_deg : float
-        Camera.
+        The fixed camera when ``camera`` is empty.
     styled : bool
         Draw the lines with the stroke style (else the plain bone curves).
     layers : bool
         Also write the lines, colour and details layers as PNG sequences.
     fps : float
+        Output frame rate: the motion is resampled to it, as ``sheetanim render --fps``.
+    camera : str
+        As ``sheetanim render --camera`` (``front``, ``side``, ``orbit`` ...); empty: the
+        fixed ``azimuth_deg`` and ``elevation_deg``.
+    on_twos : bool
+        A drawing every other frame (the motion resampled to half ``fps``), each held two.
+    background : (3,) int, optional
+        RGB the PNG frames and sprite sheet are flattened onto; None keeps them transparent.
+        (MP4 and GIF keep no alpha: the pipeline lays them over white.)
     """
 
     folder: Path
@@ -71,6 +80,9 @@ class ExportSettings:
     styled: bool = False
     layers: bool = False
     fps: float = 30.0
+    camera: str = ""
+    on_twos: bool = False
+    background: tuple[int, int, int] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,7 +150,7 @@ def export_frames(source: ExportSource, settings: ExportSettings,
     being written; a later export of the same settings resumes from the manifest).
     """
     from sheetanim.animation import ExportOptions, export_animation, job_from_project
-    from sheetanim.render import CameraPath, FrameRenderer
+    from sheetanim.render import CameraPath, FrameRenderer, parse_camera_spec
 
     check_settings(settings, source.motion.frames)
     if source.project.registration is None:
@@ -146,7 +158,12 @@ def export_frames(source: ExportSource, settings: ExportSettings,
                          "Mesh (Ctrl+R), then export", argument="project")
     folder = Path(settings.folder)
     formats = tuple(PIPELINE_FORMATS[f] for f in settings.formats)
-    options = ExportOptions(formats=formats, layers=settings.layers, fps=settings.fps)
+    camera = parse_camera_spec(settings.camera) if settings.camera else \
+        CameraPath.fixed(settings.azimuth_deg, settings.elevation_deg)
+    project, motion = output_motion(source, settings)
+    hold = 2 if settings.on_twos else 1
+    options = ExportOptions(formats=formats, layers=settings.layers, fps=motion.fps * hold,
+                            hold=hold)
 
     def report(done: int, total: int) -> None:
         check_cancel()
@@ -154,12 +171,56 @@ def export_frames(source: ExportSource, settings: ExportSettings,
 
     with FrameRenderer() as renderer:
         job = job_from_project(
-            source.project, source.motion, size=(settings.size, settings.size),
-            frames=(settings.first, settings.last + 1),
-            camera=CameraPath.fixed(settings.azimuth_deg, settings.elevation_deg),
+            project, motion, size=(settings.size, settings.size),
+            frames=output_span(settings, source.motion, motion), camera=camera,
             style=source.style, sheet_image=source.sheet_image,
             colour=source.sheet_image is not None, lines=settings.styled, renderer=renderer)
         check_cancel()
         result = export_animation(job, folder, options, workers=1, progress=report,
                                   renderer=renderer)
-    return [folder / name for name in result.files]
+    written = [folder / name for name in result.files]
+    if settings.background is not None:
+        flatten_pngs(written, settings.background)
+    return written
+
+
+def output_motion(source: ExportSource, settings: ExportSettings) -> tuple[Project, Motion]:
+    """The project and motion an export draws: the motion resampled to the output rate.
+
+    At ``settings.fps`` (half of it on twos), rotations slerped and the root interpolated as
+    ``sheetanim render --fps`` does; strokes redrawn on frames move to the same moments.
+    """
+    from sheetanim.animation import retimed_drawings
+    from sheetanim.motion import resample
+
+    motion = resample(source.motion, settings.fps / (2 if settings.on_twos else 1))
+    return retimed_drawings(source.project, motion.fps / source.motion.fps), motion
+
+
+def output_span(settings: ExportSettings, source: Motion, motion: Motion) -> tuple[int, int]:
+    """The output frames (start, stop) of the source frames ``first..last`` the dialog shows.
+
+    The same moments: source frame ``f`` lies at output frame ``f * motion.fps / source.fps``.
+    """
+    ratio = motion.fps / source.fps
+    start = min(int(round(settings.first * ratio)), motion.frames - 1)
+    return start, max(min(int(round((settings.last + 1) * ratio)), motion.frames), start + 1)
+
+
+def flatten_pngs(files: list[Path], background: tuple[int, int, int]) -> None:
+    """Lay the composited frames and the sprite sheet among ``files`` over ``background``.
+
+    They become opaque RGB PNGs; the layer PNGs stay transparent, for compositing.
+    """
+    import imageio.v3 as iio
+
+    back = np.asarray(background, np.float32)
+    for path in files:
+        if path.parent.name != "frames" and path.name != OUTPUT_FILES["sprites"]:
+            continue
+        image = iio.imread(path)
+        if image.ndim != 3 or image.shape[-1] != 4:
+            continue
+        alpha = image[..., 3:4].astype(np.float32) / 255.0
+        flat = image[..., :3].astype(np.float32) * alpha + back * (1.0 - alpha)
+        iio.imwrite(path, np.rint(flat).astype(np.uint8))

@@ -1,4 +1,4 @@
-"""The export dialog: frame range, size, formats and folder.
+"""The export dialog: frame range, size, camera, frame rate, background, formats and folder.
 
 Runs in the background with a progress bar and a cancel button.
 """
@@ -9,8 +9,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import Signal
+from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (
     QCheckBox,
+    QColorDialog,
+    QComboBox,
     QDialog,
     QFileDialog,
     QFormLayout,
@@ -25,6 +28,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from sheetanim.motion import common_rate
 from sheetanim_gui.export import (
     FORMAT_LABELS,
     FORMATS,
@@ -33,7 +37,15 @@ from sheetanim_gui.export import (
     available_formats,
     export_frames,
 )
+from sheetanim_gui.icons import colour_swatch
 from sheetanim_gui.jobs import Job
+
+#: The camera choices: label -> ``sheetanim render --camera`` (empty: the preview's angle).
+CAMERAS = {"Front": "front", "Side": "side", "Orbit (a turn round the character)": "orbit"}
+#: The frame rates animators work at (the motion is resampled to the one chosen).
+RATES = (24.0, 25.0, 30.0)
+#: Background choices: label -> RGB (None: transparent; "Colour" takes the colour button's).
+BACKGROUNDS = {"Transparent": None, "White": (255, 255, 255), "Colour": None}
 
 
 class ExportDialog(QDialog):
@@ -68,6 +80,7 @@ class ExportDialog(QDialog):
         self.size.setSingleStep(64)
         self.size.setValue(512)
         self.size.setSuffix(" px")
+        self._build_look(fps)
         self.formats: dict[str, QCheckBox] = {}
         grid = QGridLayout()
         can = available_formats()
@@ -97,6 +110,9 @@ class ExportDialog(QDialog):
         form = QFormLayout()
         form.addRow("Frames", span)
         form.addRow("Size", self.size)
+        form.addRow("Camera", self.camera)
+        form.addRow("Frame rate", self._rate_row)
+        form.addRow("Background", self._background_row)
         form.addRow("Formats", formats)
         form.addRow("", self.styled)
         form.addRow("", self.layers)
@@ -120,6 +136,58 @@ class ExportDialog(QDialog):
         layout.addLayout(buttons)
         self.resize(520, self.sizeHint().height())
 
+    def _build_look(self, fps: float) -> None:
+        """The camera, frame rate and background controls."""
+        self.camera = QComboBox()
+        self.camera.addItem(f"The preview's angle ({self.azimuth:.0f}°)", "")
+        for label, spec in CAMERAS.items():
+            self.camera.addItem(label, spec)
+        self.rate = QComboBox()
+        default = common_rate(fps)
+        for rate in sorted({*RATES, default}):
+            self.rate.addItem(f"{rate:g} fps", rate)
+        self.rate.setCurrentIndex(self.rate.findData(default))
+        self.rate.setToolTip(f"The motion ({fps:g} fps) is resampled to this rate; the frame "
+                             "range above is in the motion's frames")
+        self.on_twos = QCheckBox("On twos (a drawing every other frame)")
+        self._rate_row = QHBoxLayout()
+        self._rate_row.addWidget(self.rate)
+        self._rate_row.addWidget(self.on_twos, 1)
+        self.background = QComboBox()
+        self.background.addItems(list(BACKGROUNDS))
+        self.background.setToolTip("What the PNG frames and the sprite sheet are laid over "
+                                   "(MP4 and GIF keep no transparency: white)")
+        self.background_colour = QColor(250, 245, 230)  # paper
+        self.colour_button = QPushButton("Choose…")
+        self.colour_button.setIcon(colour_swatch(self.background_colour))
+        self.colour_button.clicked.connect(self._choose_background)
+        self.background.currentIndexChanged.connect(self._background_changed)
+        self._background_row = QHBoxLayout()
+        self._background_row.addWidget(self.background)
+        self._background_row.addWidget(self.colour_button)
+        self._background_row.addStretch(1)
+        self._background_changed()
+
+    def _background_changed(self) -> None:
+        self.colour_button.setEnabled(self.background.currentText() == "Colour")
+
+    def _choose_background(self) -> None:
+        colour = QColorDialog.getColor(self.background_colour, self, "Background colour")
+        if colour.isValid():
+            self.set_background_colour(colour)
+
+    def set_background_colour(self, colour: QColor) -> None:
+        """Lay the frames over ``colour`` (the "Colour" background)."""
+        self.background_colour = QColor(colour)
+        self.colour_button.setIcon(colour_swatch(colour))
+        self.background.setCurrentIndex(self.background.findText("Colour"))
+
+    def _background_rgb(self) -> tuple[int, int, int] | None:
+        if self.background.currentText() == "Colour":
+            c = self.background_colour
+            return (c.red(), c.green(), c.blue())
+        return BACKGROUNDS[self.background.currentText()]
+
     def settings(self) -> ExportSettings:
         """The export settings the dialog shows."""
         return ExportSettings(
@@ -127,7 +195,9 @@ class ExportDialog(QDialog):
             last=self.last.value() - 1, size=self.size.value(),
             formats=tuple(n for n, b in self.formats.items() if b.isChecked()),
             azimuth_deg=self.azimuth, styled=self.styled.isChecked(),
-            layers=self.layers.isChecked(), fps=self.fps)
+            layers=self.layers.isChecked(), fps=float(self.rate.currentData()),
+            camera=self.camera.currentData(), on_twos=self.on_twos.isChecked(),
+            background=self._background_rgb())
 
     def _browse(self) -> None:
         folder = QFileDialog.getExistingDirectory(self, "Export to folder", self.folder.text())
@@ -163,6 +233,7 @@ class ExportDialog(QDialog):
         self.job = job.start()
 
     def _progress(self, done: int, total: int) -> None:
+        self.progress.setMaximum(total)  # output frames: the range at the chosen rate
         self.progress.setValue(done)
         self.message.setText(f"Frame {done} of {total}")
 
