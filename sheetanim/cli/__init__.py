@@ -64,7 +64,8 @@ def _run(args: argparse.Namespace) -> int:
         print("sheetanim: interrupted", file=sys.stderr)
         return 130
     except OSError as exc:
-        print(f"sheetanim: error: {_os_error_line(exc)}", file=sys.stderr)
+        print(f"sheetanim: error: {_os_error_line(exc, getattr(args, 'out', None))}",
+              file=sys.stderr)
         return 2
     except Exception as exc:
         log = _write_crash_log()
@@ -79,9 +80,14 @@ def _warning_line(message, category, filename, lineno, file=None, line=None) -> 
     print(f"sheetanim: warning: {text}", file=file or sys.stderr)
 
 
-def _os_error_line(exc: OSError) -> str:
-    """One line naming the path and what to do, for a file-system fault."""
-    where = f"{exc.filename}: " if exc.filename else ""
+def _os_error_line(exc: OSError, output: str | os.PathLike | None = None) -> str:
+    """One line naming the path and what to do, for a file-system fault.
+
+    A write through an open file (a full disk) names no file: then the command's ``output``
+    is named, where it has one.
+    """
+    where = (f"{exc.filename}: " if exc.filename else
+             f"writing into {output}: " if output else "")
     hint = {errno.ENOSPC: "free some disk space and run it again (it resumes)",
             errno.EACCES: "choose a folder you can write to, or change its permissions",
             errno.EROFS: "choose a folder on a writable disk",

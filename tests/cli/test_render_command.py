@@ -1,5 +1,7 @@
+import contextlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -345,3 +347,65 @@ def test_a_streamed_render_over_two_processes_exits_without_a_traceback(project,
     assert (out / "animation.mp4").is_file()
     for word in ("Traceback", "resource_tracker", "leaked"):
         assert word not in run.stderr, run.stderr
+
+
+@contextlib.contextmanager
+def _tmpfs(folder, options):
+    """A small tmpfs mounted on ``folder`` (root only; skips where mounting is refused)."""
+    folder.mkdir()
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a tmpfs needs root")
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)],
+                             capture_output=True, text=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs: {mounted.stderr.strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], check=True)
+
+
+def _render_error(project, out, capsys, *extra):
+    """The exit status and the one stderr line of a small render into ``out``."""
+    folder, _ = project
+    status = main(["render", str(folder), "--motion", str(REPO / "motions" / "walk.bvh"),
+                   "--out", str(out), "--size", "64", "--frames", "0:3", "--no-progress",
+                   *extra])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "Traceback" not in err[0], err
+    return err[0]
+
+
+def test_an_output_folder_under_a_file_is_one_line(project, tmp_path, capsys):
+    (tmp_path / "a_file").write_text("not a folder")
+    line = _render_error(project, tmp_path / "a_file" / "sub", capsys)
+    assert line.startswith("sheetanim: error: ") and str(tmp_path / "a_file") in line
+    assert "choose another path" in line
+    line = _render_error(project, tmp_path / "a_file", capsys)  # the output is a file
+    assert str(tmp_path / "a_file") in line and "not a folder" in line
+
+
+def test_a_read_only_output_folder_is_one_line_naming_it(project, tmp_path, capsys):
+    """chmod 0o500 for a user; root ignores modes, so there a read-only tmpfs."""
+    if os.geteuid() == 0:
+        with _tmpfs(tmp_path / "ro", "ro,size=64k") as folder:
+            line = _render_error(project, folder / "out", capsys)
+        assert "Read-only file system" in line and "writable disk" in line
+    else:
+        folder = tmp_path / "ro"
+        folder.mkdir(mode=0o500)
+        try:
+            line = _render_error(project, folder / "out", capsys)
+        finally:
+            folder.chmod(0o700)
+        assert "Permission denied" in line and "write to" in line
+    assert str(folder / "out") in line
+
+
+def test_a_full_disk_is_one_line_naming_the_output(project, tmp_path, capsys):
+    """A 96 KiB tmpfs fills during the render: ENOSPC, one line naming the output folder."""
+    with _tmpfs(tmp_path / "full", "size=96k") as folder:
+        line = _render_error(project, folder / "out", capsys, "--frames", "0:40",
+                             "--size", "128")
+    assert "No space left on device" in line and "free some disk space" in line
+    assert str(folder / "out") in line
