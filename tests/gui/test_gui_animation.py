@@ -169,14 +169,6 @@ def test_export_cancel_and_gif_sprites(registered, qtbot, tmp_path):
     dialog.close()
 
 
-def _offers_nothing(folder):
-    """Whether a new window would offer none of ``folder``'s autosaves (all still open)."""
-    from sheetanim_gui.recovery import Recovery
-
-    window = Recovery(folder)
-    return window.pending() == [] and window.describe_open_elsewhere() is not None
-
-
 def test_autosave_recovers_after_a_crash(example, qtbot, tmp_path):
     doc = example.doc
     doc.move_joint("front", "head", doc.joints["front"].get("head") + (7, 0))
@@ -191,14 +183,16 @@ def test_autosave_recovers_after_a_crash(example, qtbot, tmp_path):
     # Crash: the window goes away without closing (its autosave stays behind).
     example.files.autosave_timer.stop()
     example.preview.shutdown()
-    # The crashed process's lock goes with it: while it held it, its autosave is not offered.
-    assert _offers_nothing(tmp_path / "recovery")
-    for lock in (tmp_path / "recovery").glob("*.lock"):
-        lock.unlink()
-
     again = make_window(tmp_path / "next", recovery_folder=tmp_path / "recovery")
     try:
+        # While the first window holds its lock, its autosave is not offered: one line says so.
         offered = []
+        assert not again.files.offer_recovery(ask=lambda entry: offered.append(entry) or True)
+        note = again.statusBar().currentMessage()
+        assert offered == [] and "hero_sheet" in note and "still open" in note, note
+        # The crashed process's lock goes with it.
+        for lock in (tmp_path / "recovery").glob("*.lock"):
+            lock.unlink()
         assert again.files.offer_recovery(ask=lambda entry: offered.append(entry) or True)
         assert offered[0].name == "hero_sheet" and offered[0].project is None
         assert np.allclose(again.doc.joints["front"].get("head"), moved)
