@@ -7,8 +7,8 @@ its culling test live in :mod:`sheetanim.render._buffers`, its GLSL in
 
 Why not pyrender's scene renderer: it always draws into a 4x multisampled framebuffer and
 resolves colour linearly (ids encoded as colours blend along every edge between bones), and it
-rebuilds vertex arrays per mesh change. This module borrows its EGL platform for the headless
-context and draws into a single-sample framebuffer with exact view depth (``R32F``) and the
+rebuilds vertex arrays per mesh change. This module makes the same headless EGL context
+(:mod:`sheetanim.render._egl_context`, without importing pyrender) and draws into a single-sample framebuffer with exact view depth (``R32F``) and the
 bone of the face under each pixel (``R16I``, by ``gl_PrimitiveID``), uploading only positions
 per frame. Per-vertex colours or a :class:`~sheetanim.render.SurfaceTexture` fill a third
 target (``RGBA8``) in the same pass. A second program (:meth:`FrameRenderer.render_colours`,
@@ -70,11 +70,10 @@ class FrameRenderer:
         os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
         try:
             from OpenGL import GL
-            from pyrender.platforms.egl import EGLPlatform
 
-            self._platform = EGLPlatform(1, 1)
-            self._platform.init_context()
-            self._platform.make_current()
+            from sheetanim.render._egl_context import EGLContext
+
+            self._platform = EGLContext()
         except Exception as exc:  # any failure here means "no usable GL", whatever its type
             raise RenderUnavailableError(
                 "could not create a headless OpenGL context "
@@ -155,13 +154,7 @@ class FrameRenderer:
         gl.glDeleteBuffers(4, [self._vbo, self._ebo, self._tbo, self._painted_cbo])
         gl.glDeleteVertexArrays(1, [self._vao])
         gl.glDeleteProgram(self._program)
-        # Destroy only this context: pyrender's delete_context() also calls eglTerminate on
-        # the display, which every renderer in the process shares, killing their contexts.
-        from OpenGL import EGL
-
-        display, context = self._platform._egl_display, self._platform._egl_context
-        EGL.eglMakeCurrent(display, EGL.EGL_NO_SURFACE, EGL.EGL_NO_SURFACE, EGL.EGL_NO_CONTEXT)
-        EGL.eglDestroyContext(display, context)
+        self._platform.destroy()
 
     # ----------------------------------------------------------------- GL setup
 

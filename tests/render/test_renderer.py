@@ -266,3 +266,12 @@ def test_culling_faces_that_point_away_changes_nothing(renderer, sphere):
         culled = renderer.render(v, faces, bones, cam)
         np.testing.assert_array_equal(culled.bone_ids, both_sides.bone_ids)
         np.testing.assert_allclose(culled.depth, both_sides.depth, atol=1e-5)
+
+
+def test_a_renderer_starts_without_pyrender():
+    # pyrender's package loads its viewer, pyglet and trimesh: seconds of every render's start.
+    out = _run_python("import sys\nfrom sheetanim.render import FrameRenderer\n"
+                      "FrameRenderer().close()\n"
+                      "print(sorted({m.split('.')[0] for m in sys.modules} & "
+                      "{'pyrender', 'pyglet', 'trimesh'}))", PYOPENGL_PLATFORM="egl")
+    assert out.stdout.strip() == "[]", out.stderr
