@@ -458,3 +458,16 @@ def test_saved_modes_follow_the_umask(tmp_path):
              for p in [folder, *folder.rglob("*")]}
     assert {m for p, m in modes.items() if (folder / p).is_dir()} == {0o750}
     assert {m for p, m in modes.items() if (folder / p).is_file()} == {0o640}
+
+
+def test_a_save_failing_half_way_removes_what_it_wrote(tmp_path):
+    """The front view's files are written beside the old ones before the side view's source
+    turns out missing: the folder is left exactly as it was."""
+    base = _project(tmp_path)
+    folder = save_project(base, tmp_path / "hero.sheetanim")
+    before = _snapshot(folder)
+    half = Project(name="hero", views=dict(base.views), joints={}, source_images={
+        "front": str(tmp_path / "sheet.png"), "side": str(tmp_path / "gone.png")})
+    with pytest.raises(InputError, match="source image of the side view is missing"):
+        save_project(half, folder)
+    assert _snapshot(folder) == before
