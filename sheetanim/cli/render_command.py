@@ -13,6 +13,15 @@ import sys
 import time
 from pathlib import Path
 
+#: The silhouette IoU each view's registration needs for ``render`` to go on without
+#: ``--force``. ``register --json`` of the shared sheets (automatic joints): hero 0.96/0.95
+#: (0.99/0.99 with its joints file), LPC townsman 0.89/0.89, KayKit knight 0.93/0.89, mage
+#: 0.95/0.88, barbarian 0.87/0.92, Quaternius robot 0.88/0.91, AnimatedDrawings char1-4
+#: 0.94-0.97 (front only). Failed fits, whose frames show a mangled character: 0.29 (issue
+#: 17: the hero's side view, joints misplaced), 0.37 and 0.69 (its side joints squeezed to
+#: half size). 0.8 lies between, 0.07 under the worst usable one.
+MIN_IOU = 0.8
+
 
 def register(commands: argparse._SubParsersAction) -> None:
     """Add the ``render`` command (render a project's animation) to ``commands``."""
@@ -65,6 +74,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--on-twos", action="store_true",
                    help="animate on twos: a drawing every other frame, each held two frames "
                         "(the motion resampled to half --fps)")
+    p.add_argument("--force", action="store_true",
+                   help=f"render even when a view registered at a silhouette IoU below "
+                        f"{MIN_IOU} (the frames would show a mangled character)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true",
                    help='print {"frames", "seconds", "fps", "stages"} as the last line')
@@ -128,8 +140,10 @@ def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
 
     project = load_project(args.project)
     registered_poses(project)  # fails early, naming `sheetanim register`
-    if args.pose == "sheet":
+    if args.pose == "sheet":  # the round trip shows a poor registration: never refused
         return _render_sheet_pose(args, project, formats, workers, started)
+    if not args.force:
+        check_registration(project.registration, args.project)
     smoothing = False if args.no_smoothing else SmoothingOptions() if args.threshold is None \
         else SmoothingOptions(threshold_deg=args.threshold)
     before = time.perf_counter() - started  # options checked, workers started, project read
@@ -139,6 +153,23 @@ def _render(args: argparse.Namespace, formats, workers, started: float) -> int:
         style=args.style, formats=formats, layers=args.layers, smoothing=smoothing,
         workers=workers, progress=None if args.no_progress else _ProgressBar())
     return _summary(args, report, before + report.stages["setup"])
+
+
+def check_registration(record: dict, path: Path) -> None:
+    """Refuse a registration with a view's silhouette IoU below :data:`MIN_IOU` (InputError).
+
+    One line naming the views and what to do: check the joints and register again, or
+    ``--force``.
+    """
+    from sheetanim.errors import InputError
+
+    poor = {view: iou for view, iou in (record.get("iou") or {}).items() if iou < MIN_IOU}
+    if poor:
+        views = ", ".join(f"{view} {iou:.2f}" for view, iou in sorted(poor.items()))
+        raise InputError(f"the registration is poor (silhouette IoU {views}, below {MIN_IOU}): "
+                         f"check the joints (sheetanim init --joints, or drag them in "
+                         f"sheetanim-gui) and run sheetanim register again, or pass --force "
+                         f"to render anyway", path=path)
 
 
 def _sheet_image(project):
