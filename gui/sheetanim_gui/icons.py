@@ -131,13 +131,29 @@ def _export(p: QPainter) -> None:
     p.drawLine(QPointF(27, 6), QPointF(27, 13))
 
 
+def _undo(p: QPainter) -> None:
+    # A hooked arrow turning back to the left: the shape editors use for undo (not "back").
+    path = QPainterPath(QPointF(8, 13))
+    path.cubicTo(QPointF(14, 7), QPointF(28, 8), QPointF(25, 24))
+    p.drawPath(path)
+    p.drawLine(QPointF(8, 13), QPointF(8, 5))
+    p.drawLine(QPointF(8, 13), QPointF(16, 13))
+
+
+def _redo(p: QPainter) -> None:
+    p.translate(32, 0)
+    p.scale(-1, 1)  # undo's arrow, mirrored
+    _undo(p)
+
+
 _DRAWERS = {"skeleton": _skeleton, "pen": _pen, "detail": _detail, "eraser": _eraser,
             "brush": _brush, "fill": _fill, "picker": _picker, "pan": _pan,
-            "register": _register, "motion": _motion, "export": _export}
+            "register": _register, "motion": _motion, "export": _export, "undo": _undo,
+            "redo": _redo}
 
 
 def icon(name: str) -> QIcon:
-    """The icon called ``name`` (a tool, ``'register'``, ``'motion'`` or ``'export'``)."""
+    """The icon called ``name``: a tool, register, motion, export, undo or redo."""
     return _canvas(_DRAWERS[name])
 
 

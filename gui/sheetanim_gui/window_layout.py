@@ -111,10 +111,10 @@ class WindowLayout:
         self._action("quit", "&Quit", window.close, QKeySequence.Quit)
         undo = self.doc.undo_stack.createUndoAction(window, "&Undo")
         undo.setShortcut(QKeySequence.Undo)
-        undo.setIcon(std(sp.SP_ArrowBack))
+        undo.setIcon(icon("undo"))
         redo = self.doc.undo_stack.createRedoAction(window, "&Redo")
         redo.setShortcuts([QKeySequence.Redo, QKeySequence("Ctrl+Y")])
-        redo.setIcon(std(sp.SP_ArrowForward))
+        redo.setIcon(icon("redo"))
         self.actions["undo"], self.actions["redo"] = undo, redo
         self._action("register", "&Register Mesh", window.register, "Ctrl+R",
                      "Fit the 3D template to the drawing (runs in the background)",
