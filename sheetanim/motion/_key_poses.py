@@ -19,7 +19,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation, RotationSpline
 
 from sheetanim.errors import InputError
@@ -168,6 +167,8 @@ def _root_track(poses: Sequence[LiftedPose], times: np.ndarray, t: np.ndarray,
         if len(poses) == 1:
             xy = np.broadcast_to(drawn[0], (len(t), 2))
         else:
+            from scipy.interpolate import CubicSpline  # 0.2-0.4 s to import: only here
+
             xy = CubicSpline(times, drawn, bc_type="clamped")(np.clip(t, times[0], times[-1]))
     return np.column_stack([xy[:, 0], -xy[:, 1], np.zeros(len(t))])
 

@@ -11,7 +11,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
 from sheetanim.errors import InputError
@@ -110,6 +109,10 @@ def interpolate_keyframes(
     else:
         t = np.clip(t, times[0], times[-1])
         bc = "clamped"
+    # Here, not at the top: scipy.interpolate (and the scipy.optimize it loads) takes 0.2-0.4 s
+    # to import, and a render of a BVH file builds no spline.
+    from scipy.interpolate import CubicSpline
+
     angles = CubicSpline(times, angle_keys.reshape(len(times), -1), bc_type=bc)(t)
     root = CubicSpline(times, root_keys, bc_type=bc)(t)
     quats = Rotation.from_euler("XYZ", angles.reshape(-1, 3), degrees=True).as_quat()

@@ -33,7 +33,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from sheetanim._checks import array_of_shape
@@ -292,6 +291,9 @@ def _unseen_directions(cameras) -> np.ndarray:
 
 def _solve(problem: _Problem, max_evaluations: int):
     """The bounded least-squares solution (:class:`scipy.optimize.OptimizeResult`)."""
+    # Here, not at the top: every render imports this package, and only registering solves.
+    from scipy.optimize import least_squares
+
     x0, ns = problem.x0, problem.ns
 
     def fun(x: np.ndarray) -> np.ndarray:

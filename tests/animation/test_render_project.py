@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import pytest
 
 from sheetanim.animation import render_project
@@ -62,3 +65,13 @@ def test_redraws_on_frames_move_with_the_resampling(example):
     assert retimed_drawings(drawn, 60 / 30).layers.frame_drawings.redraws[0].frame == 12
     assert retimed_drawings(drawn, 24 / 30).layers.frame_drawings.redraws[0].frame == 5
     assert retimed_drawings(drawn, 1.0) is drawn
+
+
+def test_importing_the_render_api_loads_no_solver_or_viewer():
+    # A render's start: these cost 0.2-0.6 s each to import and a render of a file uses none.
+    code = ("import sys, sheetanim.animation\n"
+            "print(sorted({'scipy.optimize', 'scipy.interpolate', 'scipy.stats', 'pyrender',"
+            " 'hypothesis'} & set(sys.modules)))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert run.stdout.strip() == "[]", run.stderr
