@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import imageio.v3 as iio
 import numpy as np
+import pytest
+from PIL import Image
 from PySide6.QtGui import QColor
 
 from tests.gui.gui_helpers import SHEET
@@ -49,6 +51,11 @@ def test_export_at_24_fps_resamples_the_30_fps_walk(registered, qtbot, tmp_path)
     _, twos = output_motion(source, dialog.settings())
     assert twos.fps == 12.0 and twos.frames == 13  # round(33 * 12 / 30)
     assert output_span(dialog.settings(), source.motion, twos) == (0, 4)
+    pngs = _exported(dialog, qtbot, registered, tmp_path / "twos")
+    assert len(pngs) == 4  # drawings
+    with Image.open(tmp_path / "twos" / "animation.gif") as gif:
+        delays = [gif.seek(n) or gif.info["duration"] for n in range(gif.n_frames)]
+    assert sum(delays) == pytest.approx(1000 * 8 / 24, abs=25)  # still 8 frames at 24 fps
     dialog.close()
 
 
