@@ -8,8 +8,9 @@ its culling test live in :mod:`sheetanim.render._buffers`, its GLSL in
 Why not pyrender's scene renderer: it always draws into a 4x multisampled framebuffer and
 resolves colour linearly (ids encoded as colours blend along every edge between bones), and it
 rebuilds vertex arrays per mesh change. This module makes the same headless EGL context
-(:mod:`sheetanim.render._egl_context`, without importing pyrender) and draws into a single-sample framebuffer with exact view depth (``R32F``) and the
-bone of the face under each pixel (``R16I``, by ``gl_PrimitiveID``), uploading only positions
+(:mod:`sheetanim.render._egl_context`, without importing pyrender) and draws into a
+single-sample framebuffer with exact view depth (``R32F``) and the bone of the face under each
+pixel (``R16I``, by ``gl_PrimitiveID``), uploading only positions
 per frame. Per-vertex colours or a :class:`~sheetanim.render.SurfaceTexture` fill a third
 target (``RGBA8``) in the same pass. A second program (:meth:`FrameRenderer.render_colours`,
 :meth:`FrameRenderer.render_surface`) interpolates RGBA colours and writes the face under
