@@ -41,8 +41,6 @@ _WRIST_ALONG = 0.85
 # The ankle above the sole, share of the figure's height (0.03-0.08 on the data: the feet
 # vary less with the build than the legs do).
 _FOOT_HEIGHT = 0.055
-# A foot's mask run at its medial-axis end at least this share of the figure's height wide.
-_FOOT_MIN_WIDTH = 0.025
 # Legs (hip to sole) at least this share of the torso (neck to hip): chibi characters have
 # about 0.7, adults 1.5 or more.
 _LEGS_PER_TORSO = 0.7
@@ -65,10 +63,6 @@ def _feet(geo: MaskGeometry, ends: np.ndarray, view_name: str) -> dict[str, int]
     """
     centre_x = float(np.nonzero(geo.mask)[1].mean()) + 0.5
     low = ends[geo.points[ends, 1] > geo.top + _FOOT_ZONE * geo.height]
-    # A foot is wider than the strip of a cape, a tail or a staff reaching the ground.
-    wide = [_foot_width(geo, e) >= _FOOT_MIN_WIDTH * geo.height for e in low]
-    if any(wide):
-        low = low[np.array(wide)]
     feet = {}
     left_right_of = view_name == "front"
     for side, right_of in (("left", left_right_of), ("right", not left_right_of)):
@@ -80,12 +74,6 @@ def _feet(geo: MaskGeometry, ends: np.ndarray, view_name: str) -> dict[str, int]
             np.array([centre_x, geo.bottom]))
         feet = {"left": one, "right": one}
     return feet
-
-
-def _foot_width(geo: MaskGeometry, end: int) -> float:
-    """Width of the mask's run through a medial-axis end, box pixels."""
-    run = run_at(geo, geo.points[end, 1], geo.points[end, 0])
-    return run[1] - run[0] if run else 0.0
 
 
 def _gap_crotch(geo: MaskGeometry, feet: dict[str, int]) -> np.ndarray | None:

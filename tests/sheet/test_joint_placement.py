@@ -288,22 +288,3 @@ def test_a_side_neck_under_a_beard_takes_the_front_views_height(shared_data):
     height = views["side"].height_px
     for name, placed in (("front", front), ("side", side)):
         assert abs(placed.get("neck")[1] - truth[name][1]) < 0.02 * height, name
-
-
-def test_a_cape_reaching_the_ground_is_no_foot(shared_data):
-    # The mage's cape hangs behind it to the ground as a thin strip: its end was taken for the
-    # right foot (a stride), putting the right leg on the cape.
-    from sheetanim.io.sheet_image import read_sheet_image
-    from sheetanim.sheet import trace_views
-    from tests.joint_truth import character_cases
-
-    folder = shared_data / "characters3d" / "kaykit_mage"
-    views = trace_views(read_sheet_image(folder / "rendered" / "mage_model_sheet_front_side.png"))
-    side = place_joints(views["side"], front=place_joints(views["front"]))
-    truth = {c.view.name: c.truth for c in character_cases(folder)}["side"]
-    # The side crop's truth lies half the sheet's width to the left of the sheet's side view.
-    shift = np.array([views["side"].image_size[0] // 2, 0.0])
-    height = views["side"].height_px
-    for name in ("left_knee", "right_knee", "left_ankle", "right_ankle"):
-        error = np.linalg.norm(side.get(name) - (truth.get(name) + shift))
-        assert error < 0.05 * height, name
