@@ -40,9 +40,6 @@ _OUTSIDE_MASK = 0.05
 # Side-view joints that may take their height from the front view's.
 _FROM_FRONT = ("pelvis", "left_hip", "right_hip", "left_knee", "right_knee", "left_shoulder",
                "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist")
-# A side view's neck this far (share of the head-top-to-ankle height) from the front's
-# takes the front's height.
-_NECK_DISAGREEMENT = 0.03
 # The joints each derived joint is placed from (paired ones by their part), for its confidence.
 _DERIVED_FROM = {"spine": ("pelvis", "chest"), "chest": ("pelvis", "head"), "neck": ("head",),
                  "head_top": ("head",), "clavicle": ("shoulder",), "hand": ("wrist",),
@@ -248,15 +245,6 @@ def _heights_from_front(geo: MaskGeometry, found: dict[str, np.ndarray],
         x = 0.5 * (run[0] + run[1]) if run else found[name][0]
         found[name] = np.array([x, y])
         sure[name] = min(c, CONFIDENT)
-    # A side view's neck hides under a beard, a collar or hair, where the medial radius stays
-    # flat and its lowest point wanders; the front sees it between the shoulders.
-    p = front.get("neck")
-    if p is not None and conf.get("neck", 0.0) >= CONFIDENT:
-        y = s_top + (p[1] - f_top) / (f_low - f_top) * (s_low - s_top)
-        if abs(y - found["neck"][1]) > _NECK_DISAGREEMENT * (s_low - s_top):
-            run = run_at(geo, y, found["neck"][0])
-            found["neck"] = np.array([0.5 * (run[0] + run[1]) if run else found["neck"][0], y])
-            sure["neck"] = sure["head"] = min(conf["neck"], sure["neck"])
 
 
 def _automatic(geo: MaskGeometry, view_name: str, given: dict[str, np.ndarray],

@@ -269,22 +269,3 @@ def test_shared_drawings_auto_vs_annotated(shared_data, char):
     assert not np.any(np.isnan(filled.positions))
     assert validate_joints(filled, view) == [] or all("outside the character" in w
                                                       for w in validate_joints(filled, view))
-
-
-def test_a_side_neck_under_a_beard_takes_the_front_views_height(shared_data):
-    # The barbarian's beard keeps the side view's medial radius flat from chin to chest: its
-    # lowest point wandered 7.6% of the height down on the traced sheet (the views then
-    # disagreed about the neck and registration posed them apart).
-    from sheetanim.io.sheet_image import read_sheet_image
-    from sheetanim.sheet import trace_views
-    from tests.joint_truth import character_cases
-
-    folder = shared_data / "characters3d" / "kaykit_barbarian"
-    views = trace_views(read_sheet_image(
-        folder / "rendered" / "barbarian_model_sheet_front_side.png"))
-    front = place_joints(views["front"])
-    side = place_joints(views["side"], front=front)
-    truth = {c.view.name: c.truth.get("neck") for c in character_cases(folder)}
-    height = views["side"].height_px
-    for name, placed in (("front", front), ("side", side)):
-        assert abs(placed.get("neck")[1] - truth[name][1]) < 0.02 * height, name
