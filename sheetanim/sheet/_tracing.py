@@ -10,14 +10,13 @@ The pipeline, all OpenCV:
    (skin, grey trim) are below their window's mean but still drawn.
 2. **Figures.** Ink is gap-closed (morphological closing with a kernel scaled to the
    figure's size), its holes filled (flood fill from the border), and the
-   components large enough to be a character are the figures' parts; specks and text are too
-   small. Parts whose column spans overlap are one figure (a detached head, hat or limb).
+   components large enough to be a character are the figures; specks and text are too small.
 3. **Views.** One figure is a front view; two figures separated by a run of empty columns are
    the front (left) and side (right) views, the sheet split at the middle of the gap. User
    boxes override the split.
-4. **Outline.** Per view: the largest figure's parts are the character, grown by
+4. **Outline.** Per view: the largest filled component is the character, grown by
    EDGE_GROWTH of its height to the lines' outer edge; its outer boundary
-   (``cv2.findContours``, every pixel; the largest part's) lightly smoothed is the contour.
+   (``cv2.findContours``, every pixel) lightly smoothed is the contour.
 
 Gap closing keeps only the closing's additions that border a region they enclose (a bridge
 across a gap), not those filling concave corners open to the outside (between the legs).
@@ -246,14 +245,10 @@ def _fill_holes(mask: np.ndarray) -> np.ndarray:
     return padded[1:-1, 1:-1] != 2
 
 
-def _figures(stats: np.ndarray, box_height: int) -> list[np.ndarray]:
-    """The characters: groups of component labels big enough to be one, largest first.
-
-    Components whose column spans overlap are one figure (a head, hat or limb the drawing
-    leaves detached): views on a sheet stand side by side with empty columns between them.
-    """
+def _figures(stats: np.ndarray, box_height: int) -> np.ndarray:
+    """Labels of the components big enough to be a character, largest first."""
     if len(stats) <= 1:
-        return []
+        return np.zeros(0, np.int64)
     area = stats[1:, cv2.CC_STAT_AREA].astype(np.float64)
     tall = stats[1:, cv2.CC_STAT_HEIGHT].astype(np.float64)
     biggest = int(np.argmax(area))
@@ -262,44 +257,38 @@ def _figures(stats: np.ndarray, box_height: int) -> list[np.ndarray]:
                  & (tall >= FIGURE_MIN_BOX_HEIGHT * box_height)
                  & (area >= 64))
     labels = np.flatnonzero(is_figure) + 1
-    groups: list[list[int]] = []
-    end = -1
-    for label in labels[np.argsort(stats[labels, cv2.CC_STAT_LEFT], kind="stable")]:
-        left = int(stats[label, cv2.CC_STAT_LEFT])
-        if not groups or left >= end:
-            groups.append([])
-        groups[-1].append(int(label))
-        end = max(end, left + int(stats[label, cv2.CC_STAT_WIDTH]))
-    groups.sort(key=lambda group: -stats[group, cv2.CC_STAT_AREA].sum())
-    return [np.array(group, np.int64) for group in groups]
+    return labels[np.argsort(-area[labels - 1])]
 
 
 def _split_views(stats: np.ndarray, height: int, width: int, names: tuple[str, ...] | None,
                  source: str | None) -> dict[str, tuple[int, int, int, int]]:
     """Each view's box, from the sheet's filled components' stats (see _filled_components)."""
     figures = _figures(stats, height)
-    if not figures:
+    if figures.size == 0:
         raise InputError("nothing drawn on the sheet: expected a character drawn in dark or "
                          "coloured lines on a light background", path=source)
-    wanted = len(names) if names is not None else min(len(figures), 2)
-    if len(figures) > 2:
-        raise InputError(f"found {len(figures)} figures: expected a front view, or a front and "
+    wanted = len(names) if names is not None else min(figures.size, 2)
+    if figures.size > 2:
+        raise InputError(f"found {figures.size} figures: expected a front view, or a front and "
                          f"a side view next to each other (give --box-front/--box-side or "
                          f"crop the sheet)", path=source)
-    if len(figures) != wanted:
+    if figures.size != wanted:
         if wanted == 1:
             raise InputError("found two characters in one view: expected one figure (give a "
                              "box per view, or a sheet with the front and side views)",
                              path=source)
-        raise InputError(f"found {len(figures)} figure: expected {wanted}, the front and side "
+        raise InputError(f"found {figures.size} figure: expected {wanted}, the front and side "
                          f"views next to each other", path=source)
     if wanted == 1:
         return {(names or ("front",))[0]: (0, 0, width, height)}
-    # Figures are grouped so that their column spans do not overlap (see _figures).
-    (_, left_end), (right_start, _) = sorted(
-        (int(stats[f, cv2.CC_STAT_LEFT].min()),
-         int((stats[f, cv2.CC_STAT_LEFT] + stats[f, cv2.CC_STAT_WIDTH]).max()))
-        for f in figures)
+    spans = sorted((int(stats[f, cv2.CC_STAT_LEFT]),
+                    int(stats[f, cv2.CC_STAT_LEFT] + stats[f, cv2.CC_STAT_WIDTH]))
+                   for f in figures)
+    (_, left_end), (right_start, _) = spans
+    if right_start <= left_end:
+        raise InputError("found two figures that overlap left to right: expected the front "
+                         "and side views next to each other with empty columns between them "
+                         "(give --box-front/--box-side)", path=source)
     split = (left_end + right_start) // 2
     left, right = names or ("front", "side")
     return {left: (0, 0, split, height), right: (split, 0, width, height)}
@@ -308,24 +297,21 @@ def _split_views(stats: np.ndarray, height: int, width: int, names: tuple[str, .
 def _trace_outline(ink: np.ndarray, name: str, source: str | None,
                    components: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
                    ) -> np.ndarray:
-    """The view's character mask: the largest figure's filled components in the box.
+    """The view's character mask: the largest filled component in the box.
 
     ``components``: :func:`_filled_components` of ``ink`` where already computed.
     """
     _filled, labels, stats = _filled_components(ink) if components is None else components
     figures = _figures(stats, ink.shape[0])
-    if not figures:
+    if figures.size == 0:
         raise InputError(f"nothing drawn in the {name} view: expected a character drawn in "
                          f"dark or coloured lines on a light background", path=source)
-    if len(figures) > 1:
-        raise InputError(f"found {len(figures)} characters in the {name} view: expected one "
+    if figures.size > 1:
+        raise InputError(f"found {figures.size} characters in the {name} view: expected one "
                          f"figure per view (give a box per view)", path=source)
-    group = figures[0]
-    mask = np.isin(labels, group)
-    left, top = stats[group, :2].min(axis=0)
-    w = int((stats[group, 0] + stats[group, 2]).max() - left)
-    h = int((stats[group, 1] + stats[group, 3]).max() - top)
-    area = int(stats[group, cv2.CC_STAT_AREA].sum())
+    label = int(figures[0])
+    mask = labels == label
+    _x, _y, w, h, area = (int(v) for v in stats[label])
     enclosed = int((mask & ~ink).sum())
     # A closed outline encloses paper; an open stroke (an arc, a scribble) covers a sliver of
     # its bounding box and encloses next to nothing even after gap closing.

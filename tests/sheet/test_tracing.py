@@ -246,22 +246,3 @@ def test_rendered_sheets_with_light_parts_inside_dark_fills_are_one_figure_a_vie
         score = iou(views[view].full_mask, truth)
         print(f"{name[1]} {view}: IoU {score:.4f}")
         assert score >= 0.9
-
-
-def test_detached_parts_above_each_other_are_one_figure_and_views_still_split():
-    image = blank_sheet(900, 480)
-    draw_figure(image, 650, 40, 380, side=True)
-    # A robot whose legs float under its body, apart by more than the gap closing bridges.
-    truth = np.zeros(image.shape[:2], np.uint8)
-    for x0, y0, x1, y1 in ((200, 40, 300, 260), (205, 280, 240, 420), (260, 280, 295, 420)):
-        cv2.rectangle(image, (x0, y0), (x1, y1), (20, 20, 20), 3, cv2.LINE_AA)
-        cv2.rectangle(truth, (x0, y0), (x1, y1), 255, -1)
-        cv2.rectangle(truth, (x0, y0), (x1, y1), 255, 3, cv2.LINE_AA)
-    views = trace_views(rgba(image))
-    assert list(views) == ["front", "side"]
-    assert 300 < views["front"].box[2] < 650 - 0.16 * 380
-    front = views["front"].full_mask
-    # The thin legs' rims weigh: without the legs the IoU would be 0.7.
-    assert front[truth > 0].all() and iou(front, truth > 0) > 0.9
-    with pytest.raises(InputError, match="two characters in one view"):
-        trace_views(rgba(image), views=("front",))
