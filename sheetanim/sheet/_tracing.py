@@ -5,9 +5,7 @@ The pipeline, all OpenCV:
 1. **Ink.** The sheet is composited over white (alpha < 128 is background). Ink is whatever is
    darker or more saturated than its surroundings: an adaptive mean threshold on the darkest
    channel (so yellow crayon counts as much as pencil), with a window a fifth of the image, so
-   the uneven light of a photographed page does not count. Anything clearly darker than the
-   page itself (its brightest level nearby) is ink too: light parts inside big dark fills
-   (skin, grey trim) are below their window's mean but still drawn.
+   the uneven light of a photographed page does not count.
 2. **Figures.** Ink is gap-closed (morphological closing with a kernel scaled to the
    figure's size), its holes filled (flood fill from the border), and the
    components large enough to be a character are the figures; specks and text are too small.
@@ -39,9 +37,6 @@ FIGURE_MIN_AREA = 0.12
 FIGURE_MIN_HEIGHT = 0.35
 #: A figure must also span this fraction of its box's height (smaller marks are specks).
 FIGURE_MIN_BOX_HEIGHT = 0.04
-#: How much darker than the page (its brightest level nearby) a pixel counts as ink whatever
-#: its surroundings.
-PAGE_CONTRAST = 40
 #: Gap-closing kernel, relative to the figure's height.
 CLOSING_KERNEL = 0.02
 #: How far the traced region grows to reach the lines' outer edge, relative to the figure's
@@ -141,14 +136,7 @@ def ink_mask(image: np.ndarray) -> np.ndarray:
     offset = 8
     ink = cv2.adaptiveThreshold(darkest, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
                                 window, offset) > 0
-    # Inside a big dark fill the window's mean is the fill's, so lighter parts drawn in it
-    # (skin, grey trim) read as paper and cut the figure apart: whatever is clearly darker
-    # than the page itself (the brightest nearby, smoothed) is ink too, less its outermost
-    # pixel (the lines' antialiased fringe, which EDGE_GROWTH accounts for).
-    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (window, window))
-    page = cv2.blur(cv2.dilate(darkest, kernel), (window, window))
-    unlike_page = darkest.astype(np.int16) < page.astype(np.int16) - PAGE_CONTRAST
-    return ink | (cv2.erode(unlike_page.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+    return ink
 
 
 def _as_rgba(image: np.ndarray, source: str | None) -> np.ndarray:

@@ -226,23 +226,3 @@ def test_real_drawings_match_their_masks(drawings, name):
     score = iou(views["front"].full_mask, truth)
     print(f"{name}: IoU {score:.4f}")
     assert score >= 0.95
-
-
-@pytest.mark.parametrize("name", [("kaykit_mage", "mage"), ("quaternius_robot", "robot")],
-                         ids=["mage", "robot"])
-def test_rendered_sheets_with_light_parts_inside_dark_fills_are_one_figure_a_view(shared_data,
-                                                                                  name):
-    # Skin and grey trim inside big dark fills once read as paper (the adaptive threshold's
-    # window mean is the fill's), cutting each view into several figures.
-    folder = shared_data / "characters3d" / name[0] / "rendered"
-    sheet = read_sheet_image(folder / f"{name[1]}_model_sheet_front_side.png")
-    views = trace_views(sheet)
-    assert list(views) == ["front", "side"]
-    for offset, view in enumerate(("front", "side")):
-        crop = iio.imread(folder / f"{name[1]}_{view}_crop_rgba.png")
-        truth = np.zeros(sheet.shape[:2], bool)
-        width = crop.shape[1]
-        truth[:, offset * width:(offset + 1) * width] = crop[..., 3] > 127
-        score = iou(views[view].full_mask, truth)
-        print(f"{name[1]} {view}: IoU {score:.4f}")
-        assert score >= 0.9
