@@ -112,7 +112,10 @@ def test_an_interrupted_batch_keeps_its_finished_frames_and_resumes(project_fold
     report = render_batch([first, second], scheduler=client)
     assert [(s.frames, s.rendered) for s in report.shots] == [(3, 0), (2, 2 - finished)]
     assert _files(first.out / "frames") == kept
-    assert read_manifest(second.out)["done"] == {3, 4}
+    # Whichever run assembled it (the interrupted one's assemble task may have run on), the
+    # manifest records the finished GIF; frames are recorded only while their PNGs exist.
+    manifest = read_manifest(second.out)
+    assert manifest["outputs"] == ["animation.gif"] and manifest["done"] in ({3, 4}, set())
     gif = (second.out / "animation.gif").read_bytes()
     assert not (second.out / "frames").exists()
     # Run again once complete: nothing renders, the video is kept.
