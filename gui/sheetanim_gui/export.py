@@ -214,13 +214,12 @@ def flatten_pngs(files: list[Path], background: tuple[int, int, int]) -> None:
     """
     import imageio.v3 as iio
 
-    back = np.asarray(background, np.float32)
+    from sheetanim.animation import over_background
+
     for path in files:
         if path.parent.name != "frames" and path.name != OUTPUT_FILES["sprites"]:
             continue
         image = iio.imread(path)
         if image.ndim != 3 or image.shape[-1] != 4:
             continue
-        alpha = image[..., 3:4].astype(np.float32) / 255.0
-        flat = image[..., :3].astype(np.float32) * alpha + back * (1.0 - alpha)
-        iio.imwrite(path, np.rint(flat).astype(np.uint8))
+        iio.imwrite(path, over_background(image, background))
